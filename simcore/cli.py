@@ -1,0 +1,107 @@
+"""The command line, a thin layer over :func:`simcore.run`.
+
+    python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc] --out RUN.nc
+    python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R]
+
+Exit status: 0 on success, 2 for bad input (nothing is computed or
+written), 1 when the simulation fails (nothing is written but the last
+checkpoint).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+
+def _load_config(path):
+    import yaml
+
+    from .params import ConfigError
+
+    if not os.path.exists(path):
+        raise ConfigError("CONFIG", f"no such file: {path}")
+    with open(path) as fh:
+        try:
+            data = yaml.safe_load(fh)
+        except yaml.YAMLError as e:
+            raise ConfigError("CONFIG", f"{path} is not valid YAML: {e}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError("CONFIG", f"{path} must hold a flat mapping of parameters")
+    for k, v in data.items():
+        if isinstance(v, (dict, list)):
+            raise ConfigError(str(k), "the config is a flat mapping: values must be scalars")
+    return data
+
+
+def cmd_run(args) -> int:
+    from .errors import SimulationError
+    from .params import ConfigError, make_params, parse_assignment
+
+    try:
+        config = _load_config(args.config)
+        for item in args.set or []:
+            key, value = parse_assignment(item)
+            config[key] = value
+        p = make_params(config)
+        out = os.path.abspath(args.out)
+        if not os.path.isdir(os.path.dirname(out)):
+            raise ConfigError("--out", f"directory does not exist: {os.path.dirname(out)}")
+        initial = None
+        if args.initial:
+            from .io import read_initial
+
+            initial = read_initial(args.initial, p)
+        from .runner import run, select_backend
+
+        select_backend(p)
+    except ConfigError as e:
+        print(f"simcore: error: {e}", file=sys.stderr)
+        return 2
+    from .io import write_atomic
+
+    ckpt = out + ".ckpt" if p.checkpoint_every else None
+    try:
+        ds = run(p, initial, checkpoint=ckpt, progress=not args.quiet)
+    except ConfigError as e:
+        print(f"simcore: error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"simcore: simulation failed: {e}", file=sys.stderr)
+        return 1
+    write_atomic(ds, out)
+    if ckpt and os.path.exists(ckpt):
+        os.remove(ckpt)
+    print(f"simcore: wrote {out}", file=sys.stderr)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import main as bench_main
+
+    return bench_main(args)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m simcore", description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run one simulation and write its netCDF run file")
+    r.add_argument("config", metavar="CONFIG.yaml")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a config key")
+    r.add_argument("--initial", metavar="STATE.nc", help="initial positions (and pinning)")
+    r.add_argument("--out", required=True, metavar="RUN.nc")
+    r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    r.set_defaults(func=cmd_run)
+    b = sub.add_parser("bench", help="seconds per step at the paper's settings")
+    b.add_argument("--backend", default="cpu", choices=("cpu", "cuda"))
+    b.add_argument("--N", type=int, nargs="+", default=None)
+    b.add_argument("--steps", type=int, default=None, help="timed steps per repeat")
+    b.add_argument("--repeats", type=int, default=5)
+    b.add_argument("--precision", default=None, choices=("float32", "float64"))
+    b.add_argument("--out", default=None, help="also write the table as CSV here")
+    b.set_defaults(func=cmd_bench)
+    args = ap.parse_args(argv)
+    return args.func(args)

@@ -1,0 +1,164 @@
+"""Run files: the netCDF schema, atomic writes, initial-state files, checkpoints.
+
+The run file (netCDF4, SI units) has dims ``time`` (samples), ``frame``
+(snapshots), ``particle`` and ``axis`` (x, y, z); see README "Run file".
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from .measure import METRICS
+from .params import ConfigError
+
+METRIC_ATTRS = {
+    "stress": ("Pa", "shear stress on the top plate, -sum F_x(top pinned) / h^2"),
+    "stress_bottom": ("Pa", "shear stress on the bottom plate, +sum F_x(bottom pinned) / h^2"),
+    "c": ("1", "connectivity: pairs closer than contact*a"),
+    "c_over_c0": ("1", "connectivity over c0 = N (1 - 2a/h)"),
+    "L": ("1", "mean particles per chain (0 without chains)"),
+    "L_over_L0": ("1", "mean chain length over L0 = h / (2a)"),
+    "n_chains": ("1", "connected components of >= 2 particles"),
+    "n_spanning": ("1", "chains touching both plates"),
+    "n_pinned_top": ("1", "particles pinned to the top plate"),
+    "n_pinned_bottom": ("1", "particles pinned to the bottom plate"),
+}
+INT_METRICS = {"c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom"}
+
+
+def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
+    """Build the run Dataset.
+
+    ``samples``: list of (step, metrics dict); ``frames``: list of
+    (step, position (N, 3) [m], moment (N, 3) [A m^2], pinned (N,) int8).
+    """
+    steps = np.array([s for s, _ in samples], np.int64)
+    data = {}
+    for name in METRICS:
+        dtype = np.int64 if name in INT_METRICS else np.float64
+        units, long_name = METRIC_ATTRS[name]
+        data[name] = xr.Variable(
+            ("time",), np.array([m[name] for _, m in samples], dtype), {"units": units, "long_name": long_name}
+        )
+    fsteps = np.array([f[0] for f in frames], np.int64)
+    n = p.N
+    pos = np.array([f[1] for f in frames], np.float64).reshape(len(frames), n, 3)
+    mom = np.array([f[2] for f in frames], np.float64).reshape(len(frames), n, 3)
+    pin = np.array([f[3] for f in frames], np.int8).reshape(len(frames), n)
+    data["position"] = xr.Variable(("frame", "particle", "axis"), pos, {"units": "m", "long_name": "particle centre"})
+    data["moment"] = xr.Variable(
+        ("frame", "particle", "axis"), mom, {"units": "A m2", "long_name": "magnetic moment used for the step's forces"}
+    )
+    data["pinned"] = xr.Variable(
+        ("frame", "particle"), pin, {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)"}
+    )
+    coords = {
+        "time": xr.Variable(("time",), steps * p.dt, {"units": "s", "long_name": "simulated time"}),
+        "step": xr.Variable(("time",), steps, {"long_name": "time step index"}),
+        "frame_time": xr.Variable(("frame",), fsteps * p.dt, {"units": "s", "long_name": "simulated time of the snapshot"}),
+        "frame_step": xr.Variable(("frame",), fsteps, {"long_name": "time step index of the snapshot"}),
+        "particle": np.arange(n, dtype=np.int64),
+        "axis": np.array(["x", "y", "z"]),
+    }
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(attrs)
+    return ds
+
+
+def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
+    """Global attributes: every config key, the derived h, L0, c0 and provenance."""
+    attrs = {k: v for k, v in p.as_dict().items()}
+    attrs.update(backend=backend, precision=precision)
+    attrs.update(
+        h=p.h, L0=p.L0, c0=p.c0, n_steps=p.n_steps,
+        seconds_per_step=float(seconds_per_step),
+        simcore_version=__version__,
+        title="MR-fluid discrete-particle run (Sherman, Paley & Wereley, SMASIS 2011 model)",
+    )
+    if extra:
+        attrs.update(extra)
+    return attrs
+
+
+def _tmp_name(path: str) -> str:
+    d, b = os.path.split(os.path.abspath(path))
+    return os.path.join(d, f".{b}.{os.getpid()}.tmp")
+
+
+def write_atomic(ds: xr.Dataset, path: str) -> None:
+    """Write ``ds`` to ``path`` through a temporary file and a rename: a reader
+    sees either no file or the complete one."""
+    tmp = _tmp_name(path)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
+    """Read an initial state: ``position`` (particle, axis) [m], optional ``pinned``.
+
+    Returns (positions (N, 3) [m] with x, z wrapped into [0, h), pinned (N,) int8).
+    Raises ConfigError naming ``initial`` when the file does not fit run ``p``.
+    """
+    key = "initial"
+    if not os.path.exists(path):
+        raise ConfigError(key, f"no such file: {path}")
+    try:
+        ds = xr.open_dataset(path, engine="netcdf4")
+    except Exception as e:  # noqa: BLE001 - any unreadable file is bad input
+        raise ConfigError(key, f"cannot read {path} as netCDF: {e}") from None
+    with ds:
+        if "position" not in ds.variables:
+            raise ConfigError(key, f"{path} has no variable 'position' (particle, axis) [m]")
+        pos = np.asarray(ds["position"].values, np.float64)
+        if pos.shape != (p.N, 3):
+            raise ConfigError(key, f"'position' has shape {pos.shape}, expected (N, 3) = ({p.N}, 3)")
+        pinned = np.zeros(p.N, np.int8)
+        if "pinned" in ds.variables:
+            raw = np.asarray(ds["pinned"].values)
+            if raw.shape != (p.N,):
+                raise ConfigError(key, f"'pinned' has shape {raw.shape}, expected (N,) = ({p.N},)")
+            if not np.isin(raw, (-1, 0, 1)).all():
+                raise ConfigError(key, "'pinned' may hold only -1, 0 and +1")
+            pinned = raw.astype(np.int8)
+    if not np.isfinite(pos).all():
+        raise ConfigError(key, "'position' holds non-finite values")
+    h = p.h
+    if (pos[:, 1] < 0).any() or (pos[:, 1] > h).any():
+        raise ConfigError(key, f"'position' y must lie in [0, h] = [0, {h:.6g}] m")
+    pos[:, 0] = np.mod(pos[:, 0], h)
+    pos[:, 2] = np.mod(pos[:, 2], h)
+    return pos, pinned
+
+
+def save_checkpoint(path: str, state: dict) -> None:
+    """Pickle ``state`` to ``path`` atomically (temporary file, fsync, rename)."""
+    tmp = _tmp_name(path)
+    try:
+        with open(tmp, "wb") as fh:
+            pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def load_checkpoint(path: str):
+    """The checkpoint dict at ``path``, or None when there is none or it is unreadable."""
+    if not os.path.exists(path):
+        return None
+    try:
+        with open(path, "rb") as fh:
+            return pickle.load(fh)
+    except Exception:  # noqa: BLE001 - a damaged checkpoint means start afresh
+        return None

@@ -1,0 +1,108 @@
+"""Measurements: plate stresses, connectivity, chains and spanning chains.
+
+Definitions (docs/MODEL.md, "Measurements"), at step n from x_n and the
+forces of the first Heun evaluation:
+
+* tau      = -(1/h^2) sum_{i pinned top} F_i,x      [Pa]
+* tau_bot  = +(1/h^2) sum_{i pinned bottom} F_i,x   [Pa]
+* c        = number of pairs with r_ij < contact a;  c0 = N (1 - 2a/h)
+* chains   = connected components of >= 2 particles; L = mean particles per
+  chain (0 when there is none); L0 = h / (2a)
+* spanning = chains holding a top- and a bottom-pinned particle
+
+The graph work is a union-find over the contact pairs, O(N + c), compiled.
+"""
+
+import numpy as np
+
+from .jit import cpu_func
+
+METRICS = ("stress", "stress_bottom", "c", "c_over_c0", "L", "L_over_L0",
+           "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom")
+
+
+@cpu_func
+def _find(parent, i):
+    root = i
+    while parent[root] != root:
+        root = parent[root]
+    while parent[i] != root:  # path compression
+        nxt = parent[i]
+        parent[i] = root
+        i = nxt
+    return root
+
+
+@cpu_func
+def chain_labels(n, pairs):
+    """Component label per particle from contact pairs (n_pairs, 2).
+
+    Labels are the smallest particle index of each component, so they do
+    not depend on the order of ``pairs``.
+    """
+    parent = np.arange(n)
+    for q in range(pairs.shape[0]):
+        ri = _find(parent, pairs[q, 0])
+        rj = _find(parent, pairs[q, 1])
+        if ri != rj:
+            if ri < rj:
+                parent[rj] = ri
+            else:
+                parent[ri] = rj
+    labels = np.empty(n, np.int64)
+    for i in range(n):
+        labels[i] = _find(parent, i)
+    return labels
+
+
+@cpu_func
+def chain_statistics(labels, pinned):
+    """(n_chains, particles in chains, n_spanning) from component labels."""
+    n = labels.shape[0]
+    size = np.zeros(n, np.int64)
+    top = np.zeros(n, np.bool_)
+    bottom = np.zeros(n, np.bool_)
+    for i in range(n):
+        r = labels[i]
+        size[r] += 1
+        if pinned[i] > 0:
+            top[r] = True
+        elif pinned[i] < 0:
+            bottom[r] = True
+    n_chains = 0
+    members = 0
+    spanning = 0
+    for r in range(n):
+        if size[r] >= 2:
+            n_chains += 1
+            members += size[r]
+            if top[r] and bottom[r]:
+                spanning += 1
+    return n_chains, members, spanning
+
+
+def metrics(p, force_x_si, pinned, pairs):
+    """All measurement values of one sample, as a dict of Python scalars.
+
+    ``force_x_si`` (N,) [N]: x-force on each particle; ``pinned`` (N,) int8;
+    ``pairs`` (n_pairs, 2) contact pairs i < j.
+    """
+    h = p.h
+    top = pinned > 0
+    bottom = pinned < 0
+    labels = chain_labels(p.N, np.ascontiguousarray(pairs, dtype=np.int64))
+    n_chains, members, spanning = chain_statistics(labels, pinned)
+    c = int(pairs.shape[0])
+    L = members / n_chains if n_chains else 0.0
+    return {
+        "stress": -float(np.sum(force_x_si[top])) / h**2,
+        "stress_bottom": float(np.sum(force_x_si[bottom])) / h**2,
+        "c": c,
+        "c_over_c0": c / p.c0,
+        "L": L,
+        "L_over_L0": L / p.L0,
+        "n_chains": int(n_chains),
+        "n_spanning": int(spanning),
+        "n_pinned_top": int(top.sum()),
+        "n_pinned_bottom": int(bottom.sum()),
+    }

@@ -1,0 +1,98 @@
+"""The pair formulas of the model, in kernel units (see :mod:`simcore.units`).
+
+Each function is one formula of docs/MODEL.md, written once and compiled for
+both backends: the CPU loops call the njit dispatchers, the CUDA kernels
+compile ``fn.py_func`` as device functions. Arguments are scalars (a
+particle's components are passed one by one) so that the same code runs on
+both targets; ``c`` is the run's :class:`simcore.units.Consts`.
+"""
+
+import math
+
+from .jit import shared
+
+
+@shared
+def minimum_image(d, c):
+    """Fold a periodic difference ``d`` in (-h, h) into [-h/2, h/2] [a].
+
+    Exact and antisymmetric: folding -d gives exactly -(folded d), so a pair
+    seen from both sides has exactly opposite separations.
+    """
+    hh = c.h * c.half
+    if d > hh:
+        return d - c.h
+    if d < -hh:
+        return d + c.h
+    return d
+
+
+@shared
+def separation(xi, yi, zi, xj, yj, zj, c):
+    """r = r_i - r_j with the minimum image in x and z (walls in y) [a]."""
+    return (minimum_image(xi - xj, c), yi - yj, minimum_image(zi - zj, c))
+
+
+@shared
+def wrap(x, c):
+    """Map a periodic coordinate in [-h, 2h) back into [0, h) [a].
+
+    A particle moves far less than a box side per step; a larger jump is a
+    blow-up that the run's finiteness and overlap guards report.
+    """
+    if x >= c.h:
+        x = x - c.h
+    elif x < c.zero:
+        x = x + c.h
+        if x >= c.h:  # -tiny + h rounds to h
+            x = c.zero
+    return x
+
+
+@shared
+def dipole_field(mjx, mjy, mjz, ux, uy, uz, inv_r, c):
+    """Field of dipole m_j at r_i, without the prefactor beta.
+
+    ``(3 (m_j . u) u - m_j) / r^3`` with u = r_hat_ij. In SI the field is
+    ``beta`` times this in units of H0, beta = chi_eff / 3 (Eq. 4).
+    """
+    inv_r3 = inv_r * inv_r * inv_r
+    t = c.three * (mjx * ux + mjy * uy + mjz * uz)
+    return ((t * ux - mjx) * inv_r3, (t * uy - mjy) * inv_r3, (t * uz - mjz) * inv_r3)
+
+
+@shared
+def pair_force(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, r, inv_r, c):
+    """Force on particle i from j: dipole force (Eq. 6) plus contact repulsion.
+
+    ``F = [(m_i.u) m_j + (m_j.u) m_i + (m_i.m_j) u - 5 (m_i.u)(m_j.u) u] / r^4
+        + q (m_i.m_j) exp(k - k r / 2) u``  [F_u], u = r_hat_ij, r [a].
+    Swapping i and j with u -> -u gives exactly the opposite force.
+    """
+    mi_u = mix * ux + miy * uy + miz * uz
+    mj_u = mjx * ux + mjy * uy + mjz * uz
+    mi_mj = mix * mjx + miy * mjy + miz * mjz
+    inv_r2 = inv_r * inv_r
+    inv_r4 = inv_r2 * inv_r2
+    radial = (mi_mj - c.five * mi_u * mj_u) * inv_r4 + c.q * mi_mj * math.exp(c.k - c.k_half * r)
+    return (
+        (mi_u * mjx + mj_u * mix) * inv_r4 + radial * ux,
+        (mi_u * mjy + mj_u * miy) * inv_r4 + radial * uy,
+        (mi_u * mjz + mj_u * miz) * inv_r4 + radial * uz,
+    )
+
+
+@shared
+def pair_energy(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, r, inv_r, c):
+    """Potential energy of a fixed-dipole pair [F_u a] (for tests and diagnostics).
+
+    ``U = [m_i.m_j - 3 (m_i.u)(m_j.u)] / (3 r^3) + (2/k) q (m_i.m_j) exp(k - k r / 2)``;
+    ``-dU/dr_i`` is :func:`pair_force` when the moments do not depend on r.
+    """
+    mi_u = mix * ux + miy * uy + miz * uz
+    mj_u = mjx * ux + mjy * uy + mjz * uz
+    mi_mj = mix * mjx + miy * mjy + miz * mjz
+    inv_r3 = inv_r * inv_r * inv_r
+    return (mi_mj - c.three * mi_u * mj_u) * inv_r3 / c.three + c.two / c.k * c.q * mi_mj * math.exp(
+        c.k - c.k_half * r
+    )

@@ -1,0 +1,178 @@
+"""One run of the model: initial state, time loop, recording, checkpoints.
+
+Recording schedule (N steps = round(t_end / dt)):
+
+* measurement samples at steps 0, metrics_every, 2 metrics_every, ... and
+  always at the final step N (from the state x_N and one extra evaluation);
+* snapshots, when snapshot_every > 0, at steps 0, snapshot_every, ... and
+  always at step N;
+* checkpoints, when checkpoint_every > 0 and a checkpoint path is given, at
+  the start of every step that is a multiple of checkpoint_every.
+
+A sample at step n uses x_n and the first Heun evaluation of that step, so
+what a run does not record it does not compute.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import time
+
+import numpy as np
+
+from . import __version__
+from .errors import SimulationError
+from .initial import random_state
+from .io import load_checkpoint, make_dataset, read_initial, run_attrs, save_checkpoint
+from .measure import metrics
+from .params import ConfigError, Params, make_params
+from .units import Scales, make_consts
+
+
+def select_backend(p: Params):
+    """(backend name, reason CUDA is unavailable or '') for ``p.backend``."""
+    reason = ""
+    if p.backend in ("auto", "cuda"):
+        try:
+            from .cuda import available
+        except ImportError:
+            ok, reason = False, "simcore was built without the CUDA backend"
+        else:
+            ok, reason = available()
+        if p.backend == "cuda" and not ok:
+            raise ConfigError("backend", f"cuda requested but unavailable: {reason}")
+        if ok:
+            return "cuda", ""
+    return "cpu", reason
+
+
+def make_backend(name, p, dtype, pos, pinned, moments=None):
+    if name == "cuda":
+        from .cuda.backend import CUDABackend
+
+        return CUDABackend(p, dtype, pos, pinned, moments)
+    from .cpu.backend import CPUBackend
+
+    return CPUBackend(p, dtype, pos, pinned, moments)
+
+
+def _config_key(p: Params, initial_digest: str) -> str:
+    blob = json.dumps([p.as_dict(), initial_digest, __version__], sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+class Progress:
+    """Steps done, steps/s and ETA on stderr, at most every ``every`` seconds."""
+
+    def __init__(self, total, start_step, enabled, every=2.0):
+        self.total, self.start, self.enabled, self.every = total, start_step, enabled, every
+        self.t0 = time.perf_counter()
+        self.last = self.t0
+
+    def update(self, step, force=False):
+        now = time.perf_counter()
+        if not self.enabled or (not force and now - self.last < self.every):
+            return
+        self.last = now
+        rate = (step - self.start) / max(now - self.t0, 1e-9)
+        eta = (self.total - step) / rate if rate > 0 else float("inf")
+        print(
+            f"simcore: step {step}/{self.total} ({100.0 * step / self.total:.1f}%), "
+            f"{rate:.1f} steps/s, ETA {eta:.0f} s",
+            file=sys.stderr, flush=True,
+        )
+
+
+def run(config, initial=None, *, checkpoint=None, progress=True):
+    """Run the model and return the run Dataset (schema: README "Run file").
+
+    ``config``: a flat mapping of parameters (or a :class:`Params`); missing
+    keys take their defaults. ``initial``: None for the random initial state,
+    a path to a netCDF state, or a ``(positions (N, 3) [m], pinned (N,))``
+    pair. ``checkpoint``: path of a checkpoint file to write every
+    ``checkpoint_every`` steps and to resume from when it matches this run.
+    """
+    p = config if isinstance(config, Params) else make_params(config)
+    backend_name, cuda_reason = select_backend(p)
+    precision = p.resolved_precision(backend_name)
+    dtype = np.float32 if precision == "float32" else np.float64
+    s = Scales(p)
+
+    if initial is None:
+        pos0_si, pinned0, digest = None, None, "random"
+    else:
+        if isinstance(initial, (str, bytes)) or hasattr(initial, "__fspath__"):
+            pos0_si, pinned0 = read_initial(str(initial), p)
+        else:
+            pos0_si = np.asarray(initial[0], np.float64)
+            pinned0 = np.asarray(initial[1], np.int8)
+            if pos0_si.shape != (p.N, 3) or pinned0.shape != (p.N,):
+                raise ConfigError("initial", f"expected positions ({p.N}, 3) and pinned ({p.N},)")
+        digest = hashlib.sha256(pos0_si.tobytes() + pinned0.tobytes()).hexdigest()
+    key = _config_key(p, digest)
+
+    state = load_checkpoint(checkpoint) if checkpoint else None
+    if state is not None and state.get("key") != key:
+        print(f"simcore: checkpoint {checkpoint} belongs to another run; starting afresh", file=sys.stderr)
+        state = None
+    if state is not None:
+        start_step = state["step"]
+        samples, frames = state["samples"], state["frames"]
+        backend = make_backend(backend_name, p, dtype, state["pos"], state["pinned"], state["moments"])
+        print(f"simcore: resuming from {checkpoint} at step {start_step}", file=sys.stderr)
+    else:
+        start_step, samples, frames = 0, [], []
+        if pos0_si is None:
+            pos = random_state(p, make_consts(p, np.float64))
+            pinned0 = np.zeros(p.N, np.int8)
+        else:
+            pos = pos0_si / s.length
+        backend = make_backend(backend_name, p, dtype, pos, pinned0)
+    backend.step_index = start_step
+
+    n_steps = p.n_steps
+    bar = Progress(n_steps, start_step, progress)
+    t_loop = time.perf_counter()
+    for n in range(start_step, n_steps + 1):
+        if checkpoint and p.checkpoint_every and n % p.checkpoint_every == 0 and n > start_step:
+            save_checkpoint(checkpoint, _checkpoint_state(backend, key, n, samples, frames))
+        want_metrics = n % p.metrics_every == 0 or n == n_steps
+        want_frame = p.snapshot_every > 0 and (n % p.snapshot_every == 0 or n == n_steps)
+        m1, f1 = backend.begin_step()
+        if want_metrics:
+            samples.append((n, _sample(p, s, backend, f1)))
+        if want_frame:
+            pos_now, pin_now = backend.state()
+            frames.append((n, pos_now * s.length, np.asarray(m1, np.float64) * s.moment, pin_now.copy()))
+        if n == n_steps:
+            break
+        backend.finish_step()
+        bar.update(n + 1)
+    elapsed = time.perf_counter() - t_loop
+    steps_done = max(n_steps - start_step, 1)
+    bar.update(n_steps, force=True)
+    extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
+    extra.update(getattr(backend, "provenance", lambda: {})())
+    attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
+    return make_dataset(p, samples, frames, attrs)
+
+
+def _sample(p, s, backend, f1):
+    force_x = np.asarray(backend.forces_x(f1), np.float64) * s.force
+    _, pinned = backend.state()
+    return metrics(p, force_x, pinned, backend.contact_pairs())
+
+
+def _checkpoint_state(backend, key, step, samples, frames):
+    pos, pinned = backend.state()
+    moments = backend.last_moments()
+    return {
+        "key": key, "step": step, "pos": np.array(pos), "pinned": np.array(pinned),
+        "moments": None if moments is None else np.array(moments),
+        "samples": list(samples), "frames": list(frames),
+    }
+
+
+__all__ = ["run", "SimulationError"]
