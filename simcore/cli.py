@@ -80,7 +80,11 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import main as bench_main
+    if args.backend == "cuda":
+        # the GPU script: CUDA-vs-CPU check, then timings at N up to 1e6
+        from .cuda.bench import main as bench_main
+    else:
+        from .bench import main as bench_main
 
     return bench_main(args)
 

@@ -113,9 +113,10 @@ class CPUBackend:
             raise SimulationError(self.step_index, int(np.argmax(bad)), "non-finite position")
         self.step_index += 1
 
-    def pair_count(self):
-        """Entries of the current Verlet list (pairs visited per pass, both directions)."""
-        return int(self.nl.start[-1])
+    def pair_count_within_cutoff(self):
+        """Unordered pairs closer than R_c at the current positions."""
+        self.nl.update(self.pos, self.c)
+        return int(kernels.pairs_within_cutoff(self.pos, self.nl.start, self.nl.index, self.c))
 
     # ---- what the runner reads ---------------------------------------------------
     def state(self):

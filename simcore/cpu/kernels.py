@@ -147,3 +147,20 @@ def contact_pairs(pos, start, index, c):
                     out[q, 1] = j
                     q += 1
     return out
+
+
+@cpu_kernel
+def pairs_within_cutoff(pos, start, index, c):
+    """Unordered pairs with r < R_c (for benchmarks)."""
+    n = pos.shape[0]
+    cnt = np.zeros(n, np.int64)
+    for i in prange(n):
+        k_in = 0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            if j > i:
+                dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
+                if dx * dx + dy * dy + dz * dz < c.rc2:
+                    k_in += 1
+        cnt[i] = k_in
+    return cnt.sum()
