@@ -1,0 +1,34 @@
+"""Shared helpers of the core tests: small systems and a checked tolerance."""
+
+import numpy as np
+
+from simcore.cpu.backend import CPUBackend
+from simcore.params import make_params
+from simcore.units import make_consts
+
+
+def rel_err(a, b):
+    """max |a - b| / max |b| (0 when both vanish)."""
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    scale = np.abs(b).max()
+    if scale == 0:
+        return float(np.abs(a).max())
+    return float(np.abs(a - b).max() / scale)
+
+
+def backend_for(positions_a, dtype=np.float64, pinned=None, **cfg):
+    """A CPU backend on given positions (N, 3) [a]; cfg overrides the defaults."""
+    positions_a = np.asarray(positions_a, np.float64)
+    cfg.setdefault("N", positions_a.shape[0])
+    p = make_params(cfg)
+    if pinned is None:
+        pinned = np.zeros(p.N, np.int8)
+    return CPUBackend(p, dtype, positions_a, pinned)
+
+
+def random_positions(p, seed=0):
+    """Random initial state of run p, in [a] (overlaps removed)."""
+    from simcore.initial import random_state
+
+    return random_state(p.__class__(**{**p.as_dict(), "seed": seed}), make_consts(p, np.float64))

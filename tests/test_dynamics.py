@@ -1,0 +1,81 @@
+"""Time integration: Heun's order, energy descent, determinism, runtime guards."""
+
+import numba
+import numpy as np
+import pytest
+
+import simcore
+from helpers import backend_for, random_positions
+from simcore.cpu import kernels
+from simcore.params import make_params
+
+A = 3.5e-6
+
+
+def small_cluster(seed=0):
+    """8 particles on a jittered cube of side 2.6a at the centre of a dilute box [a].
+
+    Every pair stays well inside R_c = 8a and far from the walls, so the
+    right-hand side is smooth over the test interval (a pair crossing the
+    cutoff or a particle pinning would make it non-smooth and cut the order).
+    """
+    cfg = {"N": 8, "phi": 0.006}
+    h = make_params(cfg).h / A
+    g = h / 2 + np.array([-1.3, 1.3])
+    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    pos += np.random.default_rng(seed).uniform(-0.3, 0.3, pos.shape)
+    return pos, cfg
+
+
+def final_positions(pos_a, cfg, dt, t_end):
+    ds = simcore.run(
+        {**cfg, "dt": dt, "t_end": t_end, "metrics_every": 10**6, "snapshot_every": 10**6},
+        initial=(pos_a * A, np.zeros(len(pos_a), np.int8)),
+    )
+    return ds.position.isel(frame=-1).values / A
+
+
+def test_heun_is_second_order():
+    # global error over a fixed interval T: e(dt) ~ C dt^2, so halving dt cuts it ~4x
+    pos, cfg = small_cluster()
+    cfg = {**cfg, "shear_rate": 2000.0}
+    T = 2e-5
+    ref = final_positions(pos, cfg, T / 512, T)
+    errs = [np.abs(final_positions(pos, cfg, T / n, T) - ref).max() for n in (16, 32, 64)]
+    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
+    assert all(3.5 < r < 4.5 for r in ratios), (errs, ratios)
+
+
+def test_fixed_dipole_energy_never_rises_without_shear():
+    # overdamped motion is a gradient flow, dU/dt = -|F|^2 / C_d <= 0
+    p = make_params({"N": 300, "dipole_model": "fixed"})
+    be = backend_for(random_positions(p, seed=2), N=300, dipole_model="fixed")
+    energies = []
+    for _ in range(300):
+        be.begin_step()
+        energies.append(kernels.pair_energies(be.pos, be.cold, be.nl.start, be.nl.index, be.c).sum())
+        be.finish_step()
+    e = np.array(energies)
+    assert e[-1] < e[0]
+    assert (np.diff(e) <= 1e-12 * np.abs(e).max()).all()
+
+
+def test_same_result_with_one_or_two_threads():
+    cfg = {"N": 300, "t_end": 20 * 5e-8, "shear_rate": 500.0, "metrics_every": 5, "snapshot_every": 10}
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = simcore.run(cfg)
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        two = simcore.run(cfg)
+    finally:
+        numba.set_num_threads(before)
+    for name in ("position", "moment", "stress", "c", "L"):
+        np.testing.assert_array_equal(one[name].values, two[name].values)
+
+
+def test_too_large_time_step_stops_with_a_clear_error():
+    with pytest.raises(simcore.SimulationError) as e:
+        simcore.run({"N": 300, "dt": 2e-5, "t_end": 2e-3})
+    assert e.value.step is not None and e.value.step < 100
+    assert "step" in str(e.value)

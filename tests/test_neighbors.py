@@ -1,0 +1,76 @@
+"""Verlet lists against all pairs (brute force), over random boxes and seeds."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from simcore.cpu.neighbors import VerletList, build_verlet
+from simcore.params import make_params
+from simcore.units import make_consts
+
+
+def brute_force_pairs(pos, h, r):
+    d = pos[:, None, :] - pos[None, :, :]
+    d[..., 0] -= h * np.rint(d[..., 0] / h)
+    d[..., 2] -= h * np.rint(d[..., 2] / h)
+    r2 = (d**2).sum(-1)
+    np.fill_diagonal(r2, np.inf)
+    i, j = np.nonzero(r2 < r * r)
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def consts_for_box(h):
+    # a Consts tuple for an arbitrary box side h [a] (cutoff 8, only h and the cutoff matter)
+    c = make_consts(make_params({"N": 1380}), np.float64)
+    return c._replace(h=np.float64(h), ymax=np.float64(h - 1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(2, 300),
+    h=st.floats(16.0, 60.0),
+    r_list=st.floats(2.0, 8.0),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_verlet_list_equals_all_pairs(n, h, r_list, seed):
+    r_list = min(r_list, h / 2)
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0, h, (n, 3))
+    pos[:, 1] = rng.uniform(0, h, n)  # y spans the walls too
+    c = consts_for_box(h)
+    start, index = build_verlet(pos, r_list, c)
+    got = {(i, int(j)) for i in range(n) for j in index[start[i]:start[i + 1]]}
+    assert got == brute_force_pairs(pos, h, r_list)
+    for i in range(n):  # rows sorted: sums run in a fixed order
+        row = index[start[i]:start[i + 1]]
+        assert (np.diff(row) > 0).all()
+
+
+def test_smallest_box_has_no_skin_and_stays_exact():
+    # h = 2 R_c exactly: the skin shrinks to 0, one or two cells per side
+    h = 16.0
+    nl = VerletList(8.0, h)
+    assert nl.skin == 0.0
+    rng = np.random.default_rng(5)
+    pos = rng.uniform(0, h, (120, 3))
+    c = consts_for_box(h)
+    nl.update(pos, c)
+    got = {(i, int(j)) for i in range(120) for j in nl.index[nl.start[i]:nl.start[i + 1]]}
+    assert got == brute_force_pairs(pos, h, 8.0)
+    pos2 = pos + 1e-9
+    assert nl.update(pos2, c)  # any motion rebuilds a skinless list
+
+
+def test_rebuild_only_after_half_skin():
+    h = 40.0
+    nl = VerletList(8.0, h, skin=0.5)
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(0, h, (300, 3))
+    c = consts_for_box(h)
+    assert nl.update(pos, c)
+    moved = pos.copy()
+    moved[7, 0] += 0.24
+    assert not nl.update(moved, c)
+    moved[7, 0] += 0.02  # 0.26 > skin / 2
+    assert nl.update(moved, c)
+    assert nl.builds == 2
