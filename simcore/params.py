@@ -36,6 +36,9 @@ SPEC: dict = {
     "t_end": (2.0e-3, "float", lambda v: v > 0, "simulated time [s], > 0"),
     "k_rep": (20.0, "float", lambda v: v > 0, "exponential repulsion constant, > 0"),
     "cutoff": (8.0, "float", lambda v: v > 2.0, "interaction cutoff R_c in radii, > 2"),
+    "repulsion_cutoff": (0.0, "float", lambda v: v == 0 or v > 2.0,
+                         "range of the contact exponential in radii (0 = all of R_c; beyond "
+                         "2(1 + 16/k) radii it is below 1e-7 of its contact value)"),
     "contact": (2.2, "float", lambda v: v > 0, "connection threshold in radii, > 0"),
     "dipole_model": ("mutual", ("mutual", "fixed"), None, "mutual (Eq. 12) or fixed (Eq. 11)"),
     "dipole_iterations": (3, "int", lambda v: v >= 0, "Jacobi sweeps per force evaluation, >= 0"),
@@ -91,6 +94,7 @@ class Params:
     t_end: float
     k_rep: float
     cutoff: float
+    repulsion_cutoff: float
     contact: float
     dipole_model: str
     dipole_iterations: int

@@ -47,6 +47,7 @@ Consts = namedtuple(
         "h",           # box side [a]
         "ymin",        # 1, lowest free centre (a)
         "ymax",        # h - 1
+        "inf",         # +infinity in the run's dtype
     ],
 )
 
@@ -82,4 +83,5 @@ def make_consts(p: Params, dtype) -> Consts:
         h=t(h),
         ymin=t(1.0),
         ymax=t(h - 1.0),
+        inf=t(np.inf),
     )

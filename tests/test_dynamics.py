@@ -53,7 +53,7 @@ def test_fixed_dipole_energy_never_rises_without_shear():
     energies = []
     for _ in range(300):
         be.begin_step()
-        energies.append(kernels.pair_energies(be.pos, be.cold, be.nl.start, be.nl.index, be.c).sum())
+        energies.append(kernels.pair_energies(be.pos, be.cold, be.nl.start, be.nl.index, be.c))
         be.finish_step()
     e = np.array(energies)
     assert e[-1] < e[0]

@@ -41,6 +41,9 @@ def test_verlet_list_equals_all_pairs(n, h, r_list, seed):
     start, index = build_verlet(pos, r_list, c)
     got = {(i, int(j)) for i in range(n) for j in index[start[i]:start[i + 1]]}
     assert got == brute_force_pairs(pos, h, r_list)
+    hs, hi = build_verlet(pos, r_list, c, half=True)
+    got_half = {(i, int(j)) for i in range(n) for j in hi[hs[i]:hs[i + 1]]}
+    assert got_half == {(i, j) for i, j in got if i < j}
     for i in range(n):  # rows sorted: sums run in a fixed order
         row = index[start[i]:start[i + 1]]
         assert (np.diff(row) > 0).all()
@@ -56,7 +59,7 @@ def test_smallest_box_has_no_skin_and_stays_exact():
     c = consts_for_box(h)
     nl.update(pos, c)
     got = {(i, int(j)) for i in range(120) for j in nl.index[nl.start[i]:nl.start[i + 1]]}
-    assert got == brute_force_pairs(pos, h, 8.0)
+    assert got == {(i, j) for i, j in brute_force_pairs(pos, h, 8.0) if i < j}  # half list
     pos2 = pos + 1e-9
     assert nl.update(pos2, c)  # any motion rebuilds a skinless list
 

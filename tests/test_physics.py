@@ -18,8 +18,7 @@ def two_sphere_moments(direction, sweeps):
     d = np.asarray(direction, float)
     pos = np.stack([c0 - d, c0 + d])
     be = backend_for(pos, dipole_iterations=sweeps, **DILUTE)
-    be.nl.update(be.pos, be.c)
-    return be.moments_at(be.pos)
+    return be.evaluate(be.pos, 0)[0]
 
 
 def test_two_spheres_along_field_converge_to_analytic():
@@ -109,7 +108,7 @@ def test_force_is_minus_energy_gradient():
             q[i, ax] += s * eps
             b = backend_for(q, N=300, dipole_model="fixed")
             b.nl.update(b.pos, b.c)
-            e.append(kernels.pair_energies(b.pos, b.cold, b.nl.start, b.nl.index, b.c).sum())
+            e.append(kernels.pair_energies(b.pos, b.cold, b.nl.start, b.nl.index, b.c))
         assert -(e[0] - e[1]) / (2 * eps) == pytest.approx(f[i, ax], rel=1e-5, abs=1e-9)
 
 
@@ -127,3 +126,47 @@ def test_float32_forces_match_float64():
     assert m32.dtype == np.float32 and f32.dtype == np.float32
     assert rel_err(f32, f64) < 1e-4
     assert rel_err(m32, m64) < 1e-5
+
+
+@pytest.mark.parametrize("cfg", [
+    {"dipole_model": "mutual", "dipole_iterations": 3},
+    {"dipole_model": "mutual", "dipole_iterations": 1},
+    {"dipole_model": "fixed"},
+    {"dipole_model": "mutual", "repulsion_Q": "paper_eq15", "cutoff": 5.0},
+])
+def test_kernels_match_brute_force_reference(cfg):
+    # float64: the list/scaled-unit path against the all-pairs SI reference to 1e-12
+    import reference
+
+    p = make_params({"N": 300, **cfg})
+    pos = random_positions(p, seed=11)
+    be = backend_for(pos, N=300, **cfg)
+    m, f = be.begin_step()
+    s = Scales(p)
+    m_ref = reference.moments(p, pos * p.a, p.dipole_iterations)
+    f_ref = reference.forces(p, pos * p.a, m_ref)
+    assert rel_err(m * s.moment, m_ref) < 1e-12
+    assert rel_err(f * s.force, f_ref) < 1e-11
+
+
+def test_warm_start_continues_from_the_last_moments():
+    import reference
+
+    p = make_params({"N": 300, "moment_init": "warm", "dipole_iterations": 2})
+    pos = random_positions(p, seed=2)
+    be = backend_for(pos, N=300, moment_init="warm", dipole_iterations=2)
+    m1 = be.evaluate(be.pos, 0)[0].copy()   # first evaluation: cold
+    m2 = be.evaluate(be.pos, 0)[0].copy()   # second: 2 more sweeps from m1
+    s = Scales(p)
+    np.testing.assert_allclose(m1 * s.moment, reference.moments(p, pos * p.a, 2), rtol=1e-12, atol=1e-24)
+    np.testing.assert_allclose(m2 * s.moment, reference.moments(p, pos * p.a, 4), rtol=1e-11, atol=1e-24)
+
+
+def test_repulsion_cutoff_changes_forces_below_1e6():
+    # each dropped pair term is < e^-16.1 = 1e-7 of Q (k = 20, r > 3.61a); summed over a
+    # particle's neighbours the change measured 1.06e-7 of the largest force
+    p = make_params({"N": 300})
+    pos = random_positions(p, seed=5)
+    f_full = backend_for(pos, N=300).begin_step()[1].copy()
+    f_cut = backend_for(pos, N=300, repulsion_cutoff=3.61).begin_step()[1]
+    assert 0 < rel_err(f_cut, f_full) < 1e-6

@@ -30,40 +30,58 @@ class CPUBackend:
         n = p.N
         self.pos = np.ascontiguousarray(pos, dtype=self.dtype)
         self.pinned = np.ascontiguousarray(pinned, dtype=np.int8)
-        self.nl = VerletList(p.cutoff, float(self.c.h), SKIN)
+        self.nl = VerletList(p.cutoff, float(self.c.h), SKIN, half=True)
         self.cold = np.zeros((n, 3), self.dtype)
         self.cold[:, 1] = 1
         self.buf = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
         self.moments = None if moments is None else np.ascontiguousarray(moments, self.dtype)
         self.force = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
-        self.rmin2 = np.empty(n, self.dtype)
         self.vel = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
         self.x_pred = np.empty((n, 3), self.dtype)
+        self.bufs = np.zeros((kernels.N_CHUNKS, n, 3), self.dtype)
+        self.geom = None
+        rc_rep = p.repulsion_cutoff if 0 < p.repulsion_cutoff < p.cutoff else 0.0
+        self.rep_inv_r = 1.0 / rc_rep if rc_rep else 0.0
+        self.rmin2 = np.inf
         self.step_index = 0
         self.sweeps = 0  # dipole sweeps done, for benchmarks
 
     # ---- one force evaluation -------------------------------------------------
-    def moments_at(self, pos):
-        """Moments (N, 3) [m0] at positions ``pos`` (the list must be current)."""
-        p, c, nl = self.p, self.c, self.nl
-        if p.dipole_model == "fixed" or p.dipole_iterations == 0:
-            return self.cold
-        src = self.moments if (p.moment_init == "warm" and self.moments is not None) else self.cold
-        for _ in range(p.dipole_iterations):
-            dst = self.buf[0] if src is not self.buf[0] else self.buf[1]
-            kernels.dipole_sweep(pos, src, dst, nl.start, nl.index, c)
-            src = dst
-        self.sweeps += p.dipole_iterations
-        return src
+    def _geometry(self, pos, fuse_into=None):
+        nl = self.nl
+        if nl.update(pos, self.c) or self.geom is None:
+            e = int(nl.start[-1])
+            self.geom = tuple(np.empty(e, self.dtype) for _ in range(4))
+        self.rmin2 = kernels.pair_geometry(pos, nl.start, nl.index, self.c, self.geom, self.bufs, fuse_into)
 
     def evaluate(self, pos, slot):
-        """Moments and pair forces at ``pos``; forces go to ``self.force[slot]``."""
-        c, nl = self.c, self.nl
-        nl.update(pos, c)
-        m = self.moments_at(pos)
+        """Moments and pair forces at ``pos``; forces go to ``self.force[slot]``.
+
+        Moments: C_p H0 y for the fixed model; otherwise ``dipole_iterations``
+        Jacobi sweeps from C_p H0 y (cold, the first sweep fused into the
+        geometry pass) or from the last evaluation's moments (warm).
+        """
+        p, c, nl = self.p, self.c, self.nl
+        sweeps = p.dipole_iterations if p.dipole_model == "mutual" else 0
+        warm = p.moment_init == "warm" and self.moments is not None
+        if sweeps == 0:
+            self._geometry(pos)
+            m = self.cold
+        elif warm:
+            self._geometry(pos)
+            m = self.moments
+        else:
+            m = self.buf[0]
+            self._geometry(pos, fuse_into=m)
+            sweeps -= 1
+        for _ in range(sweeps):
+            dst = self.buf[1] if m is self.buf[0] else self.buf[0]
+            kernels.dipole_sweep(nl.start, nl.index, self.geom, m, dst, c, self.bufs)
+            m = dst
+        self.sweeps += p.dipole_iterations if p.dipole_model == "mutual" else 0
         self.moments = m
         f = self.force[slot]
-        kernels.pair_forces(pos, m, nl.start, nl.index, c, f, self.rmin2)
+        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, f, self.rep_inv_r)
         self._check(pos, f)
         return m, f
 
@@ -72,21 +90,30 @@ class CPUBackend:
         if bad.any():
             i = int(np.argmax(bad))
             raise SimulationError(self.step_index, i, "non-finite force (time step too large?)")
-        close = self.rmin2 < 1.0
-        if close.any():
-            i = int(np.argmax(close))
-            d = pos - pos[i]
-            h = float(self.c.h)
-            d[:, 0] -= h * np.rint(d[:, 0] / h)
-            d[:, 2] -= h * np.rint(d[:, 2] / h)
-            r = np.sqrt((d.astype(np.float64) ** 2).sum(axis=1))
-            r[i] = np.inf
-            j = int(np.argmin(r))
+        if self.rmin2 < 1.0:
+            i, j, rij = self._closest_pair(pos)
             raise SimulationError(
                 self.step_index, i,
-                f"particles {i} and {j} are {r[j]:.4f} a apart, closer than one radius "
+                f"particles {i} and {j} are {rij:.4f} a apart, closer than one radius "
                 "(time step too large for the contact stiffness?)",
             )
+
+    def _closest_pair(self, pos):
+        """(i, j, r_ij [a]) of the closest pair in the half list (error reports only)."""
+        nl, h = self.nl, float(self.c.h)
+        best = (np.inf, -1, -1)
+        for i in range(pos.shape[0]):
+            js = nl.index[nl.start[i]:nl.start[i + 1]]
+            if js.size == 0:
+                continue
+            d = pos[js].astype(np.float64) - pos[i]
+            d[:, 0] -= h * np.rint(d[:, 0] / h)
+            d[:, 2] -= h * np.rint(d[:, 2] / h)
+            r = np.sqrt((d**2).sum(axis=1))
+            k = int(np.argmin(r))
+            if r[k] < best[0]:
+                best = (float(r[k]), i, int(js[k]))
+        return best[1], best[2], best[0]
 
     # ---- measurements -----------------------------------------------------------
     def contact_pairs(self):
@@ -115,8 +142,8 @@ class CPUBackend:
 
     def pair_count_within_cutoff(self):
         """Unordered pairs closer than R_c at the current positions."""
-        self.nl.update(self.pos, self.c)
-        return int(kernels.pairs_within_cutoff(self.pos, self.nl.start, self.nl.index, self.c))
+        self._geometry(self.pos)
+        return int(np.count_nonzero(self.geom[3]))
 
     # ---- what the runner reads ---------------------------------------------------
     def state(self):

@@ -1,9 +1,22 @@
-"""The CPU loops over the Verlet list: dipole sweeps, forces, measurements.
+"""The CPU loops over the half Verlet list: pair geometry, dipole sweeps, forces.
 
-Each loop runs ``prange`` over particles i and sums i's terms over its sorted
-neighbour row in a fixed order, so results do not depend on the thread
-count. Positions (N, 3) and moments (N, 3) are in kernel units
-(:mod:`simcore.units`); only pairs with r < R_c contribute.
+Work per force evaluation (kernel units, :mod:`simcore.units`):
+
+1. :func:`pair_geometry` computes, once per pair i < j in the half list, the
+   unit vector u = r_hat_ij and 1/r (zeros when r >= R_c), and, for a cold
+   start, the first Jacobi sweep on the fly (m_j = y for every j);
+2. :func:`dipole_sweep` runs the remaining sweeps from the stored geometry:
+   the dipole tensor (3 u u - I) / r^3 is even in u, so one pair gives the
+   field at i from m_j and at j from m_i;
+3. :func:`pair_forces` evaluates each pair force once and adds it to i and
+   subtracts it from j (Newton's third law, exactly).
+
+Determinism: the rows are split into ``N_CHUNKS`` fixed blocks (independent
+of the thread count). A block's rows run in order on one thread and scatter
+into the block's own buffer; the buffers are then summed in block order.
+Each particle's sum therefore has one fixed order whatever the number of
+threads, and pairs outside R_c add exact zeros, so a rebuild of the list
+changes no bit.
 """
 
 import math
@@ -14,79 +27,200 @@ from numba import prange
 from ..jit import cpu_func, cpu_kernel
 from ..pairs import dipole_field, pair_energy, pair_force, separation
 
+N_CHUNKS = 16
+
+
+@cpu_func
+def _chunk_rows(n, ch):
+    return (n * ch) // N_CHUNKS, (n * (ch + 1)) // N_CHUNKS
+
 
 @cpu_kernel
-def dipole_sweep(pos, m_old, m_new, start, index, c):
-    """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old)."""
-    n = pos.shape[0]
+def _reduce_field(bufs, c, m_new):
+    """m_i = y + beta * sum over blocks of the block fields at i."""
+    n = m_new.shape[0]
     for i in prange(n):
         hx = c.zero
         hy = c.zero
         hz = c.zero
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c)
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 < c.rc2:
-                inv_r = c.one / math.sqrt(r2)
-                fx, fy, fz = dipole_field(
-                    m_old[j, 0], m_old[j, 1], m_old[j, 2], dx * inv_r, dy * inv_r, dz * inv_r, inv_r, c
-                )
-                hx += fx
-                hy += fy
-                hz += fz
+        for ch in range(N_CHUNKS):
+            hx += bufs[ch, i, 0]
+            hy += bufs[ch, i, 1]
+            hz += bufs[ch, i, 2]
         m_new[i, 0] = c.beta * hx
         m_new[i, 1] = c.one + c.beta * hy
         m_new[i, 2] = c.beta * hz
 
 
 @cpu_kernel
-def pair_forces(pos, m, start, index, c, force, rmin2):
-    """Total pair force on each particle [F_u] and its nearest neighbour's r^2 [a^2].
-
-    ``force`` (N, 3) and ``rmin2`` (N,) are overwritten.
-    """
-    n = pos.shape[0]
+def _reduce_sum(bufs, out):
+    n = out.shape[0]
     for i in prange(n):
-        fx = c.zero
-        fy = c.zero
-        fz = c.zero
+        sx = bufs[0, i, 0]
+        sy = bufs[0, i, 1]
+        sz = bufs[0, i, 2]
+        for ch in range(1, N_CHUNKS):
+            sx += bufs[ch, i, 0]
+            sy += bufs[ch, i, 1]
+            sz += bufs[ch, i, 2]
+        out[i, 0] = sx
+        out[i, 1] = sy
+        out[i, 2] = sz
+
+
+@cpu_kernel
+def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, rmin2):
+    for ch in prange(N_CHUNKS):
+        i0, i1 = _chunk_rows(pos.shape[0], ch)
+        if fuse:
+            bufs[ch, :, :] = c.zero
         best = c.rc2
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c)
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 < c.rc2:
-                r = math.sqrt(r2)
-                inv_r = c.one / r
+        for i in range(i0, i1):
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            for q in range(start[i], start[i + 1]):
+                j = index[q]
+                dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c)
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 < c.rc2:
+                    inv_r = c.one / math.sqrt(r2)
+                    ax = dx * inv_r
+                    ay = dy * inv_r
+                    az = dz * inv_r
+                    ux[q] = ax
+                    uy[q] = ay
+                    uz[q] = az
+                    ir[q] = inv_r
+                    if r2 < best:
+                        best = r2
+                    if fuse:  # first sweep from m = y: the same field at i and at j
+                        fx, fy, fz = dipole_field(c.zero, c.one, c.zero, ax, ay, az, inv_r, c)
+                        hx += fx
+                        hy += fy
+                        hz += fz
+                        bufs[ch, j, 0] += fx
+                        bufs[ch, j, 1] += fy
+                        bufs[ch, j, 2] += fz
+                else:
+                    ux[q] = c.zero
+                    uy[q] = c.zero
+                    uz[q] = c.zero
+                    ir[q] = c.zero
+            if fuse:
+                bufs[ch, i, 0] += hx
+                bufs[ch, i, 1] += hy
+                bufs[ch, i, 2] += hz
+        rmin2[ch] = best
+
+
+def pair_geometry(pos, start, index, c, geom, bufs, m_first=None):
+    """Fill ``geom`` = (ux, uy, uz, 1/r) per half-list entry; zeros beyond R_c.
+
+    With ``m_first`` (N, 3), also write the first cold-start sweep into it.
+    Returns the smallest pair distance squared [a^2].
+    """
+    rmin2 = np.empty(N_CHUNKS, pos.dtype)
+    ux, uy, uz, ir = geom
+    fuse = m_first is not None
+    _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, rmin2)
+    if fuse:
+        _reduce_field(bufs, c, m_first)
+    return float(rmin2.min())
+
+
+@cpu_kernel
+def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs):
+    n = m_old.shape[0]
+    for ch in prange(N_CHUNKS):
+        i0, i1 = _chunk_rows(n, ch)
+        bufs[ch, :, :] = c.zero
+        for i in range(i0, i1):
+            mix = m_old[i, 0]
+            miy = m_old[i, 1]
+            miz = m_old[i, 2]
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            for q in range(start[i], start[i + 1]):
+                j = index[q]
+                ax = ux[q]
+                ay = uy[q]
+                az = uz[q]
+                inv_r = ir[q]
+                fx, fy, fz = dipole_field(m_old[j, 0], m_old[j, 1], m_old[j, 2], ax, ay, az, inv_r, c)
+                hx += fx
+                hy += fy
+                hz += fz
+                gx, gy, gz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                bufs[ch, j, 0] += gx
+                bufs[ch, j, 1] += gy
+                bufs[ch, j, 2] += gz
+            bufs[ch, i, 0] += hx
+            bufs[ch, i, 1] += hy
+            bufs[ch, i, 2] += hz
+
+
+def dipole_sweep(start, index, geom, m_old, m_new, c, bufs):
+    """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old), into ``m_new``."""
+    ux, uy, uz, ir = geom
+    _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs)
+    _reduce_field(bufs, c, m_new)
+
+
+@cpu_kernel
+def _forces(start, index, ux, uy, uz, ir, m, c, bufs, rep_inv_r):
+    n = m.shape[0]
+    for ch in prange(N_CHUNKS):
+        i0, i1 = _chunk_rows(n, ch)
+        bufs[ch, :, :] = c.zero
+        for i in range(i0, i1):
+            mix = m[i, 0]
+            miy = m[i, 1]
+            miz = m[i, 2]
+            fx = c.zero
+            fy = c.zero
+            fz = c.zero
+            for q in range(start[i], start[i + 1]):
+                inv_r = ir[q]
+                if inv_r == c.zero:
+                    continue
+                j = index[q]
+                # beyond the repulsion range the exponential is dropped (r = inf)
+                r = c.one / inv_r if inv_r > rep_inv_r else c.inf
                 gx, gy, gz = pair_force(
-                    m[i, 0], m[i, 1], m[i, 2], m[j, 0], m[j, 1], m[j, 2],
-                    dx * inv_r, dy * inv_r, dz * inv_r, r, inv_r, c,
+                    mix, miy, miz, m[j, 0], m[j, 1], m[j, 2], ux[q], uy[q], uz[q], r, inv_r, c
                 )
                 fx += gx
                 fy += gy
                 fz += gz
-                if r2 < best:
-                    best = r2
-        force[i, 0] = fx
-        force[i, 1] = fy
-        force[i, 2] = fz
-        rmin2[i] = best
+                bufs[ch, j, 0] -= gx
+                bufs[ch, j, 1] -= gy
+                bufs[ch, j, 2] -= gz
+            bufs[ch, i, 0] += fx
+            bufs[ch, i, 1] += fy
+            bufs[ch, i, 2] += fz
 
 
-@cpu_kernel
+def pair_forces(start, index, geom, m, c, bufs, force, rep_inv_r):
+    """Total pair force on each particle [F_u] into ``force`` (N, 3).
+
+    The contact exponential is evaluated where 1/r > ``rep_inv_r`` (0: everywhere
+    inside R_c).
+    """
+    ux, uy, uz, ir = geom
+    _forces(start, index, ux, uy, uz, ir, m, c, bufs, force.dtype.type(rep_inv_r))
+    _reduce_sum(bufs, force)
+
+
+@cpu_func
 def pair_energies(pos, m, start, index, c):
-    """Per-particle half-sum of pair energies [F_u a]; their sum is the total energy."""
-    n = pos.shape[0]
-    e = np.zeros(n, np.float64)
-    for i in prange(n):
-        acc = 0.0
+    """Total pair energy [F_u a] of the half list (for tests and diagnostics)."""
+    e = 0.0
+    for i in range(pos.shape[0]):
         for k in range(start[i], start[i + 1]):
             j = index[k]
             dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
@@ -94,11 +228,10 @@ def pair_energies(pos, m, start, index, c):
             if r2 < c.rc2:
                 r = math.sqrt(r2)
                 inv_r = c.one / r
-                acc += 0.5 * pair_energy(
+                e += pair_energy(
                     m[i, 0], m[i, 1], m[i, 2], m[j, 0], m[j, 1], m[j, 2],
                     dx * inv_r, dy * inv_r, dz * inv_r, r, inv_r, c,
                 )
-        e[i] = acc
     return e
 
 
@@ -131,36 +264,17 @@ def contact_pairs(pos, start, index, c):
     for i in range(n):
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            if j > i:
-                dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
-                if dx * dx + dy * dy + dz * dz < c.contact2:
-                    count += 1
+            dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
+            if dx * dx + dy * dy + dz * dz < c.contact2:
+                count += 1
     out = np.empty((count, 2), np.int64)
     q = 0
     for i in range(n):
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            if j > i:
-                dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
-                if dx * dx + dy * dy + dz * dz < c.contact2:
-                    out[q, 0] = i
-                    out[q, 1] = j
-                    q += 1
+            dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
+            if dx * dx + dy * dy + dz * dz < c.contact2:
+                out[q, 0] = i
+                out[q, 1] = j
+                q += 1
     return out
-
-
-@cpu_kernel
-def pairs_within_cutoff(pos, start, index, c):
-    """Unordered pairs with r < R_c (for benchmarks)."""
-    n = pos.shape[0]
-    cnt = np.zeros(n, np.int64)
-    for i in prange(n):
-        k_in = 0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if j > i:
-                dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
-                if dx * dx + dy * dy + dz * dz < c.rc2:
-                    k_in += 1
-        cnt[i] = k_in
-    return cnt.sum()

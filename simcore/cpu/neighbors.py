@@ -1,11 +1,12 @@
 """Cell lists and Verlet neighbour lists on the CPU.
 
-A Verlet list holds, for every particle i, every j != i closer than the list
+A Verlet list holds, for every particle i, every j closer than the list
 radius ``r_list = R_c + skin`` (minimum image in x, z). It is stored as CSR:
 ``start`` (N+1,) int64 and ``index`` (n_entries,) int32, each row sorted by j.
-Sorted rows make every per-particle sum independent of when the list was
-rebuilt and of the cell layout, so runs are bit-reproducible across thread
-counts and across a resume from a checkpoint.
+The run uses the half list (only j > i: each pair once, for Newton's third
+law); ``half=False`` gives the full list (both directions). Sorted rows make
+every sum independent of when the list was rebuilt and of the cell layout,
+so runs are bit-reproducible across thread counts and across a resume.
 
 Build cost is O(N): particles are binned into cells of side >= r_list
 (periodic in x, z, clamped in y), and only the 27 (fewer in small boxes)
@@ -85,7 +86,7 @@ def bin_particles(pos, h, r_list):
 
 
 @cpu_kernel
-def _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start, index, fill):
+def _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start, index, fill, half):
     """Count (fill=False) or write (fill=True) each particle's neighbours within r_list."""
     n = pos.shape[0]
     for i in prange(n):
@@ -105,7 +106,7 @@ def _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start,
                     cc = (xs[a] * nc + ys[b]) * nc + zs[d]
                     for q in range(cell_start[cc], cell_start[cc + 1]):
                         j = cell_particles[q]
-                        if j == i:
+                        if j == i or (half and j < i):
                             continue
                         dx, dy, dz = separation(
                             pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c
@@ -120,8 +121,8 @@ def _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start,
             row_start[i + 1] = k
 
 
-def build_verlet(pos, r_list, c):
-    """Full Verlet list of ``pos`` (N, 3) [a] within ``r_list`` [a].
+def build_verlet(pos, r_list, c, half=False):
+    """Verlet list of ``pos`` (N, 3) [a] within ``r_list`` [a] (only j > i if ``half``).
 
     Returns ``(start (N+1,) int64, index (start[-1],) int32)``; row i is
     ``index[start[i]:start[i+1]]``, sorted ascending.
@@ -132,10 +133,10 @@ def build_verlet(pos, r_list, c):
     r_list2 = pos.dtype.type(r_list * r_list)
     row_start = np.zeros(n + 1, np.int64)
     dummy = np.empty(0, np.int32)
-    _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start, dummy, False)
+    _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start, dummy, False, half)
     row_start = np.cumsum(row_start)
     index = np.empty(row_start[-1], np.int32)
-    _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start, index, True)
+    _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start, index, True, half)
     return row_start, index
 
 
@@ -158,7 +159,7 @@ class VerletList:
     is rebuilt at every evaluation in which anything moved.
     """
 
-    def __init__(self, cutoff, h, skin=0.5):
+    def __init__(self, cutoff, h, skin=0.5, half=True):
         self.cutoff = float(cutoff)
         self.skin = max(0.0, min(float(skin), 0.5 * float(h) - self.cutoff))
         self.r_list = self.cutoff + self.skin
@@ -166,6 +167,7 @@ class VerletList:
         self.start = None
         self.index = None
         self.builds = 0
+        self.half = half
 
     def update(self, pos, c):
         """Rebuild if needed for positions ``pos`` (N, 3) [a]; returns True if rebuilt."""
@@ -173,7 +175,7 @@ class VerletList:
             lim = 0.5 * self.skin
             if float(max_displacement2(pos, self.ref, c)) <= lim * lim:
                 return False
-        self.start, self.index = build_verlet(pos, self.r_list, c)
+        self.start, self.index = build_verlet(pos, self.r_list, c, self.half)
         self.ref = pos.copy()
         self.builds += 1
         return True

@@ -1,0 +1,221 @@
+"""The CUDA backend: one Heun step of the model, entirely on the device.
+
+State in kernel units (:mod:`simcore.units`), on the device: positions
+(N, 3) float64 [a], moments (N, 3) [m0] in the run's precision, pinned (N,)
+int8 (-1 bottom, 0 free, +1 top). Per step the host reads only two small
+status words (rebuild needed, first bad particle), plus the list's longest
+row after a rebuild; positions, forces and contacts cross to the host only
+when the runner asks for a sample, a snapshot or a checkpoint.
+"""
+
+import numpy as np
+from numba import cuda
+
+from ..cpu.backend import SKIN
+from ..errors import SimulationError
+from ..units import make_consts
+from . import device_name, scan
+from .cells import DeviceNeighbourList, fill
+from .device import BLOCK, REDUCE_BLOCK, grid
+from .kernels import BAD_FORCE, BAD_POS, CLOSE, REBUILD, STATUS_SIZE, for_precision, plate_sums, reset_status
+
+
+class CUDABackend:
+    """Advance a run on the GPU (same interface as :class:`simcore.cpu.backend.CPUBackend`).
+
+    ``pos`` (N, 3) [a], ``pinned`` (N,) int8, ``moments`` (N, 3) [m0] or
+    None: the warm-start moments carried over from a checkpoint.
+    ``capacity``: initial neighbour-row capacity (default: from the density).
+    """
+
+    name = "cuda"
+
+    def __init__(self, p, dtype, pos, pinned, moments=None, *, capacity=None, skin=SKIN):
+        self.p = p
+        self.dtype = np.dtype(dtype)
+        self.c = make_consts(p, self.dtype)
+        self.cg = make_consts(p, np.float64)  # box geometry and the Heun stages
+        self.k = for_precision(self.dtype.name)
+        n = self.n = p.N
+        self.pos = cuda.to_device(np.ascontiguousarray(pos, np.float64))
+        self.pos_new = cuda.device_array((n, 3), np.float64)
+        self.x_pred = cuda.device_array((n, 3), np.float64)
+        self.pinned = cuda.to_device(np.ascontiguousarray(pinned, np.int8))
+        self.pinned_new = cuda.device_array(n, np.int8)
+        cold = np.zeros((n, 3), self.dtype)
+        cold[:, 1] = 1
+        self.cold = cuda.to_device(cold)
+        self.buf = [cuda.device_array((n, 3), self.dtype), cuda.device_array((n, 3), self.dtype)]
+        self.moments = None if moments is None else cuda.to_device(np.ascontiguousarray(moments, self.dtype))
+        self.force = cuda.device_array((3, n), self.dtype)
+        self.vel = cuda.device_array((3, n), np.float64)
+        self.status = cuda.device_array(STATUS_SIZE, np.int32)
+        self.nl = DeviceNeighbourList(n, p.cutoff, float(self.cg.h), skin, capacity)
+        self.contact_counts = cuda.device_array(n, np.int32)
+        self.contact_offsets = cuda.device_array(n + 1, np.int32)
+        self.contact_out = cuda.device_array((max(n, 1), 2), np.int32)
+        self.plates = cuda.device_array(2, np.float64)
+        self.total = cuda.device_array(1, np.int64)
+        self.step_index = 0
+        self.sweeps = 0
+        self._stale = True  # x_n left the skin of the current list (or there is none)
+        self._stale_pred = False
+        self._version = 0
+        self._host = None
+
+    # ---- one force evaluation -------------------------------------------------
+    def moments_at(self, pos):
+        """Moments (N, 3) [m0] at ``pos`` (the list must be current)."""
+        p = self.p
+        if p.dipole_model == "fixed" or p.dipole_iterations == 0:
+            return self.cold
+        src = self.moments if (p.moment_init == "warm" and self.moments is not None) else self.cold
+        for _ in range(p.dipole_iterations):
+            dst = self.buf[0] if src is not self.buf[0] else self.buf[1]
+            self.k.dipole_sweep[grid(self.n), BLOCK](pos, src, dst, self.nl.nbr, self.nl.n_nbr, self.cg, self.c)
+            src = dst
+        self.sweeps += p.dipole_iterations
+        return src
+
+    def _read_status(self, pos, final):
+        """Raise SimulationError for what the last kernels flagged; returns REBUILD."""
+        st = self.status.copy_to_host()
+        n = self.n
+        if st[BAD_FORCE] < n:
+            raise SimulationError(self.step_index, int(st[BAD_FORCE]), "non-finite force (time step too large?)")
+        if st[CLOSE] < n:
+            self._raise_close(pos, int(st[CLOSE]))
+        if final and st[BAD_POS] < n:
+            raise SimulationError(self.step_index, int(st[BAD_POS]), "non-finite position")
+        return bool(st[REBUILD])
+
+    def _raise_close(self, pos, i):
+        x = pos.copy_to_host()
+        d = x - x[i]
+        h = float(self.cg.h)
+        d[:, 0] -= h * np.rint(d[:, 0] / h)
+        d[:, 2] -= h * np.rint(d[:, 2] / h)
+        r = np.sqrt((d**2).sum(axis=1))
+        r[i] = np.inf
+        j = int(np.argmin(r))
+        raise SimulationError(
+            self.step_index, i,
+            f"particles {i} and {j} are {r[j]:.4f} a apart, closer than one radius "
+            "(time step too large for the contact stiffness?)",
+        )
+
+    # ---- the Heun step -------------------------------------------------------------
+    def begin_step(self):
+        """First evaluation at x_n: returns (moments (N, 3), forces (3, N)) device arrays.
+
+        Also computes v1 and the predictor x~ for :meth:`finish_step`.
+        """
+        if self._stale:
+            self.nl.build(self.pos, self.cg)
+            self._stale = False
+        m1 = self.moments_at(self.pos)
+        self.moments = m1
+        reset_status[1, 1](self.status, self.n)
+        self.k.forces_predict[grid(self.n), BLOCK](
+            self.pos, m1, self.nl.nbr, self.nl.n_nbr, self.pinned, self.cg, self.c,
+            self.force, self.vel, self.x_pred, self.nl.ref, self.nl.lim2, self.status,
+        )
+        self._stale_pred = self._read_status(self.pos, final=False)
+        return m1, self.force
+
+    def finish_step(self):
+        """Second evaluation at x~, corrector and pinning: x_n -> x_{n+1}."""
+        if self._stale_pred:
+            self.nl.build(self.x_pred, self.cg)
+        m2 = self.moments_at(self.x_pred)
+        self.moments = m2
+        reset_status[1, 1](self.status, self.n)
+        self.k.forces_correct[grid(self.n), BLOCK](
+            self.x_pred, m2, self.nl.nbr, self.nl.n_nbr, self.pos, self.vel, self.pinned,
+            self.cg, self.c, self.pos_new, self.pinned_new, self.nl.ref, self.nl.lim2, self.status,
+        )
+        self._stale = self._read_status(self.x_pred, final=True)
+        self.pos, self.pos_new = self.pos_new, self.pos
+        self.pinned, self.pinned_new = self.pinned_new, self.pinned
+        self._version += 1
+        self.step_index += 1
+
+    # ---- measurements -----------------------------------------------------------
+    def _current_list(self):
+        """Make the list valid for x_n (it is after :meth:`begin_step`)."""
+        if self._stale or self.nl.moved(self.pos, self.cg):
+            self.nl.build(self.pos, self.cg)
+            self._stale = False
+
+    def contact_pairs(self):
+        """Connected pairs (n, 2) int64, i < j, rows in ascending (i, j), at x_n."""
+        self._current_list()
+        n = self.n
+        self.k.contact_count[grid(n), BLOCK](self.pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
+                                             self.contact_counts)
+        scan.exclusive_scan(self.contact_counts, self.contact_offsets, n)
+        total = int(self.contact_offsets[n:].copy_to_host()[0])
+        if total > self.contact_out.shape[0]:
+            self.contact_out = cuda.device_array((int(total * 1.2) + 16, 2), np.int32)
+        self.k.contact_write[grid(n), BLOCK](self.pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
+                                             self.contact_offsets, self.contact_out)
+        return self.contact_out[:total].copy_to_host().astype(np.int64)
+
+    def plate_forces(self, f):
+        """(sum of F_x over top-pinned, over bottom-pinned particles) [F_u], reduced on the device.
+
+        The shear stresses are tau = -top / h^2 and tau_bottom = +bottom / h^2.
+        """
+        fill[1, 2](self.plates, 0.0)
+        plate_sums[grid(self.n, REDUCE_BLOCK), REDUCE_BLOCK](f, self.pinned, self.plates)
+        top, bottom = self.plates.copy_to_host()
+        return float(top), float(bottom)
+
+    def pair_count_within_cutoff(self):
+        """Unordered pairs closer than R_c at the current positions."""
+        self._current_list()
+        fill[1, 1](self.total, 0)
+        self.k.cutoff_count[grid(self.n), BLOCK](self.pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
+                                                 self.total)
+        return int(self.total.copy_to_host()[0])
+
+    # ---- what the runner reads ---------------------------------------------------
+    def state(self):
+        """(positions (N, 3) float64 [a], pinned (N,) int8) of the current step, on the host.
+
+        Copied once per step however often it is asked for; treat as read-only.
+        """
+        if self._host is None or self._host[0] != self._version:
+            self._host = (self._version, self.pos.copy_to_host(), self.pinned.copy_to_host())
+        return self._host[1], self._host[2]
+
+    def forces_x(self, f):
+        """x-components (N,) of forces ``f`` (3, N) [F_u], on the host."""
+        return f[0].copy_to_host()
+
+    def host_moments(self, m):
+        """Moments ``m`` (N, 3) [m0] on the host (``np.asarray(m)`` does the same)."""
+        return m.copy_to_host()
+
+    def last_moments(self):
+        """Moments of the last evaluation (the warm start of the next) on the host, or None."""
+        return None if self.moments is None else self.moments.copy_to_host()
+
+    def device_bytes(self):
+        """Device memory held by this backend [bytes]."""
+        arrs = [self.pos, self.pos_new, self.x_pred, self.pinned, self.pinned_new, self.cold, *self.buf,
+                self.force, self.vel, self.contact_counts, self.contact_offsets, self.contact_out]
+        return int(sum(a.size * a.dtype.itemsize for a in arrs)) + self.nl.nbytes()
+
+    def provenance(self):
+        import numba_cuda
+
+        return {
+            "device": device_name(),
+            "numba_cuda_version": getattr(numba_cuda, "__version__", "unknown"),
+            "cuda_position_precision": "float64",
+            "cuda_neighbour_capacity": int(self.nl.cap),
+            "cuda_neighbour_rebuilds": int(self.nl.builds),
+            "cuda_neighbour_reallocations": int(self.nl.reallocations),
+            "cuda_device_bytes": self.device_bytes(),
+        }

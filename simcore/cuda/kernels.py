@@ -1,0 +1,294 @@
+"""The CUDA kernels of one Heun step: dipole sweeps, forces, stages, measurements.
+
+One thread per particle i; each sums i's terms over its neighbour row in
+ascending j (the rows are sorted), exactly like the CPU loops of
+:mod:`simcore.cpu.kernels`, so float64 agrees with the CPU to rounding.
+
+Precision: positions, velocities and the Heun stages are float64 whatever
+the run's precision; moments, fields and pair forces are in the run's
+precision (``real``). A separation r_i - r_j is taken in float64 (the shared
+``separation`` with the float64 constants ``cg``) and rounded once to
+``real`` before the pair formulas (constants ``c``), so a float32 run keeps
+float32's relative accuracy in every pair term while no motion is lost to
+the rounding of positions up to h ~ 250 a (docs/cuda.md, "float32").
+
+Shapes: positions (N, 3) float64 [a], moments (N, 3) [m0], forces (3, N)
+[F_u] (per-particle only, so stored by component for coalesced writes),
+velocities (3, N) float64 [a / t_u], pinned (N,) int8, neighbour list
+``nbr`` (cap, N) int32 with row lengths ``n_nbr`` (N,).
+
+``status`` (4,) int32 collects what the host checks after each evaluation:
+REBUILD (some particle of the new positions left the list's skin), and the
+smallest index with a non-finite force (BAD_FORCE), with a neighbour closer
+than one radius (CLOSE), with a non-finite new position (BAD_POS); N when none.
+"""
+
+import functools
+import math
+
+import numpy as np
+from numba import cuda, float64
+
+from .device import REDUCE_BLOCK, device, formulas, kernel
+
+REBUILD, BAD_FORCE, CLOSE, BAD_POS = 0, 1, 2, 3
+STATUS_SIZE = 4
+
+separation = formulas.separation
+wrap = formulas.wrap
+dipole_field = formulas.dipole_field
+pair_force = formulas.pair_force
+
+
+@kernel
+def reset_status(status, n):
+    status[REBUILD] = 0
+    status[BAD_FORCE] = n
+    status[CLOSE] = n
+    status[BAD_POS] = n
+
+
+@device
+def velocity(p, y, fx, fy, fz, cg):
+    """Overdamped velocity (Eq. 18) [a / t_u], float64: gamma y x + F free,
+    gamma h x on the top wall, 0 on the bottom wall."""
+    if p == 0:
+        return cg.gamma * y + np.float64(fx), np.float64(fy), np.float64(fz)
+    if p > 0:
+        return cg.gamma * cg.h, cg.zero, cg.zero
+    return cg.zero, cg.zero, cg.zero
+
+
+@device
+def left_skin(x, y, z, ref, i, lim2, cg):
+    """True when (x, y, z) is farther than sqrt(lim2) from ref[i] (minimum image)."""
+    dx, dy, dz = separation(x, y, z, ref[i, 0], ref[i, 1], ref[i, 2], cg)
+    return dx * dx + dy * dy + dz * dz > lim2
+
+
+@kernel
+def plate_sums(force, pinned, out):
+    """out[0] += sum of F_x over top-pinned, out[1] += over bottom-pinned particles (float64).
+
+    Tree reduction in shared memory per block, one atomic add per block.
+    Launch with REDUCE_BLOCK threads per block; ``out`` (2,) zeroed first.
+    """
+    top = cuda.shared.array(REDUCE_BLOCK, float64)
+    bot = cuda.shared.array(REDUCE_BLOCK, float64)
+    i = cuda.grid(1)
+    t = cuda.threadIdx.x
+    a = 0.0
+    b = 0.0
+    if i < pinned.shape[0]:
+        p = pinned[i]
+        if p > 0:
+            a = np.float64(force[0, i])
+        elif p < 0:
+            b = np.float64(force[0, i])
+    top[t] = a
+    bot[t] = b
+    cuda.syncthreads()
+    s = REDUCE_BLOCK // 2
+    while s > 0:
+        if t < s:
+            top[t] += top[t + s]
+            bot[t] += bot[t + s]
+        cuda.syncthreads()
+        s //= 2
+    if t == 0:
+        cuda.atomic.add(out, 0, top[0])
+        cuda.atomic.add(out, 1, bot[0])
+
+
+@functools.lru_cache(maxsize=None)
+def for_precision(name):
+    """The kernels whose pair arithmetic runs in ``name`` ('float32' or 'float64')."""
+    real = np.float32 if name == "float32" else np.float64
+
+    @device
+    def rel(xi, yi, zi, pos, j, cg):
+        """r_i - r_j in float64 (minimum image), rounded once to the run's precision."""
+        dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], cg)
+        return real(dx), real(dy), real(dz)
+
+    @kernel
+    def dipole_sweep(pos, m_old, m_new, nbr, n_nbr, cg, c):
+        """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old) [m0]."""
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            for k in range(n_nbr[i]):
+                j = nbr[k, i]
+                dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 < c.rc2:
+                    inv_r = c.one / math.sqrt(r2)
+                    fx, fy, fz = dipole_field(
+                        m_old[j, 0], m_old[j, 1], m_old[j, 2], dx * inv_r, dy * inv_r, dz * inv_r, inv_r, c
+                    )
+                    hx += fx
+                    hy += fy
+                    hz += fz
+            m_new[i, 0] = c.beta * hx
+            m_new[i, 1] = c.one + c.beta * hy
+            m_new[i, 2] = c.beta * hz
+
+    @device
+    def force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, cg, c):
+        """(F_x, F_y, F_z) [F_u] on particle i at (xi, yi, zi), and its nearest r^2 [a^2]."""
+        fx = c.zero
+        fy = c.zero
+        fz = c.zero
+        best = c.rc2
+        for k in range(n_nbr[i]):
+            j = nbr[k, i]
+            dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 < c.rc2:
+                r = math.sqrt(r2)
+                inv_r = c.one / r
+                gx, gy, gz = pair_force(
+                    m[i, 0], m[i, 1], m[i, 2], m[j, 0], m[j, 1], m[j, 2],
+                    dx * inv_r, dy * inv_r, dz * inv_r, r, inv_r, c,
+                )
+                fx += gx
+                fy += gy
+                fz += gz
+                if r2 < best:
+                    best = r2
+        return fx, fy, fz, best
+
+    @device
+    def check_force(i, fx, fy, fz, best, c, status):
+        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+            cuda.atomic.min(status, BAD_FORCE, i)
+        if best < c.one:
+            cuda.atomic.min(status, CLOSE, i)
+
+    @kernel
+    def forces_predict(pos, m, nbr, n_nbr, pinned, cg, c, force, vel, x_pred, ref, lim2, status):
+        """First Heun evaluation at x_n: forces, v1 = V(x_n), x~ = wrap(x_n + dt v1).
+
+        Flags REBUILD when x~ left the list's skin.
+        """
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            fx, fy, fz, best = force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, cg, c)
+            force[0, i] = fx
+            force[1, i] = fy
+            force[2, i] = fz
+            check_force(i, fx, fy, fz, best, c, status)
+            vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
+            vel[0, i] = vx
+            vel[1, i] = vy
+            vel[2, i] = vz
+            px = wrap(xi + cg.dt * vx, cg)
+            py = yi + cg.dt * vy
+            pz = wrap(zi + cg.dt * vz, cg)
+            x_pred[i, 0] = px
+            x_pred[i, 1] = py
+            x_pred[i, 2] = pz
+            if left_skin(px, py, pz, ref, i, lim2, cg):
+                status[REBUILD] = 1
+
+    @kernel
+    def forces_correct(x_pred, m, nbr, n_nbr, pos, vel, pinned, cg, c, pos_new, pinned_new, ref, lim2, status):
+        """Second evaluation at x~, v2 = V(x~), corrector and wall pinning.
+
+        x_{n+1} = wrap(x_n + dt (v1 + v2) / 2); a free particle with y <= a
+        (y >= h - a) is set there and pinned to the bottom (top) wall.
+        Writes ``pos_new`` and ``pinned_new``; flags REBUILD and BAD_POS.
+        """
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            xi = x_pred[i, 0]
+            yi = x_pred[i, 1]
+            zi = x_pred[i, 2]
+            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, cg, c)
+            check_force(i, fx, fy, fz, best, c, status)
+            p = pinned[i]
+            vx, vy, vz = velocity(p, yi, fx, fy, fz, cg)
+            hdt = cg.half * cg.dt
+            x = wrap(pos[i, 0] + hdt * (vel[0, i] + vx), cg)
+            y = pos[i, 1] + hdt * (vel[1, i] + vy)
+            z = wrap(pos[i, 2] + hdt * (vel[2, i] + vz), cg)
+            if p == 0:
+                if y <= cg.ymin:
+                    y = cg.ymin
+                    p = -1
+                elif y >= cg.ymax:
+                    y = cg.ymax
+                    p = 1
+            pinned_new[i] = p
+            pos_new[i, 0] = x
+            pos_new[i, 1] = y
+            pos_new[i, 2] = z
+            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+                cuda.atomic.min(status, BAD_POS, i)
+            elif left_skin(x, y, z, ref, i, lim2, cg):
+                status[REBUILD] = 1
+
+    @kernel
+    def contact_count(pos, nbr, n_nbr, cg, c, counts):
+        """counts[i] = number of j > i with r_ij < contact."""
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            cnt = 0
+            for k in range(n_nbr[i]):
+                j = nbr[k, i]
+                if j > i:
+                    dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+                    if dx * dx + dy * dy + dz * dz < c.contact2:
+                        cnt += 1
+            counts[i] = cnt
+
+    @kernel
+    def contact_write(pos, nbr, n_nbr, cg, c, offsets, out):
+        """out[offsets[i] + q] = (i, j) for i's contacts j > i, ascending j."""
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            q = offsets[i]
+            for k in range(n_nbr[i]):
+                j = nbr[k, i]
+                if j > i:
+                    dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+                    if dx * dx + dy * dy + dz * dz < c.contact2:
+                        out[q, 0] = i
+                        out[q, 1] = j
+                        q += 1
+
+    @kernel
+    def cutoff_count(pos, nbr, n_nbr, cg, c, total):
+        """total[0] += number of pairs j > i with r_ij < R_c (for benchmarks)."""
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            cnt = 0
+            for k in range(n_nbr[i]):
+                j = nbr[k, i]
+                if j > i:
+                    dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+                    if dx * dx + dy * dy + dz * dz < c.rc2:
+                        cnt += 1
+            cuda.atomic.add(total, 0, cnt)
+
+    return type("Kernels", (), dict(
+        dipole_sweep=dipole_sweep, forces_predict=forces_predict, forces_correct=forces_correct,
+        contact_count=contact_count, contact_write=contact_write, cutoff_count=cutoff_count,
+    ))

@@ -1,0 +1,55 @@
+"""A brute-force all-pairs implementation of docs/MODEL.md in SI units (numpy).
+
+Independent of simcore's kernels: no neighbour lists, no scaled units, no
+numba. O(N^2) memory, for a few hundred particles.
+"""
+
+import numpy as np
+
+
+def separations(pos, h):
+    """r_i - r_j (N, N, 3) [m] with the minimum image in x and z."""
+    d = pos[:, None, :] - pos[None, :, :]
+    for ax in (0, 2):
+        d[..., ax] -= h * np.rint(d[..., ax] / h)
+    return d
+
+
+def moments(p, pos, sweeps, m_start=None):
+    """Jacobi sweeps of m_i = C_p (H0 y + sum_{r_ij < R_c} H(r_ij; m_j)) [A m^2]."""
+    n = len(pos)
+    d = separations(pos, p.h)
+    r = np.linalg.norm(d, axis=-1)
+    np.fill_diagonal(r, np.inf)
+    inside = r < p.cutoff * p.a
+    u = d / r[..., None]
+    m = np.tile([0.0, p.m0, 0.0], (n, 1)) if m_start is None else m_start.copy()
+    if p.dipole_model == "fixed":
+        return m
+    for _ in range(sweeps):
+        mu = np.einsum("ijk,jk->ij", u, m)
+        field = (3 * mu[..., None] * u - m[None, :, :]) / (4 * np.pi * r[..., None] ** 3)
+        field = np.where(inside[..., None], field, 0.0).sum(axis=1)
+        m = p.C_p * (np.array([0.0, p.H0, 0.0]) + field)
+    return m
+
+
+def forces(p, pos, m):
+    """Pair forces F_i (N, 3) [N]: Eq. 6 plus the contact exponential, inside R_c."""
+    d = separations(pos, p.h)
+    r = np.linalg.norm(d, axis=-1)
+    np.fill_diagonal(r, np.inf)
+    inside = r < p.cutoff * p.a
+    u = d / r[..., None]
+    mi = m[:, None, :]
+    mj = m[None, :, :]
+    mi_u = (mi * u).sum(-1)[..., None]
+    mj_u = (mj * u).sum(-1)[..., None]
+    mi_mj = (mi * mj).sum(-1)[..., None]
+    fm = 3 * p.mu_f / (4 * np.pi * r[..., None] ** 4) * (mi_u * mj + mj_u * mi + mi_mj * u - 5 * mi_u * mj_u * u)
+    if p.repulsion_Q == "contact":
+        Q = 3 * p.mu_f * mi_mj / (32 * np.pi * p.a**4)
+    else:
+        Q = 3 * p.mu_f * mi_mj / (8 * p.a**4)
+    fc = Q * np.exp(-p.k_rep * (r[..., None] / (2 * p.a) - 1)) * u
+    return np.where(inside[..., None], fm + fc, 0.0).sum(axis=1)
