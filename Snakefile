@@ -1,0 +1,37 @@
+# The MR-fluid study: config -> simcore runs -> aggregated datasets -> figures and Table 1.
+#
+#   snakemake --cores 2                                   the quick study (config/config.yaml)
+#   snakemake --configfile config/paper.yaml --profile workflow/profiles/slurm
+#   snakemake figures --cores 1 --config from_datasets=True   figures and tables only
+#
+# See docs/pipeline.md.
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+# A study config given with --configfile replaces the default one instead of
+# being merged into it, so that two studies' sweeps never mix.
+if not workflow.overwrite_configfiles:
+
+    configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+
+
+rule all:
+    input:
+        figure_files(),
+        table_files(),
+
+
+if not FROM_DATASETS:
+
+    include: "workflow/rules/simulate.smk"
+    include: "workflow/rules/aggregate.smk"
+
+
+include: "workflow/rules/figures.smk"
+

@@ -1,0 +1,61 @@
+# Per-run netCDF files -> one xarray Dataset per study; benchmark CSVs -> Table 1 data.
+
+
+rule aggregate:
+    input:
+        runs=[run_file(point) for point in POINTS],
+    output:
+        timeseries=f"{RESULTS}/timeseries.nc",
+        summary=f"{RESULTS}/summary.nc",
+    params:
+        points=lambda wildcards: [dict(POINTS[p]) for p in POINTS],
+        sweep=lambda wildcards: {k: list(v) for k, v in config["sweep"].items()},
+        dims=dataset_dims(),
+        coord_attrs=coordinate_attrs(),
+        fixed=fixed_parameters(),
+        steady_fraction=config["steady_fraction"],
+        study=STUDY,
+    log:
+        f"{RESULTS}/logs/aggregate.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/aggregate.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/aggregate.py"
+
+
+rule final_state:
+    input:
+        run=run_file(final_state_point()),
+    output:
+        f"{RESULTS}/final_state.nc",
+    params:
+        point=final_state_point(),
+        coords=lambda wildcards: dict(POINTS[final_state_point()]),
+    log:
+        f"{RESULTS}/logs/final_state.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/final_state.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/final_state.py"
+
+
+rule table1:
+    input:
+        bench=[f"{RESULTS}/bench/N~{n}.csv" for n in bench_N_values()],
+    output:
+        f"{RESULTS}/table1.csv",
+    params:
+        steps=config["bench"]["steps"],
+        repeats=config["bench"]["repeats"],
+    log:
+        f"{RESULTS}/logs/table1.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/table1.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/table1_merge.py"

@@ -1,0 +1,41 @@
+# Figures 3-9 and Table 1, from the aggregated datasets only.
+
+
+rule figures:
+    input:
+        figure_files(),
+        table_files(),
+
+
+rule figure:
+    input:
+        unpack(lambda wildcards: figure_inputs(wildcards.fig)),
+    output:
+        png=f"{RESULTS}/figures/{{fig}}.png",
+        pdf=f"{RESULTS}/figures/{{fig}}.pdf",
+        caption=f"{RESULTS}/figures/{{fig}}.txt",
+    params:
+        study=STUDY,
+    log:
+        f"{RESULTS}/logs/figures/{{fig}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/figures/{{fig}}.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/figures.py"
+
+
+rule table1_markdown:
+    input:
+        f"{RESULTS}/table1.csv",
+    output:
+        f"{RESULTS}/table1.md",
+    log:
+        f"{RESULTS}/logs/table1_markdown.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/table1_markdown.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/table1_markdown.py"

@@ -1,0 +1,45 @@
+# One simcore run per point of the sweep, and the short benchmark jobs of Table 1.
+#
+# Threads and GPUs come from the profile (set-threads / set-resources); a rule
+# without them runs on one core. NUMBA_NUM_THREADS makes simcore's parallel
+# loops use exactly the threads Snakemake gave the job.
+
+
+rule simulate:
+    output:
+        run=f"{RESULTS}/runs/{{point}}/run.nc",
+        params=f"{RESULTS}/runs/{{point}}/params.yaml",
+    params:
+        # the complete simcore configuration, written next to the run file
+        config=lambda wildcards: yaml_text(RUN_PARAMETERS[wildcards.point]),
+    log:
+        f"{RESULTS}/logs/simulate/{{point}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/simulate/{{point}}.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    shell:
+        "printf '%s' {params.config:q} > {output.params} && "
+        "NUMBA_NUM_THREADS={threads} python -m simcore run {output.params} "
+        "--out {output.run} > {log} 2>&1"
+
+
+rule bench:
+    output:
+        f"{RESULTS}/bench/N~{{N}}.csv",
+    params:
+        options=bench_options(),
+    # A timing needs the machine to itself: by default a benchmark job takes
+    # every core Snakemake was given, so that nothing runs beside it. This is
+    # a property of the measurement, not a site setting; profiles override it
+    # with set-threads (on a cluster, where the job has its node share).
+    threads: lambda wildcards: workflow.cores
+    log:
+        f"{RESULTS}/logs/bench/N~{{N}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/bench/N~{{N}}.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    shell:
+        "NUMBA_NUM_THREADS={threads} python -m simcore bench --N {wildcards.N} "
+        "{params.options} --out {output} > {log} 2>&1"
