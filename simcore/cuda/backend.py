@@ -56,6 +56,8 @@ class CUDABackend:
         self.contact_out = cuda.device_array((max(n, 1), 2), np.int32)
         self.plates = cuda.device_array(2, np.float64)
         self.total = cuda.device_array(1, np.int64)
+        rc_rep = p.repulsion_cutoff if 0 < p.repulsion_cutoff < p.cutoff else 0.0
+        self.rep_inv_r = self.dtype.type(1.0 / rc_rep if rc_rep else 0.0)
         self.step_index = 0
         self.sweeps = 0
         self._stale = True  # x_n left the skin of the current list (or there is none)
@@ -84,23 +86,28 @@ class CUDABackend:
         if st[BAD_FORCE] < n:
             raise SimulationError(self.step_index, int(st[BAD_FORCE]), "non-finite force (time step too large?)")
         if st[CLOSE] < n:
-            self._raise_close(pos, int(st[CLOSE]))
+            self._raise_close(pos)
         if final and st[BAD_POS] < n:
             raise SimulationError(self.step_index, int(st[BAD_POS]), "non-finite position")
         return bool(st[REBUILD])
 
-    def _raise_close(self, pos, i):
+    def _raise_close(self, pos):
+        """Report the closest pair (i < j) at ``pos``, as the CPU backend does."""
+        n = self.n
+        rmin2 = cuda.device_array(n, self.dtype)
+        jmin = cuda.device_array(n, np.int32)
+        self.k.nearest[grid(n), BLOCK](pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.c, rmin2, jmin)
+        r2 = rmin2.copy_to_host()
+        a = int(np.argmin(r2))
+        b = int(jmin.copy_to_host()[a])
+        i, j = min(a, b), max(a, b)
         x = pos.copy_to_host()
-        d = x - x[i]
+        d = x[j] - x[i]
         h = float(self.cg.h)
-        d[:, 0] -= h * np.rint(d[:, 0] / h)
-        d[:, 2] -= h * np.rint(d[:, 2] / h)
-        r = np.sqrt((d**2).sum(axis=1))
-        r[i] = np.inf
-        j = int(np.argmin(r))
+        d[[0, 2]] -= h * np.rint(d[[0, 2]] / h)
         raise SimulationError(
             self.step_index, i,
-            f"particles {i} and {j} are {r[j]:.4f} a apart, closer than one radius "
+            f"particles {i} and {j} are {float(np.sqrt((d**2).sum())):.4f} a apart, closer than one radius "
             "(time step too large for the contact stiffness?)",
         )
 
@@ -117,7 +124,7 @@ class CUDABackend:
         self.moments = m1
         reset_status[1, 1](self.status, self.n)
         self.k.forces_predict[grid(self.n), BLOCK](
-            self.pos, m1, self.nl.nbr, self.nl.n_nbr, self.pinned, self.cg, self.c,
+            self.pos, m1, self.nl.nbr, self.nl.n_nbr, self.rep_inv_r, self.pinned, self.cg, self.c,
             self.force, self.vel, self.x_pred, self.nl.ref, self.nl.lim2, self.status,
         )
         self._stale_pred = self._read_status(self.pos, final=False)
@@ -131,7 +138,7 @@ class CUDABackend:
         self.moments = m2
         reset_status[1, 1](self.status, self.n)
         self.k.forces_correct[grid(self.n), BLOCK](
-            self.x_pred, m2, self.nl.nbr, self.nl.n_nbr, self.pos, self.vel, self.pinned,
+            self.x_pred, m2, self.nl.nbr, self.nl.n_nbr, self.rep_inv_r, self.pos, self.vel, self.pinned,
             self.cg, self.c, self.pos_new, self.pinned_new, self.nl.ref, self.nl.lim2, self.status,
         )
         self._stale = self._read_status(self.x_pred, final=True)

@@ -139,8 +139,12 @@ def for_precision(name):
             m_new[i, 2] = c.beta * hz
 
     @device
-    def force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, cg, c):
-        """(F_x, F_y, F_z) [F_u] on particle i at (xi, yi, zi), and its nearest r^2 [a^2]."""
+    def force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c):
+        """(F_x, F_y, F_z) [F_u] on particle i at (xi, yi, zi), and its nearest r^2 [a^2].
+
+        The contact exponential acts where 1/r > ``rep_inv_r`` (0: all of R_c);
+        beyond, r = inf drops it, as on the CPU (``repulsion_cutoff``).
+        """
         fx = c.zero
         fy = c.zero
         fz = c.zero
@@ -150,8 +154,8 @@ def for_precision(name):
             dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
             r2 = dx * dx + dy * dy + dz * dz
             if r2 < c.rc2:
-                r = math.sqrt(r2)
-                inv_r = c.one / r
+                inv_r = c.one / math.sqrt(r2)
+                r = c.one / inv_r if inv_r > rep_inv_r else c.inf
                 gx, gy, gz = pair_force(
                     m[i, 0], m[i, 1], m[i, 2], m[j, 0], m[j, 1], m[j, 2],
                     dx * inv_r, dy * inv_r, dz * inv_r, r, inv_r, c,
@@ -171,7 +175,7 @@ def for_precision(name):
             cuda.atomic.min(status, CLOSE, i)
 
     @kernel
-    def forces_predict(pos, m, nbr, n_nbr, pinned, cg, c, force, vel, x_pred, ref, lim2, status):
+    def forces_predict(pos, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, force, vel, x_pred, ref, lim2, status):
         """First Heun evaluation at x_n: forces, v1 = V(x_n), x~ = wrap(x_n + dt v1).
 
         Flags REBUILD when x~ left the list's skin.
@@ -181,7 +185,7 @@ def for_precision(name):
             xi = pos[i, 0]
             yi = pos[i, 1]
             zi = pos[i, 2]
-            fx, fy, fz, best = force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, cg, c)
+            fx, fy, fz, best = force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c)
             force[0, i] = fx
             force[1, i] = fy
             force[2, i] = fz
@@ -200,7 +204,8 @@ def for_precision(name):
                 status[REBUILD] = 1
 
     @kernel
-    def forces_correct(x_pred, m, nbr, n_nbr, pos, vel, pinned, cg, c, pos_new, pinned_new, ref, lim2, status):
+    def forces_correct(x_pred, m, nbr, n_nbr, rep_inv_r, pos, vel, pinned, cg, c, pos_new, pinned_new, ref, lim2,
+                       status):
         """Second evaluation at x~, v2 = V(x~), corrector and wall pinning.
 
         x_{n+1} = wrap(x_n + dt (v1 + v2) / 2); a free particle with y <= a
@@ -212,7 +217,7 @@ def for_precision(name):
             xi = x_pred[i, 0]
             yi = x_pred[i, 1]
             zi = x_pred[i, 2]
-            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, cg, c)
+            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c)
             check_force(i, fx, fy, fz, best, c, status)
             p = pinned[i]
             vx, vy, vz = velocity(p, yi, fx, fy, fz, cg)
@@ -235,6 +240,27 @@ def for_precision(name):
                 cuda.atomic.min(status, BAD_POS, i)
             elif left_skin(x, y, z, ref, i, lim2, cg):
                 status[REBUILD] = 1
+
+    @kernel
+    def nearest(pos, nbr, n_nbr, cg, c, rmin2, jmin):
+        """rmin2[i], jmin[i]: squared distance [a^2] to and index of i's nearest neighbour
+        (first in ascending j on ties; inf and -1 without one). For error reports."""
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            best = c.inf
+            jb = -1
+            for k in range(n_nbr[i]):
+                j = nbr[k, i]
+                dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 < best:
+                    best = r2
+                    jb = j
+            rmin2[i] = best
+            jmin[i] = jb
 
     @kernel
     def contact_count(pos, nbr, n_nbr, cg, c, counts):
@@ -290,5 +316,5 @@ def for_precision(name):
 
     return type("Kernels", (), dict(
         dipole_sweep=dipole_sweep, forces_predict=forces_predict, forces_correct=forces_correct,
-        contact_count=contact_count, contact_write=contact_write, cutoff_count=cutoff_count,
+        contact_count=contact_count, contact_write=contact_write, cutoff_count=cutoff_count, nearest=nearest,
     ))
