@@ -48,14 +48,27 @@ def select_backend(p: Params):
     return "cpu", reason
 
 
-def make_backend(name, p, dtype, pos, pinned, moments=None):
+def backend_class(name):
     if name == "cuda":
         from .cuda.backend import CUDABackend
 
-        return CUDABackend(p, dtype, pos, pinned, moments)
+        return CUDABackend
     from .cpu.backend import CPUBackend
 
-    return CPUBackend(p, dtype, pos, pinned, moments)
+    return CPUBackend
+
+
+def make_backend(name, p, dtype, pos, pinned, moments=None):
+    """A fresh backend on positions (N, 3) [a] and pinning (N,) in particle order."""
+    return backend_class(name)(p, dtype, pos, pinned, moments)
+
+
+def restore_backend(name, p, dtype, state):
+    """A backend continuing from a checkpoint's backend state."""
+    cls = backend_class(name)
+    if hasattr(cls, "restore"):
+        return cls.restore(p, dtype, state)
+    return cls(p, dtype, state["pos"], state["pinned"], state["moments"])
 
 
 def _config_key(p: Params, initial_digest: str) -> str:
@@ -120,7 +133,7 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
     if state is not None:
         start_step = state["step"]
         samples, frames = state["samples"], state["frames"]
-        backend = make_backend(backend_name, p, dtype, state["pos"], state["pinned"], state["moments"])
+        backend = restore_backend(backend_name, p, dtype, state["backend"])
         print(f"simcore: resuming from {checkpoint} at step {start_step}", file=sys.stderr)
     else:
         start_step, samples, frames = 0, [], []
@@ -166,13 +179,12 @@ def _sample(p, s, backend, f1):
 
 
 def _checkpoint_state(backend, key, step, samples, frames):
-    pos, pinned = backend.state()
-    moments = backend.last_moments()
-    return {
-        "key": key, "step": step, "pos": np.array(pos), "pinned": np.array(pinned),
-        "moments": None if moments is None else np.array(moments),
-        "samples": list(samples), "frames": list(frames),
-    }
+    if hasattr(backend, "checkpoint_state"):
+        state = backend.checkpoint_state()
+    else:
+        pos, pinned = backend.state()
+        state = {"pos": np.array(pos), "pinned": np.array(pinned), "moments": backend.last_moments()}
+    return {"key": key, "step": step, "backend": state, "samples": list(samples), "frames": list(frames)}
 
 
 __all__ = ["run", "SimulationError"]

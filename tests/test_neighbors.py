@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from simcore.cpu.neighbors import VerletList, build_verlet
+from simcore.cpu.neighbors import VerletList, build_sorted, build_verlet, scatter_windows
 from simcore.params import make_params
 from simcore.units import make_consts
 
@@ -49,6 +49,34 @@ def test_verlet_list_equals_all_pairs(n, h, r_list, seed):
         assert (np.diff(row) > 0).all()
 
 
+def half_pairs_in_original_indices(order, start, index):
+    n = len(order)
+    return {tuple(sorted((int(order[i]), int(order[j])))) for i in range(n) for j in index[start[i]:start[i + 1]]}
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(2, 300), h=st.floats(16.0, 60.0), seed=st.integers(0, 2**32 - 1))
+def test_cell_ordered_half_list_equals_all_pairs(n, h, seed):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0, h, (n, 3))
+    c = consts_for_box(h)
+    r_list = min(8.5, h / 2)
+    order, start, index = build_sorted(pos, r_list, c)
+    assert sorted(order) == list(range(n))
+    got = half_pairs_in_original_indices(order, start, index)
+    assert got == {(i, j) for i, j in brute_force_pairs(pos, h, r_list) if i < j}
+    for i in range(n):
+        row = index[start[i]:start[i + 1]]
+        assert (row > i).all() and (np.diff(row) > 0).all()
+    lo, hi, off = scatter_windows(start, index, n, 16)
+    for k in range(16):  # every row of block k and all its j lie inside the block's window
+        i0, i1 = (n * k) // 16, (n * (k + 1)) // 16
+        touched = np.concatenate([np.arange(i0, i1), index[start[i0]:start[i1]]])
+        if touched.size:
+            assert lo[k] <= touched.min() and touched.max() < hi[k]
+        assert off[k + 1] - off[k] == hi[k] - lo[k]
+
+
 def test_smallest_box_has_no_skin_and_stays_exact():
     # h = 2 R_c exactly: the skin shrinks to 0, one or two cells per side
     h = 16.0
@@ -57,11 +85,11 @@ def test_smallest_box_has_no_skin_and_stays_exact():
     rng = np.random.default_rng(5)
     pos = rng.uniform(0, h, (120, 3))
     c = consts_for_box(h)
-    nl.update(pos, c)
-    got = {(i, int(j)) for i in range(120) for j in nl.index[nl.start[i]:nl.start[i + 1]]}
-    assert got == {(i, j) for i, j in brute_force_pairs(pos, h, 8.0) if i < j}  # half list
-    pos2 = pos + 1e-9
-    assert nl.update(pos2, c)  # any motion rebuilds a skinless list
+    order = nl.update(pos, c)
+    got = half_pairs_in_original_indices(order, nl.start, nl.index)
+    assert got == {(i, j) for i, j in brute_force_pairs(pos, h, 8.0) if i < j}
+    pos2 = pos[order] + 1e-9
+    assert nl.update(pos2, c) is not None  # any motion rebuilds a skinless list
 
 
 def test_rebuild_only_after_half_skin():
@@ -70,10 +98,10 @@ def test_rebuild_only_after_half_skin():
     rng = np.random.default_rng(0)
     pos = rng.uniform(0, h, (300, 3))
     c = consts_for_box(h)
-    assert nl.update(pos, c)
-    moved = pos.copy()
+    order = nl.update(pos, c)
+    moved = pos[order]
     moved[7, 0] += 0.24
-    assert not nl.update(moved, c)
+    assert nl.update(moved, c) is None
     moved[7, 0] += 0.02  # 0.26 > skin / 2
-    assert nl.update(moved, c)
+    assert nl.update(moved, c, allow_sort=False) is True
     assert nl.builds == 2

@@ -18,7 +18,7 @@ def two_sphere_moments(direction, sweeps):
     d = np.asarray(direction, float)
     pos = np.stack([c0 - d, c0 + d])
     be = backend_for(pos, dipole_iterations=sweeps, **DILUTE)
-    return be.evaluate(be.pos, 0)[0]
+    return be.begin_step()[0]
 
 
 def test_two_spheres_along_field_converge_to_analytic():
@@ -107,7 +107,7 @@ def test_force_is_minus_energy_gradient():
             q = pos.copy()
             q[i, ax] += s * eps
             b = backend_for(q, N=300, dipole_model="fixed")
-            b.nl.update(b.pos, b.c)
+            b.begin_step()
             e.append(kernels.pair_energies(b.pos, b.cold, b.nl.start, b.nl.index, b.c))
         assert -(e[0] - e[1]) / (2 * eps) == pytest.approx(f[i, ax], rel=1e-5, abs=1e-9)
 
@@ -155,8 +155,8 @@ def test_warm_start_continues_from_the_last_moments():
     p = make_params({"N": 300, "moment_init": "warm", "dipole_iterations": 2})
     pos = random_positions(p, seed=2)
     be = backend_for(pos, N=300, moment_init="warm", dipole_iterations=2)
-    m1 = be.evaluate(be.pos, 0)[0].copy()   # first evaluation: cold
-    m2 = be.evaluate(be.pos, 0)[0].copy()   # second: 2 more sweeps from m1
+    m1 = be.begin_step()[0].copy()   # first evaluation: cold
+    m2 = be.begin_step()[0].copy()   # second, same positions: 2 more sweeps from m1
     s = Scales(p)
     np.testing.assert_allclose(m1 * s.moment, reference.moments(p, pos * p.a, 2), rtol=1e-12, atol=1e-24)
     np.testing.assert_allclose(m2 * s.moment, reference.moments(p, pos * p.a, 4), rtol=1e-11, atol=1e-24)

@@ -2,6 +2,12 @@
 
 State in kernel units (:mod:`simcore.units`): positions (N, 3) [a], moments
 (N, 3) [m0], pinned (N,) int8 (-1 bottom, 0 free, +1 top).
+
+Internally the particles are kept in cell order (re-sorted at neighbour-list
+rebuilds at the start of a step) so that neighbours are near in memory;
+``perm[k]`` is the original index of internal particle k. Everything the
+runner reads (:meth:`state`, :meth:`forces_x`, :meth:`contact_pairs`, the
+moments) is in the original order.
 """
 
 import numpy as np
@@ -17,8 +23,8 @@ SKIN = 0.5  # Verlet skin [a]; shrunk to fit small boxes
 class CPUBackend:
     """Advance a run on the CPU.
 
-    ``pos`` (N, 3) [a], ``pinned`` (N,) int8, ``moments`` (N, 3) [m0] or None:
-    the warm-start moments carried over from a checkpoint.
+    ``pos`` (N, 3) [a], ``pinned`` (N,) int8 and ``moments`` (N, 3) [m0] or
+    None (the warm-start moments) are in the original particle order.
     """
 
     name = "cpu"
@@ -30,15 +36,16 @@ class CPUBackend:
         n = p.N
         self.pos = np.ascontiguousarray(pos, dtype=self.dtype)
         self.pinned = np.ascontiguousarray(pinned, dtype=np.int8)
-        self.nl = VerletList(p.cutoff, float(self.c.h), SKIN, half=True)
+        self.perm = np.arange(n, dtype=np.int64)
+        self.moments = None if moments is None else np.ascontiguousarray(moments, self.dtype)
+        self.nl = VerletList(p.cutoff, float(self.c.h), SKIN, n_chunks=kernels.N_CHUNKS)
         self.cold = np.zeros((n, 3), self.dtype)
         self.cold[:, 1] = 1
         self.buf = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
-        self.moments = None if moments is None else np.ascontiguousarray(moments, self.dtype)
         self.force = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
         self.vel = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
         self.x_pred = np.empty((n, 3), self.dtype)
-        self.bufs = np.zeros((kernels.N_CHUNKS, n, 3), self.dtype)
+        self.bufs = None
         self.geom = None
         rc_rep = p.repulsion_cutoff if 0 < p.repulsion_cutoff < p.cutoff else 0.0
         self.rep_inv_r = 1.0 / rc_rep if rc_rep else 0.0
@@ -46,49 +53,85 @@ class CPUBackend:
         self.step_index = 0
         self.sweeps = 0  # dipole sweeps done, for benchmarks
 
-    # ---- one force evaluation -------------------------------------------------
-    def _geometry(self, pos, fuse_into=None):
-        nl = self.nl
-        if nl.update(pos, self.c) or self.geom is None:
-            e = int(nl.start[-1])
-            self.geom = tuple(np.empty(e, self.dtype) for _ in range(4))
-        self.rmin2 = kernels.pair_geometry(pos, nl.start, nl.index, self.c, self.geom, self.bufs, fuse_into)
+    # ---- checkpoints ------------------------------------------------------------
+    def checkpoint_state(self):
+        """Everything a resumed run needs to continue bit for bit."""
+        return {
+            "pos": self.pos.copy(), "pinned": self.pinned.copy(), "perm": self.perm.copy(),
+            "moments": None if self.moments is None else self.moments.copy(),
+            "ref": None if self.nl.ref is None else self.nl.ref.copy(),
+        }
 
+    @classmethod
+    def restore(cls, p, dtype, state):
+        be = cls(p, dtype, state["pos"], state["pinned"], state["moments"])
+        be.perm = np.array(state["perm"], np.int64)
+        if state["ref"] is not None:
+            be.nl.rebuild_in_place(np.ascontiguousarray(state["ref"], be.dtype), be.c)
+            be._new_list()
+        return be
+
+    # ---- neighbour list -----------------------------------------------------------
+    def _new_list(self):
+        nl = self.nl
+        self.geom = tuple(np.empty(int(nl.start[-1]), self.dtype) for _ in range(4))
+        size = int(nl.offset[-1])
+        if self.bufs is None or self.bufs.shape[0] < size:
+            self.bufs = np.zeros((max(size, 1), 3), self.dtype)
+
+    def _reorder(self, order):
+        """Apply the cell order ``order`` to every per-particle state array."""
+        self.pos = np.ascontiguousarray(self.pos[order])
+        self.pinned = np.ascontiguousarray(self.pinned[order])
+        self.perm = self.perm[order]
+        if self.moments is not None:
+            self.moments = np.ascontiguousarray(self.moments[order])
+
+    def _update_list(self, at_step_start):
+        pos = self.pos if at_step_start else self.x_pred
+        res = self.nl.update(pos, self.c, allow_sort=at_step_start)
+        if res is None:
+            return
+        if at_step_start:
+            self._reorder(res)
+        self._new_list()
+
+    # ---- one force evaluation -------------------------------------------------
     def evaluate(self, pos, slot):
-        """Moments and pair forces at ``pos``; forces go to ``self.force[slot]``.
+        """Moments and pair forces at ``pos`` (internal order; list current).
 
         Moments: C_p H0 y for the fixed model; otherwise ``dipole_iterations``
         Jacobi sweeps from C_p H0 y (cold, the first sweep fused into the
-        geometry pass) or from the last evaluation's moments (warm).
+        geometry pass) or from the last evaluation's moments (warm). Forces
+        go to ``self.force[slot]`` [F_u].
         """
         p, c, nl = self.p, self.c, self.nl
+        win = (nl.lo, nl.hi, nl.offset)
         sweeps = p.dipole_iterations if p.dipole_model == "mutual" else 0
-        warm = p.moment_init == "warm" and self.moments is not None
+        fuse = None
         if sweeps == 0:
-            self._geometry(pos)
             m = self.cold
-        elif warm:
-            self._geometry(pos)
+        elif p.moment_init == "warm" and self.moments is not None:
             m = self.moments
         else:
-            m = self.buf[0]
-            self._geometry(pos, fuse_into=m)
+            fuse = m = self.buf[0]
             sweeps -= 1
+        self.rmin2 = kernels.pair_geometry(pos, nl.start, nl.index, c, self.geom, self.bufs, win, fuse)
         for _ in range(sweeps):
             dst = self.buf[1] if m is self.buf[0] else self.buf[0]
-            kernels.dipole_sweep(nl.start, nl.index, self.geom, m, dst, c, self.bufs)
+            kernels.dipole_sweep(nl.start, nl.index, self.geom, m, dst, c, self.bufs, win)
             m = dst
         self.sweeps += p.dipole_iterations if p.dipole_model == "mutual" else 0
         self.moments = m
         f = self.force[slot]
-        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, f, self.rep_inv_r)
+        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, win, f, self.rep_inv_r)
         self._check(pos, f)
         return m, f
 
     def _check(self, pos, f):
         bad = ~np.isfinite(f).all(axis=1)
         if bad.any():
-            i = int(np.argmax(bad))
+            i = int(self.perm[int(np.argmax(bad))])
             raise SimulationError(self.step_index, i, "non-finite force (time step too large?)")
         if self.rmin2 < 1.0:
             i, j, rij = self._closest_pair(pos)
@@ -99,7 +142,7 @@ class CPUBackend:
             )
 
     def _closest_pair(self, pos):
-        """(i, j, r_ij [a]) of the closest pair in the half list (error reports only)."""
+        """(i, j, r_ij [a]) of the closest listed pair, original indices (error reports only)."""
         nl, h = self.nl, float(self.c.h)
         best = (np.inf, -1, -1)
         for i in range(pos.shape[0]):
@@ -113,19 +156,14 @@ class CPUBackend:
             k = int(np.argmin(r))
             if r[k] < best[0]:
                 best = (float(r[k]), i, int(js[k]))
-        return best[1], best[2], best[0]
-
-    # ---- measurements -----------------------------------------------------------
-    def contact_pairs(self):
-        """Connected pairs (n, 2) at the current positions (after :meth:`begin_step`)."""
-        return kernels.contact_pairs(self.pos, self.nl.start, self.nl.index, self.c)
+        return int(self.perm[best[1]]), int(self.perm[best[2]]), best[0]
 
     # ---- the Heun step -------------------------------------------------------------
     def begin_step(self):
-        """First evaluation at x_n: returns (moments, forces) [kernel units] of x_n."""
+        """First evaluation at x_n: (moments, forces) [kernel units], original order."""
+        self._update_list(at_step_start=True)
         m1, f1 = self.evaluate(self.pos, 0)
-        self._m1 = m1
-        return m1, f1
+        return self._original(m1), self._original(f1)
 
     def finish_step(self):
         """Predictor, second evaluation, corrector and pinning: x_n -> x_{n+1}."""
@@ -133,30 +171,41 @@ class CPUBackend:
         v1, v2 = self.vel
         kernels.velocities(self.pos, self.force[0], self.pinned, c, v1)
         integrate.predict(self.pos, v1, c, self.x_pred)
+        self._update_list(at_step_start=False)
         _, f2 = self.evaluate(self.x_pred, 1)
         kernels.velocities(self.x_pred, f2, self.pinned, c, v2)
         if integrate.correct_and_pin(self.pos, v1, v2, self.pinned, c):
             bad = ~np.isfinite(self.pos).all(axis=1)
-            raise SimulationError(self.step_index, int(np.argmax(bad)), "non-finite position")
+            raise SimulationError(self.step_index, int(self.perm[int(np.argmax(bad))]), "non-finite position")
         self.step_index += 1
 
-    def pair_count_within_cutoff(self):
-        """Unordered pairs closer than R_c at the current positions."""
-        self._geometry(self.pos)
-        return int(np.count_nonzero(self.geom[3]))
+    # ---- what the runner reads (original order) -----------------------------------
+    def _original(self, a):
+        out = np.empty_like(a)
+        out[self.perm] = a
+        return out
 
-    # ---- what the runner reads ---------------------------------------------------
     def state(self):
         """(positions (N, 3) float64 [a], pinned (N,) int8) of the current step."""
-        return self.pos.astype(np.float64), self.pinned
+        return self._original(self.pos).astype(np.float64), self._original(self.pinned)
 
     def forces_x(self, f):
-        """x-components (N,) of forces ``f`` [F_u]."""
+        """x-components (N,) of forces ``f`` [F_u] as returned by :meth:`begin_step`."""
         return f[:, 0]
+
+    def contact_pairs(self):
+        """Connected pairs (n, 2), original indices, at the current positions."""
+        pairs = kernels.contact_pairs(self.pos, self.nl.start, self.nl.index, self.c)
+        return self.perm[pairs]
 
     def last_moments(self):
         """Moments of the last evaluation (the warm start of the next), or None."""
-        return None if self.moments is None else self.moments.copy()
+        return None if self.moments is None else self._original(self.moments)
+
+    def pair_count_within_cutoff(self):
+        """Unordered pairs closer than R_c at the current positions."""
+        self.begin_step()
+        return int(np.count_nonzero(self.geom[3]))
 
     def provenance(self):
         import numba

@@ -13,7 +13,9 @@ Work per force evaluation (kernel units, :mod:`simcore.units`):
 
 Determinism: the rows are split into ``N_CHUNKS`` fixed blocks (independent
 of the thread count). A block's rows run in order on one thread and scatter
-into the block's own buffer; the buffers are then summed in block order.
+into the block's own buffer, which spans only the particles the block
+touches (``lo:hi``, small once particles are in cell order); the buffers are
+then summed in block order.
 Each particle's sum therefore has one fixed order whatever the number of
 threads, and pairs outside R_c add exact zeros, so a rebuild of the list
 changes no bit.
@@ -36,44 +38,52 @@ def _chunk_rows(n, ch):
 
 
 @cpu_kernel
-def _reduce_field(bufs, c, m_new):
+def _reduce_field(bufs, win, c, m_new):
     """m_i = y + beta * sum over blocks of the block fields at i."""
+    lo, hi, off = win
     n = m_new.shape[0]
     for i in prange(n):
         hx = c.zero
         hy = c.zero
         hz = c.zero
         for ch in range(N_CHUNKS):
-            hx += bufs[ch, i, 0]
-            hy += bufs[ch, i, 1]
-            hz += bufs[ch, i, 2]
+            if lo[ch] <= i < hi[ch]:
+                q = off[ch] - lo[ch] + i
+                hx += bufs[q, 0]
+                hy += bufs[q, 1]
+                hz += bufs[q, 2]
         m_new[i, 0] = c.beta * hx
         m_new[i, 1] = c.one + c.beta * hy
         m_new[i, 2] = c.beta * hz
 
 
 @cpu_kernel
-def _reduce_sum(bufs, out):
+def _reduce_sum(bufs, win, c, out):
+    lo, hi, off = win
     n = out.shape[0]
     for i in prange(n):
-        sx = bufs[0, i, 0]
-        sy = bufs[0, i, 1]
-        sz = bufs[0, i, 2]
-        for ch in range(1, N_CHUNKS):
-            sx += bufs[ch, i, 0]
-            sy += bufs[ch, i, 1]
-            sz += bufs[ch, i, 2]
+        sx = c.zero
+        sy = c.zero
+        sz = c.zero
+        for ch in range(N_CHUNKS):
+            if lo[ch] <= i < hi[ch]:
+                q = off[ch] - lo[ch] + i
+                sx += bufs[q, 0]
+                sy += bufs[q, 1]
+                sz += bufs[q, 2]
         out[i, 0] = sx
         out[i, 1] = sy
         out[i, 2] = sz
 
 
 @cpu_kernel
-def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, rmin2):
+def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
+    lo, hi, off = win
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(pos.shape[0], ch)
         if fuse:
-            bufs[ch, :, :] = c.zero
+            bufs[off[ch]:off[ch + 1], :] = c.zero
+        base = off[ch] - lo[ch]
         best = c.rc2
         for i in range(i0, i1):
             xi = pos[i, 0]
@@ -102,22 +112,22 @@ def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, rmin2):
                         hx += fx
                         hy += fy
                         hz += fz
-                        bufs[ch, j, 0] += fx
-                        bufs[ch, j, 1] += fy
-                        bufs[ch, j, 2] += fz
+                        bufs[base + j, 0] += fx
+                        bufs[base + j, 1] += fy
+                        bufs[base + j, 2] += fz
                 else:
                     ux[q] = c.zero
                     uy[q] = c.zero
                     uz[q] = c.zero
                     ir[q] = c.zero
             if fuse:
-                bufs[ch, i, 0] += hx
-                bufs[ch, i, 1] += hy
-                bufs[ch, i, 2] += hz
+                bufs[base + i, 0] += hx
+                bufs[base + i, 1] += hy
+                bufs[base + i, 2] += hz
         rmin2[ch] = best
 
 
-def pair_geometry(pos, start, index, c, geom, bufs, m_first=None):
+def pair_geometry(pos, start, index, c, geom, bufs, win, m_first=None):
     """Fill ``geom`` = (ux, uy, uz, 1/r) per half-list entry; zeros beyond R_c.
 
     With ``m_first`` (N, 3), also write the first cold-start sweep into it.
@@ -126,18 +136,20 @@ def pair_geometry(pos, start, index, c, geom, bufs, m_first=None):
     rmin2 = np.empty(N_CHUNKS, pos.dtype)
     ux, uy, uz, ir = geom
     fuse = m_first is not None
-    _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, rmin2)
+    _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2)
     if fuse:
-        _reduce_field(bufs, c, m_first)
+        _reduce_field(bufs, win, c, m_first)
     return float(rmin2.min())
 
 
 @cpu_kernel
-def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs):
+def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
+    lo, hi, off = win
     n = m_old.shape[0]
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(n, ch)
-        bufs[ch, :, :] = c.zero
+        bufs[off[ch]:off[ch + 1], :] = c.zero
+        base = off[ch] - lo[ch]
         for i in range(i0, i1):
             mix = m_old[i, 0]
             miy = m_old[i, 1]
@@ -156,27 +168,29 @@ def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs):
                 hy += fy
                 hz += fz
                 gx, gy, gz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
-                bufs[ch, j, 0] += gx
-                bufs[ch, j, 1] += gy
-                bufs[ch, j, 2] += gz
-            bufs[ch, i, 0] += hx
-            bufs[ch, i, 1] += hy
-            bufs[ch, i, 2] += hz
+                bufs[base + j, 0] += gx
+                bufs[base + j, 1] += gy
+                bufs[base + j, 2] += gz
+            bufs[base + i, 0] += hx
+            bufs[base + i, 1] += hy
+            bufs[base + i, 2] += hz
 
 
-def dipole_sweep(start, index, geom, m_old, m_new, c, bufs):
+def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win):
     """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old), into ``m_new``."""
     ux, uy, uz, ir = geom
-    _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs)
-    _reduce_field(bufs, c, m_new)
+    _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win)
+    _reduce_field(bufs, win, c, m_new)
 
 
 @cpu_kernel
-def _forces(start, index, ux, uy, uz, ir, m, c, bufs, rep_inv_r):
+def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
+    lo, hi, off = win
     n = m.shape[0]
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(n, ch)
-        bufs[ch, :, :] = c.zero
+        bufs[off[ch]:off[ch + 1], :] = c.zero
+        base = off[ch] - lo[ch]
         for i in range(i0, i1):
             mix = m[i, 0]
             miy = m[i, 1]
@@ -197,23 +211,23 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, rep_inv_r):
                 fx += gx
                 fy += gy
                 fz += gz
-                bufs[ch, j, 0] -= gx
-                bufs[ch, j, 1] -= gy
-                bufs[ch, j, 2] -= gz
-            bufs[ch, i, 0] += fx
-            bufs[ch, i, 1] += fy
-            bufs[ch, i, 2] += fz
+                bufs[base + j, 0] -= gx
+                bufs[base + j, 1] -= gy
+                bufs[base + j, 2] -= gz
+            bufs[base + i, 0] += fx
+            bufs[base + i, 1] += fy
+            bufs[base + i, 2] += fz
 
 
-def pair_forces(start, index, geom, m, c, bufs, force, rep_inv_r):
+def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r):
     """Total pair force on each particle [F_u] into ``force`` (N, 3).
 
     The contact exponential is evaluated where 1/r > ``rep_inv_r`` (0: everywhere
     inside R_c).
     """
     ux, uy, uz, ir = geom
-    _forces(start, index, ux, uy, uz, ir, m, c, bufs, force.dtype.type(rep_inv_r))
-    _reduce_sum(bufs, force)
+    _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, force.dtype.type(rep_inv_r))
+    _reduce_sum(bufs, win, c, force)
 
 
 @cpu_func

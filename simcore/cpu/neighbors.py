@@ -61,8 +61,8 @@ def _clamped_neighbours(cy, n, out):
 def bin_particles(pos, h, r_list):
     """Counting sort of particles into cells of side >= r_list.
 
-    Returns (n_cells_per_dim (3,), cell_start (n_cells+1,), cell_particles (N,)).
-    Within a cell, particles keep their index order.
+    Returns (cells per side, cell side, cell_start (n_cells+1,), order (N,)):
+    ``order`` lists the particles cell by cell, keeping index order within a cell.
     """
     n = pos.shape[0]
     nc = max(1, int(h / r_list))
@@ -151,31 +151,149 @@ def max_displacement2(pos, ref, c):
     return d2.max()
 
 
+@cpu_func
+def _forward_cells(cx, cy, cz, nc, out):
+    """Distinct neighbour cells with an index >= the own cell's, ascending; returns the count."""
+    xs = np.empty(3, np.int64)
+    ys = np.empty(3, np.int64)
+    zs = np.empty(3, np.int64)
+    nx = _periodic_neighbours(cx, nc, xs)
+    ny = _clamped_neighbours(cy, nc, ys)
+    nz = _periodic_neighbours(cz, nc, zs)
+    own = (cx * nc + cy) * nc + cz
+    cnt = 0
+    for a in range(nx):
+        for b in range(ny):
+            for d in range(nz):
+                cc = (xs[a] * nc + ys[b]) * nc + zs[d]
+                if cc >= own:
+                    k = cnt  # insertion sort: at most 27 cells
+                    while k > 0 and out[k - 1] > cc:
+                        out[k] = out[k - 1]
+                        k -= 1
+                    out[k] = cc
+                    cnt += 1
+    return cnt
+
+
+@cpu_kernel
+def _scan_sorted(pos, nc, size, cell_start, r_list2, c, row_start, index, fill):
+    """Half-list rows of cell-ordered particles: j > i, ascending without sorting."""
+    n = pos.shape[0]
+    for i in prange(n):
+        cells = np.empty(27, np.int64)
+        ncl = _forward_cells(_cell_of(pos[i, 0], size, nc), _cell_of(pos[i, 1], size, nc),
+                             _cell_of(pos[i, 2], size, nc), nc, cells)
+        k = row_start[i] if fill else 0
+        for a in range(ncl):
+            cc = cells[a]
+            for j in range(max(cell_start[cc], i + 1), cell_start[cc + 1]):
+                dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
+                if dx * dx + dy * dy + dz * dz < r_list2:
+                    if fill:
+                        index[k] = j
+                    k += 1
+        if not fill:
+            row_start[i + 1] = k
+
+
+def build_sorted(pos, r_list, c):
+    """Cell-order the particles, then build the half list (j > i) of the ordered set.
+
+    Returns ``(order (N,), start, index)``: ``pos[order]`` is the new order,
+    and the list refers to it. Neighbours are then near in memory, and rows
+    come out ascending without a sort.
+    """
+    n = pos.shape[0]
+    nc, size, cell_start, order = bin_particles(pos, float(c.h), r_list)
+    ps = np.ascontiguousarray(pos[order])
+    r_list2 = pos.dtype.type(r_list * r_list)
+    row_start = np.zeros(n + 1, np.int64)
+    _scan_sorted(ps, nc, size, cell_start, r_list2, c, row_start, np.empty(0, np.int32), False)
+    row_start = np.cumsum(row_start)
+    index = np.empty(row_start[-1], np.int32)
+    _scan_sorted(ps, nc, size, cell_start, r_list2, c, row_start, index, True)
+    return order, row_start, index
+
+
+@cpu_func
+def scatter_windows(start, index, n, n_chunks):
+    """Per block of rows, the particle range its scatters touch.
+
+    Block k holds rows [n k / K, n (k+1) / K) and writes to particles in
+    [lo_k, hi_k) (its rows and their j > i). Returns (lo, hi, offset): block
+    k's buffer slice is ``offset[k]:offset[k+1]``, particle j at
+    ``offset[k] + j - lo[k]``.
+    """
+    lo = np.empty(n_chunks, np.int64)
+    hi = np.empty(n_chunks, np.int64)
+    off = np.zeros(n_chunks + 1, np.int64)
+    for k in range(n_chunks):
+        i0 = (n * k) // n_chunks
+        i1 = (n * (k + 1)) // n_chunks
+        top = i1
+        for q in range(start[i0], start[i1]):
+            if index[q] + 1 > top:
+                top = index[q] + 1
+        lo[k] = i0
+        hi[k] = top
+        off[k + 1] = off[k] + (top - i0)
+    return lo, hi, off
+
+
 class VerletList:
-    """A Verlet list with skin, rebuilt when a particle moved more than skin/2.
+    """A half Verlet list with skin, rebuilt when a particle moved more than skin/2.
 
     ``skin`` is shrunk to fit the box: the list radius R_c + skin may not
     exceed h/2 (minimum image), so at h = 2 R_c the skin is zero and the list
     is rebuilt at every evaluation in which anything moved.
+
+    :meth:`update` may reorder the particles (cell order, for memory
+    locality) when ``allow_sort``; it then returns the permutation, which
+    the caller applies to every per-particle array.
     """
 
-    def __init__(self, cutoff, h, skin=0.5, half=True):
+    def __init__(self, cutoff, h, skin=0.5, n_chunks=16):
         self.cutoff = float(cutoff)
         self.skin = max(0.0, min(float(skin), 0.5 * float(h) - self.cutoff))
         self.r_list = self.cutoff + self.skin
+        self.n_chunks = n_chunks
         self.ref = None
         self.start = None
         self.index = None
         self.builds = 0
-        self.half = half
 
-    def update(self, pos, c):
-        """Rebuild if needed for positions ``pos`` (N, 3) [a]; returns True if rebuilt."""
-        if self.ref is not None:
-            lim = 0.5 * self.skin
-            if float(max_displacement2(pos, self.ref, c)) <= lim * lim:
-                return False
-        self.start, self.index = build_verlet(pos, self.r_list, c, self.half)
-        self.ref = pos.copy()
+    def needs_rebuild(self, pos, c):
+        if self.ref is None:
+            return True
+        lim = 0.5 * self.skin
+        return float(max_displacement2(pos, self.ref, c)) > lim * lim
+
+    def update(self, pos, c, allow_sort=True):
+        """Rebuild if needed at ``pos`` (N, 3) [a].
+
+        Returns None (no rebuild), True (rebuilt, order kept) or the
+        permutation ``order`` (rebuilt in the new order ``pos[order]``).
+        """
+        if not self.needs_rebuild(pos, c):
+            return None
+        if allow_sort:
+            order, self.start, self.index = build_sorted(pos, self.r_list, c)
+            self.ref = np.ascontiguousarray(pos[order])
+            result = order
+        else:
+            self.rebuild_in_place(pos, c)
+            return True
+        self._windows(pos.shape[0])
         self.builds += 1
-        return True
+        return result
+
+    def rebuild_in_place(self, pos, c):
+        """Rebuild at ``pos`` keeping the particle order (rows sorted ascending)."""
+        self.start, self.index = build_verlet(pos, self.r_list, c, half=True)
+        self.ref = pos.copy()
+        self._windows(pos.shape[0])
+        self.builds += 1
+
+    def _windows(self, n):
+        self.lo, self.hi, self.offset = scatter_windows(self.start, self.index, n, self.n_chunks)
