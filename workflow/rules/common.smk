@@ -81,11 +81,11 @@ def check_schema(cfg):
     try:
         validate(cfg, "../schemas/config.schema.yaml")
     except WorkflowError as e:
-        cause = next((a for a in e.args if isinstance(a, jsonschema.ValidationError)), None)
-        if cause is None:
+        cause = e.__context__  # snakemake raises from inside `except ValidationError`
+        if not isinstance(cause, jsonschema.ValidationError):
             raise
         where = ".".join(str(p) for p in cause.absolute_path) or "(top level)"
-        _fail(where, cause.message)
+        _fail(where, cause.message)  # e.g. "fixed.H0: -5 is less than or equal to the minimum of 0"
 
 
 def format_value(value):

@@ -6,7 +6,7 @@ description: >
   figures and Table 1. Model parameter names, meanings, units and defaults are
   those of simcore (simcore/params.py SPEC, docs MODEL.md); SI units
   throughout. A parameter named in neither `sweep` nor `fixed` takes simcore's
-  default, listed here under $defs/param.
+  default, listed here under $defs/param (simcore checks every value).
 type: object
 additionalProperties: false
 properties:
@@ -18,7 +18,10 @@ properties:
   sweep:
     type: object
     default: {}
-    additionalProperties: false
+    # Keys are checked against simcore's parameters (workflow/rules/common.smk),
+    # and every run's values by simcore itself: a parameter simcore gains
+    # before it is documented here can be swept already.
+    additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {type: [number, string]}}
     description: >
       model parameter -> list of values. Runs are the Cartesian product, in
       this key order; every key becomes a directory level of the run path
@@ -41,6 +44,8 @@ properties:
       contact: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/contact"}}
       dipole_model: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/dipole_model"}}
       dipole_iterations: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/dipole_iterations"}}
+      dipole_solver: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/dipole_solver"}}
+      dipole_tolerance: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/dipole_tolerance"}}
       repulsion_Q: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/repulsion_Q"}}
       precision: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/precision"}}
       seed: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/seed"}}
@@ -51,7 +56,7 @@ properties:
   fixed:
     type: object
     default: {}
-    additionalProperties: false
+    additionalProperties: {type: [number, string]}
     description: model parameter -> value, for every run of the study (a key may not also be swept)
     properties:
       N: {$ref: "#/$defs/param/N"}
@@ -70,6 +75,8 @@ properties:
       contact: {$ref: "#/$defs/param/contact"}
       dipole_model: {$ref: "#/$defs/param/dipole_model"}
       dipole_iterations: {$ref: "#/$defs/param/dipole_iterations"}
+      dipole_solver: {$ref: "#/$defs/param/dipole_solver"}
+      dipole_tolerance: {$ref: "#/$defs/param/dipole_tolerance"}
       repulsion_Q: {$ref: "#/$defs/param/repulsion_Q"}
       precision: {$ref: "#/$defs/param/precision"}
       seed: {$ref: "#/$defs/param/seed"}
@@ -154,6 +161,8 @@ $defs:
     contact: {type: number, exclusiveMinimum: 0, default: 2.2, description: "connection threshold r_ij < contact a, in radii [1]"}
     dipole_model: {enum: [mutual, fixed], default: mutual, description: "mutual (Eq. 12) or fixed (Eq. 11) dipoles"}
     dipole_iterations: {type: integer, minimum: 0, default: 3, description: "Jacobi sweeps of Eq. 12 per force evaluation [1]"}
+    dipole_solver: {enum: [jacobi, cg], default: jacobi, description: "mutual-dipole solver: Jacobi sweeps (Eq. 12) or conjugate gradients"}
+    dipole_tolerance: {type: number, minimum: 0, default: 0.0, description: "relative change (jacobi) or residual (cg) to iterate to [1]; 0 = exactly dipole_iterations sweeps"}
     repulsion_Q: {enum: [contact, paper_eq15], default: contact, description: "repulsion strength Q_ij: head-to-tail attraction at contact, or the paper's printed Eq. 15"}
     precision: {enum: [auto, float32, float64], default: auto, description: "arithmetic precision; auto = float64 on cpu, float32 on cuda"}
     seed: {type: integer, minimum: 0, default: 0, description: "seed of the random initial state [1]"}

@@ -36,8 +36,11 @@ def atomic_output(path: str):
     root, ext = os.path.splitext(base)
     fd, tmp = tempfile.mkstemp(prefix=f".{root}.", suffix=f".tmp{ext}", dir=folder)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
         yield tmp
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; the result is not
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

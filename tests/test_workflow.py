@@ -1,0 +1,254 @@
+"""The Snakemake workflow: a tiny study end to end, sweep dimensions, the
+figures-only target, lint, the paper grid's dry run and bad configs.
+
+Each pipeline test copies Snakefile, workflow/ and config/ into a temporary
+directory and runs Snakemake there (a few dozen steps of N = 300).
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+
+from chains import contact_pairs, contact_pairs_brute, label_chains  # noqa: E402
+from io_helpers import atomic_output  # noqa: E402
+
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
+TINY = {
+    "study": "tiny",
+    "sweep": {"N": [300], "shear_rate": [200, 500]},
+    "fixed": {"t_end": 2.0e-6, "metrics_every": 10, "backend": "cpu"},
+    "bench": {"N": [300], "steps": 3, "repeats": 2},
+}
+
+
+def workdir(path: Path, config: dict | None = None) -> Path:
+    path.mkdir(parents=True, exist_ok=True)
+    shutil.copy(REPO / "Snakefile", path / "Snakefile")
+    for name in ("workflow", "config"):
+        shutil.copytree(REPO / name, path / name, ignore=shutil.ignore_patterns("__pycache__"))
+    if config is not None:
+        (path / "study.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    return path
+
+
+def snakemake(cwd: Path, *args, check=True) -> subprocess.CompletedProcess:
+    proc = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=900)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def job_counts(output: str) -> dict:
+    """{rule: count} from the 'Job stats' table of a dry run."""
+    table = output[output.index("Job stats:"):]
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)}
+
+
+@pytest.fixture(scope="module")
+def tiny_study(tmp_path_factory):
+    wd = workdir(tmp_path_factory.mktemp("tiny"), TINY)
+    snakemake(wd, "--cores", "2", "--configfile", "study.yaml")
+    return wd / "results" / "tiny"
+
+
+def test_tiny_study_end_to_end(tiny_study):
+    ts = xr.open_dataset(tiny_study / "timeseries.nc")
+    summary = xr.open_dataset(tiny_study / "summary.nc")
+    for name in ("stress", "c_over_c0", "L_over_L0", "n_spanning"):
+        assert ts[name].dims == ("N", "shear_rate", "time")
+    assert ts.sizes["time"] == 5  # samples at steps 0, 10, 20, 30, 40
+    assert ts["shear_rate"].values.tolist() == [200.0, 500.0]
+    assert ts["shear_rate"].attrs["units"] == "1/s"
+    assert ts["time"].attrs["units"] == "s"
+    for name in ("L_over_L0_steady", "c_over_c0_steady", "stress_steady", "stress_steady_std", "stress_peak"):
+        assert summary[name].dims == ("N", "shear_rate")
+    assert summary["stress_peak"].attrs["units"] == "Pa"
+    for ds in (ts, summary):
+        for name, var in ds.variables.items():
+            if var.dtype.kind in "fiu":
+                assert "units" in var.attrs, f"{name} has no units"
+    # the peak is the largest sample; the steady mean lies inside the run's range
+    peak = ts["stress"].max("time")
+    np.testing.assert_allclose(summary["stress_peak"], peak)
+    assert (summary["c_over_c0_steady"] <= ts["c_over_c0"].max("time") + 1e-12).all()
+
+    final = xr.open_dataset(tiny_study / "final_state.nc")
+    assert final.attrs["point"] == "N~300/shear_rate~500"
+    assert final["chain_label"].dims == ("particle",)
+    # networkx on the final frame agrees with the core's last sample
+    for key in ("n_chains", "n_spanning", "L_over_L0", "c_over_c0"):
+        assert np.isclose(final.attrs[key], final.attrs[f"core_{key}"]), key
+
+    for fig in FIGURES:
+        for ext in ("png", "pdf", "txt"):
+            path = tiny_study / "figures" / f"{fig}.{ext}"
+            assert path.stat().st_size > 0, path
+        assert (tiny_study / "figures" / f"{fig}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (tiny_study / "figures" / f"{fig}.pdf").read_bytes()[:5] == b"%PDF-"
+    assert "τ_y =" in (tiny_study / "figures" / "fig8.txt").read_text()
+    assert "paper's shear rate of 200" in (tiny_study / "figures" / "fig5.txt").read_text()
+    table = (tiny_study / "table1.csv").read_text().splitlines()
+    assert table[0].startswith("N,h_mm,seconds_per_step")
+    assert table[1].startswith("300,")
+    assert "| N | h [mm] |" in (tiny_study / "table1.md").read_text()
+    assert not list(tiny_study.rglob(".*.tmp*")), "temporary files left behind"
+
+
+def test_figures_from_datasets_without_simulating(tiny_study, tmp_path):
+    wd = workdir(tmp_path / "copy", TINY)
+    results = wd / "results" / "tiny"
+    results.mkdir(parents=True)
+    for name in ("timeseries.nc", "summary.nc", "final_state.nc", "table1.csv"):
+        shutil.copy(tiny_study / name, results / name)
+    out = snakemake(wd, "figures", "--cores", "1", "--configfile", "study.yaml",
+                    "--config", "from_datasets=True")
+    assert "rule simulate" not in out.stdout + out.stderr
+    assert not (results / "runs").exists()
+    for fig in FIGURES:
+        assert (results / "figures" / f"{fig}.png").exists()
+    assert (results / "table1.md").exists()
+
+
+def test_extra_sweep_dimensions(tmp_path):
+    """seed adds error bars; H0 a line style; dipole_model a facet: no code change."""
+    config = {
+        "study": "dims",
+        "sweep": {"N": [300], "H0": ["5.0e4", 1.0e5], "dipole_model": ["mutual", "fixed"],
+                  "shear_rate": [500], "seed": [0, 1]},
+        "fixed": {"t_end": 1.0e-6, "metrics_every": 10, "backend": "cpu"},
+    }
+    wd = workdir(tmp_path, config)
+    results = wd / "results" / "dims"
+    targets = [f"results/dims/{n}" for n in ("timeseries.nc", "summary.nc")]
+    targets += [f"results/dims/figures/{f}.png" for f in ("fig4", "fig5", "fig8")]
+    snakemake(wd, *targets, "--cores", "2", "--configfile", "study.yaml")  # targets first: --configfile takes a list
+    assert (results / "runs" / "N~300" / "H0~50000" / "dipole_model~fixed" / "shear_rate~500"
+            / "seed~1" / "run.nc").exists()
+    for name in ("timeseries.nc", "summary.nc"):
+        ds = xr.open_dataset(results / name)
+        assert list(ds.sizes)[:5] == ["N", "H0", "dipole_model", "shear_rate", "seed"]
+        assert ds["seed"].values.tolist() == [0, 1]
+        assert ds["H0"].values.tolist() == [5.0e4, 1.0e5]
+        assert ds["H0"].attrs["units"] == "A/m"
+    summary = xr.open_dataset(results / "summary.nc")
+    assert summary["stress_steady"].dims == ("N", "H0", "dipole_model", "shear_rate", "seed")
+    # different seeds are different runs
+    assert not np.array_equal(summary["c_over_c0_steady"].sel(seed=0), summary["c_over_c0_steady"].sel(seed=1))
+    caption = (results / "figures" / "fig4.txt").read_text()
+    assert "mean over 2 seeds" in caption and "Line style: H0" in caption and "Panels: dipole_model" in caption
+    fig5 = (results / "figures" / "fig5.txt").read_text()
+    assert "no 200 1/s" in fig5 and "500 1/s" in fig5
+
+
+def test_lint_is_clean():
+    out = snakemake(REPO, "--lint")
+    assert "Congratulations" in out.stdout + out.stderr
+
+
+def test_paper_grid_dry_run(tmp_path):
+    wd = workdir(tmp_path)
+    out = snakemake(wd, "-n", "--configfile", "config/paper.yaml")
+    counts = job_counts(out.stdout)
+    assert counts["simulate"] == 20  # 4 N x 5 shear rates
+    assert counts["bench"] == 4
+    assert "results/paper/runs/N~1000000/shear_rate~50/run.nc" in out.stdout
+    assert "results/quick" not in out.stdout  # --configfile replaces the default study
+
+
+def test_quick_config(tmp_path):
+    config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    assert config["study"] == "quick"
+    assert {1380, 10480} <= set(config["sweep"]["N"])
+    assert len(config["sweep"]["shear_rate"]) >= 4
+    assert float(config["fixed"]["dt"]) == 5.0e-8
+    out = snakemake(workdir(tmp_path), "-n")
+    assert job_counts(out.stdout)["simulate"] == len(config["sweep"]["N"]) * len(config["sweep"]["shear_rate"])
+
+
+@pytest.mark.parametrize("config, names", [
+    ({"sweep": {"N": [300], "shear_rat": [1, 2]}}, ["sweep.shear_rat", "did you mean shear_rate"]),
+    ({"fixed": {"H0": -5.0}}, ["fixed.H0"]),
+    ({"fixed": {"N": 100}}, ["fixed.N", "N >= 245"]),
+    ({"fixed": {"dipole_model": "mutal"}}, ["fixed.dipole_model"]),
+    ({"sweep": {"seed": [0, 1]}, "fixed": {"seed": 2}}, ["fixed.seed", "also swept"]),
+    ({"fixed": {"snapshot_every": 5}}, ["fixed.snapshot_every", "snapshots"]),
+    ({"steady_fraction": 1.5}, ["steady_fraction"]),
+    ({"stduy": "x"}, ["stduy"]),
+])
+def test_bad_config_names_the_key(tmp_path, config, names):
+    wd = workdir(tmp_path, dict({"study": "bad"}, **config))
+    out = snakemake(wd, "-n", "--configfile", "study.yaml", check=False)
+    assert out.returncode != 0
+    message = out.stdout + out.stderr
+    for name in names:
+        assert name in message, message
+    assert not (wd / "results").exists()
+
+
+def test_schema_documents_simcore_parameters():
+    """What the schema documents is simcore's: same names, same defaults."""
+    from simcore.params import SPEC
+
+    schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    documented = schema["$defs"]["param"]
+    settable = set(SPEC) - {"snapshot_every"}  # set by the workflow's `snapshots`
+    assert set(documented) <= settable
+    assert set(schema["properties"]["fixed"]["properties"]) == set(documented)
+    assert set(schema["properties"]["sweep"]["properties"]) == set(documented)
+    for key in documented:
+        want, got = SPEC[key][0], documented[key]["default"]
+        if isinstance(want, str):
+            assert got == want, key
+        else:
+            assert float(got) == pytest.approx(want), key
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_contact_pairs_match_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    h, a = 60e-6, 3.5e-6
+    n = int(rng.integers(50, 400))
+    pos = rng.uniform(0, h, (n, 3))
+    pos[: n // 10, 0] = rng.choice([0.0, h * (1 - 1e-12)], n // 10)  # on the periodic faces
+    r = 2.2 * a
+    np.testing.assert_array_equal(contact_pairs(pos, h, r), contact_pairs_brute(pos, h, r))
+
+
+def test_label_chains():
+    pairs = np.array([[0, 1], [1, 2], [4, 5]])
+    pinned = np.array([1, 0, -1, 0, 1, 0], np.int8)
+    chain, size, spanning = label_chains(6, pairs, pinned)
+    assert chain.tolist() == [0, 0, 0, -1, 1, 1]
+    assert size.tolist() == [3, 2]
+    assert spanning.tolist() == [True, False]
+
+
+def test_atomic_output_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "out.nc"
+    with pytest.raises(RuntimeError):
+        with atomic_output(str(target)) as tmp:
+            Path(tmp).write_text("half")
+            raise RuntimeError("boom")
+    assert list(tmp_path.iterdir()) == []
+    with atomic_output(str(target)) as tmp:
+        Path(tmp).write_text("whole")
+    assert target.read_text() == "whole"
+    assert oct(target.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
