@@ -41,7 +41,14 @@ SPEC: dict = {
                          "2(1 + 16/k) radii it is below 1e-7 of its contact value)"),
     "contact": (2.2, "float", lambda v: v > 0, "connection threshold in radii, > 0"),
     "dipole_model": ("mutual", ("mutual", "fixed"), None, "mutual (Eq. 12) or fixed (Eq. 11)"),
-    "dipole_iterations": (3, "int", lambda v: v >= 0, "Jacobi sweeps per force evaluation, >= 0"),
+    "dipole_iterations": (3, "int", lambda v: v >= 0,
+                          "Jacobi sweeps per force evaluation (the most sweeps or CG products "
+                          "when dipole_tolerance > 0), >= 0"),
+    "dipole_solver": ("jacobi", ("jacobi", "cg"), None,
+                      "mutual-dipole solver: Jacobi sweeps (Eq. 12) or conjugate gradients"),
+    "dipole_tolerance": (0.0, "float", lambda v: 0 <= v < 1,
+                         "relative change (jacobi) or residual (cg) to iterate to; 0 = exactly "
+                         "dipole_iterations sweeps"),
     "repulsion_Q": ("contact", ("contact", "paper_eq15"), None, "repulsion strength Q_ij"),
     "precision": ("auto", ("auto", "float32", "float64"), None,
                   "arithmetic precision; auto = float64 on cpu, float32 on cuda"),
@@ -98,6 +105,8 @@ class Params:
     contact: float
     dipole_model: str
     dipole_iterations: int
+    dipole_solver: str
+    dipole_tolerance: float
     repulsion_Q: str
     precision: str
     seed: int
@@ -218,6 +227,8 @@ def make_params(config: dict | None = None, **overrides) -> Params:
     p = Params(**merged)
     if p.n_steps < 1:
         raise ConfigError("t_end", f"t_end={p.t_end} is shorter than half a time step dt={p.dt}")
+    if p.dipole_solver == "cg" and p.dipole_tolerance <= 0 and p.dipole_model == "mutual":
+        raise ConfigError("dipole_tolerance", "dipole_solver: cg needs a dipole_tolerance > 0")
     if p.contact > p.cutoff:
         raise ConfigError("contact", f"contact={p.contact} must not exceed cutoff={p.cutoff}")
     rc = p.cutoff * p.a

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..units import make_consts
-from . import integrate, kernels
+from . import dipoles, integrate, kernels
 from .neighbors import VerletList
 
 SKIN = 0.5  # Verlet skin [a]; shrunk to fit small boxes
@@ -47,6 +47,7 @@ class CPUBackend:
         self.x_pred = np.empty((n, 3), self.dtype)
         self.bufs = None
         self.geom = None
+        self.cg_work = None
         rc_rep = p.repulsion_cutoff if 0 < p.repulsion_cutoff < p.cutoff else 0.0
         self.rep_inv_r = 1.0 / rc_rep if rc_rep else 0.0
         self.rmin2 = np.inf
@@ -107,21 +108,30 @@ class CPUBackend:
         """
         p, c, nl = self.p, self.c, self.nl
         win = (nl.lo, nl.hi, nl.offset)
-        sweeps = p.dipole_iterations if p.dipole_model == "mutual" else 0
-        fuse = None
-        if sweeps == 0:
-            m = self.cold
-        elif p.moment_init == "warm" and self.moments is not None:
-            m = self.moments
-        else:
-            fuse = m = self.buf[0]
-            sweeps -= 1
+        mutual = p.dipole_model == "mutual" and p.dipole_iterations > 0
+        warm = p.moment_init == "warm" and self.moments is not None
+        fuse = self.buf[0] if mutual and p.dipole_solver == "jacobi" and not warm else None
         self.rmin2 = kernels.pair_geometry(pos, nl.start, nl.index, c, self.geom, self.bufs, win, fuse)
-        for _ in range(sweeps):
-            dst = self.buf[1] if m is self.buf[0] else self.buf[0]
-            kernels.dipole_sweep(nl.start, nl.index, self.geom, m, dst, c, self.bufs, win)
-            m = dst
-        self.sweeps += p.dipole_iterations if p.dipole_model == "mutual" else 0
+
+        def sweep(src, dst):
+            kernels.dipole_sweep(nl.start, nl.index, self.geom, src, dst, c, self.bufs, win)
+
+        if not mutual:
+            m, done = self.cold, 0
+        elif p.dipole_solver == "cg":
+            if self.cg_work is None:
+                self.cg_work = [np.empty_like(self.cold) for _ in range(4)]
+            m, done = dipoles.cg(p, sweep, self.moments if warm else self.cold, self.cold,
+                                 self.cg_work, self.step_index)
+        elif warm:
+            m, done = dipoles.jacobi(p, sweep, self.moments, self.buf, self.step_index)
+        else:
+            first = dipoles.norm(fuse - self.cold)
+            m, done = dipoles.jacobi(p, sweep, fuse, self.buf, self.step_index, first_delta=first)
+        self.sweeps += done
+        if m is not self.cold and m is not self.buf[0] and m is not self.buf[1]:
+            self.buf[0][...] = m  # keep the moments out of the CG work arrays
+            m = self.buf[0]
         self.moments = m
         f = self.force[slot]
         kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, win, f, self.rep_inv_r)

@@ -200,7 +200,7 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
             fz = c.zero
             for q in range(start[i], start[i + 1]):
                 inv_r = ir[q]
-                if inv_r == c.zero:
+                if inv_r == c.zero:  # beyond R_c
                     continue
                 j = index[q]
                 # beyond the repulsion range the exponential is dropped (r = inf)

@@ -2,10 +2,15 @@
 
 State in kernel units (:mod:`simcore.units`), on the device: positions
 (N, 3) float64 [a], moments (N, 3) [m0] in the run's precision, pinned (N,)
-int8 (-1 bottom, 0 free, +1 top). Per step the host reads only two small
-status words (rebuild needed, first bad particle), plus the list's longest
-row after a rebuild; positions, forces and contacts cross to the host only
-when the runner asks for a sample, a snapshot or a checkpoint.
+int8 (-1 bottom, 0 free, +1 top). Per evaluation the host reads one small
+report (rebuild needed, first bad particle, the sweep norms of the
+divergence guard), plus the list's longest row after a rebuild; positions,
+forces and contacts cross to the host only when the runner asks for a
+sample, a snapshot or a checkpoint.
+
+The mutual moments use the paper's method, a fixed number of Jacobi sweeps
+(``dipole_solver: jacobi``, ``dipole_tolerance: 0``); with the guard of the
+CPU backend, a run whose sweeps diverge stops with a SimulationError.
 """
 
 import numpy as np
@@ -13,11 +18,13 @@ from numba import cuda
 
 from ..cpu.backend import SKIN
 from ..errors import SimulationError
+from ..params import ConfigError
 from ..units import make_consts
 from . import device_name, scan
 from .cells import DeviceNeighbourList, fill
 from .device import BLOCK, REDUCE_BLOCK, grid
-from .kernels import BAD_FORCE, BAD_POS, CLOSE, REBUILD, STATUS_SIZE, for_precision, plate_sums, reset_status
+from .kernels import (BAD_FORCE, BAD_POS, CLOSE, REBUILD, SWEEP, for_precision, plate_sums, report_size,
+                      reset_report)
 
 
 class CUDABackend:
@@ -31,6 +38,7 @@ class CUDABackend:
     name = "cuda"
 
     def __init__(self, p, dtype, pos, pinned, moments=None, *, capacity=None, skin=SKIN):
+        _refuse_unsupported(p)
         self.p = p
         self.dtype = np.dtype(dtype)
         self.c = make_consts(p, self.dtype)
@@ -49,7 +57,8 @@ class CUDABackend:
         self.moments = None if moments is None else cuda.to_device(np.ascontiguousarray(moments, self.dtype))
         self.force = cuda.device_array((3, n), self.dtype)
         self.vel = cuda.device_array((3, n), np.float64)
-        self.status = cuda.device_array(STATUS_SIZE, np.int32)
+        self.sweeps_per_eval = p.dipole_iterations if p.dipole_model == "mutual" else 0
+        self.report = cuda.device_array(report_size(self.sweeps_per_eval), np.float64)
         self.nl = DeviceNeighbourList(n, p.cutoff, float(self.cg.h), skin, capacity)
         self.contact_counts = cuda.device_array(n, np.int32)
         self.contact_offsets = cuda.device_array(n + 1, np.int32)
@@ -67,29 +76,54 @@ class CUDABackend:
 
     # ---- one force evaluation -------------------------------------------------
     def moments_at(self, pos):
-        """Moments (N, 3) [m0] at ``pos`` (the list must be current)."""
+        """Moments (N, 3) [m0] at ``pos`` (the list must be current; the report reset)."""
         p = self.p
-        if p.dipole_model == "fixed" or p.dipole_iterations == 0:
+        if self.sweeps_per_eval == 0:
             return self.cold
         src = self.moments if (p.moment_init == "warm" and self.moments is not None) else self.cold
-        for _ in range(p.dipole_iterations):
+        for k in range(self.sweeps_per_eval):
             dst = self.buf[0] if src is not self.buf[0] else self.buf[1]
-            self.k.dipole_sweep[grid(self.n), BLOCK](pos, src, dst, self.nl.nbr, self.nl.n_nbr, self.cg, self.c)
+            self.k.dipole_sweep[grid(self.n), BLOCK](pos, src, dst, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
+                                                     self.report, SWEEP + 2 * k)
             src = dst
-        self.sweeps += p.dipole_iterations
+        self.sweeps += self.sweeps_per_eval
         return src
 
-    def _read_status(self, pos, final):
-        """Raise SimulationError for what the last kernels flagged; returns REBUILD."""
-        st = self.status.copy_to_host()
+    def _evaluate(self, pos, launch):
+        """Reset the report, sweep the moments at ``pos``, run ``launch(m)``; returns m."""
+        reset_report[1, 32](self.report, self.n)
+        m = self.moments_at(pos)
+        self.moments = m
+        launch(m)
+        return m
+
+    def _read_report(self, pos, final):
+        """Raise SimulationError for what the last evaluation flagged; returns REBUILD.
+
+        Checked in the CPU backend's order: diverging sweeps, non-finite
+        forces, particles closer than one radius, non-finite positions.
+        """
+        rep = self.report.copy_to_host()
         n = self.n
-        if st[BAD_FORCE] < n:
-            raise SimulationError(self.step_index, int(st[BAD_FORCE]), "non-finite force (time step too large?)")
-        if st[CLOSE] < n:
+        last = None
+        for k in range(self.sweeps_per_eval):
+            delta = float(np.sqrt(rep[SWEEP + 2 * k]))
+            size = float(np.sqrt(rep[SWEEP + 2 * k + 1]))
+            if last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * size:
+                raise SimulationError(
+                    self.step_index, None,
+                    f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
+                    f"{k + 1}): the spectral radius of C_p T exceeds 1 for this configuration; use "
+                    "fewer sweeps or dipole_model: fixed",
+                )
+            last = delta
+        if rep[BAD_FORCE] < n:
+            raise SimulationError(self.step_index, int(rep[BAD_FORCE]), "non-finite force (time step too large?)")
+        if rep[CLOSE] < n:
             self._raise_close(pos)
-        if final and st[BAD_POS] < n:
-            raise SimulationError(self.step_index, int(st[BAD_POS]), "non-finite position")
-        return bool(st[REBUILD])
+        if final and rep[BAD_POS] < n:
+            raise SimulationError(self.step_index, int(rep[BAD_POS]), "non-finite position")
+        return bool(rep[REBUILD])
 
     def _raise_close(self, pos):
         """Report the closest pair (i < j) at ``pos``, as the CPU backend does."""
@@ -120,28 +154,32 @@ class CUDABackend:
         if self._stale:
             self.nl.build(self.pos, self.cg)
             self._stale = False
-        m1 = self.moments_at(self.pos)
-        self.moments = m1
-        reset_status[1, 1](self.status, self.n)
-        self.k.forces_predict[grid(self.n), BLOCK](
-            self.pos, m1, self.nl.nbr, self.nl.n_nbr, self.rep_inv_r, self.pinned, self.cg, self.c,
-            self.force, self.vel, self.x_pred, self.nl.ref, self.nl.lim2, self.status,
-        )
-        self._stale_pred = self._read_status(self.pos, final=False)
+        nl = self.nl
+
+        def launch(m):
+            self.k.forces_predict[grid(self.n), BLOCK](
+                self.pos, m, nl.nbr, nl.n_nbr, self.rep_inv_r, self.pinned, self.cg, self.c,
+                self.force, self.vel, self.x_pred, nl.ref, nl.lim2, self.report,
+            )
+
+        m1 = self._evaluate(self.pos, launch)
+        self._stale_pred = self._read_report(self.pos, final=False)
         return m1, self.force
 
     def finish_step(self):
         """Second evaluation at x~, corrector and pinning: x_n -> x_{n+1}."""
         if self._stale_pred:
             self.nl.build(self.x_pred, self.cg)
-        m2 = self.moments_at(self.x_pred)
-        self.moments = m2
-        reset_status[1, 1](self.status, self.n)
-        self.k.forces_correct[grid(self.n), BLOCK](
-            self.x_pred, m2, self.nl.nbr, self.nl.n_nbr, self.rep_inv_r, self.pos, self.vel, self.pinned,
-            self.cg, self.c, self.pos_new, self.pinned_new, self.nl.ref, self.nl.lim2, self.status,
-        )
-        self._stale = self._read_status(self.x_pred, final=True)
+        nl = self.nl
+
+        def launch(m):
+            self.k.forces_correct[grid(self.n), BLOCK](
+                self.x_pred, m, nl.nbr, nl.n_nbr, self.rep_inv_r, self.pos, self.vel, self.pinned,
+                self.cg, self.c, self.pos_new, self.pinned_new, nl.ref, nl.lim2, self.report,
+            )
+
+        self._evaluate(self.x_pred, launch)
+        self._stale = self._read_report(self.x_pred, final=True)
         self.pos, self.pos_new = self.pos_new, self.pos
         self.pinned, self.pinned_new = self.pinned_new, self.pinned
         self._version += 1
@@ -226,3 +264,16 @@ class CUDABackend:
             "cuda_neighbour_reallocations": int(self.nl.reallocations),
             "cuda_device_bytes": self.device_bytes(),
         }
+
+
+def _refuse_unsupported(p):
+    """ConfigError for options that the CPU backend has and this one does not."""
+    if p.dipole_model != "mutual" or p.dipole_iterations == 0:
+        return
+    solver = getattr(p, "dipole_solver", "jacobi")
+    if solver != "jacobi":
+        raise ConfigError("dipole_solver", f"{solver} is not available on the cuda backend (jacobi is); "
+                                           "use backend: cpu")
+    if getattr(p, "dipole_tolerance", 0.0) > 0:
+        raise ConfigError("dipole_tolerance", "the cuda backend runs exactly dipole_iterations sweeps; "
+                                              "set dipole_tolerance: 0 or use backend: cpu")

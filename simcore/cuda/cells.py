@@ -20,12 +20,10 @@ import math
 import numpy as np
 from numba import cuda
 
-from ..cpu.neighbors import _cell_of
 from . import scan
 from .device import BLOCK, device, formulas, grid, kernel
 
 separation = formulas.separation
-cell_of = device(_cell_of.py_func)  # the CPU's binning, compiled for the device
 
 ROW_SLACK = 1.15  # capacity over the mean row length of a uniform fluid
 REALLOC_SLACK = 1.1  # capacity over the longest row seen at an overflow
@@ -37,6 +35,20 @@ def fill(a, value):
     i = cuda.grid(1)
     if i < a.shape[0]:
         a[i] = value
+
+
+@device
+def cell_of(v, size, n):
+    """Cell of coordinate ``v`` [a] along one axis: floor(v / size) clamped to [0, n).
+
+    Non-finite coordinates go to an edge cell (NaN to 0), so that a blown-up
+    particle reaches the step's finiteness check instead of breaking the build.
+    """
+    if v >= size * n:
+        return n - 1
+    if v > 0:
+        return min(int(v / size), n - 1)
+    return 0
 
 
 @kernel

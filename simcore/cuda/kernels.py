@@ -17,10 +17,13 @@ Shapes: positions (N, 3) float64 [a], moments (N, 3) [m0], forces (3, N)
 velocities (3, N) float64 [a / t_u], pinned (N,) int8, neighbour list
 ``nbr`` (cap, N) int32 with row lengths ``n_nbr`` (N,).
 
-``status`` (4,) int32 collects what the host checks after each evaluation:
-REBUILD (some particle of the new positions left the list's skin), and the
-smallest index with a non-finite force (BAD_FORCE), with a neighbour closer
-than one radius (CLOSE), with a non-finite new position (BAD_POS); N when none.
+``report`` (float64) collects what the host reads after each evaluation, in
+one transfer: REBUILD (1 when some particle of the new positions left the
+list's skin), the smallest index with a non-finite force (BAD_FORCE), with a
+neighbour closer than one radius (CLOSE), with a non-finite new position
+(BAD_POS), N when none; then per dipole sweep k the sums over particles of
+|m^k - m^(k-1)|^2 and |m^k|^2 at SWEEP + 2k, SWEEP + 2k + 1, for the
+divergence guard of the Jacobi sweeps.
 """
 
 import functools
@@ -29,10 +32,9 @@ import math
 import numpy as np
 from numba import cuda, float64
 
-from .device import REDUCE_BLOCK, device, formulas, kernel
+from .device import BLOCK, REDUCE_BLOCK, device, formulas, kernel
 
-REBUILD, BAD_FORCE, CLOSE, BAD_POS = 0, 1, 2, 3
-STATUS_SIZE = 4
+REBUILD, BAD_FORCE, CLOSE, BAD_POS, SWEEP = 0, 1, 2, 3, 4
 
 separation = formulas.separation
 wrap = formulas.wrap
@@ -40,12 +42,42 @@ dipole_field = formulas.dipole_field
 pair_force = formulas.pair_force
 
 
+def report_size(sweeps):
+    """Length of the report array for ``sweeps`` dipole sweeps per evaluation."""
+    return SWEEP + 2 * max(1, sweeps)
+
+
 @kernel
-def reset_status(status, n):
-    status[REBUILD] = 0
-    status[BAD_FORCE] = n
-    status[CLOSE] = n
-    status[BAD_POS] = n
+def reset_report(report, n):
+    """REBUILD = 0, the first-bad-particle slots = n, the sweep sums = 0 (one block)."""
+    k = cuda.threadIdx.x
+    while k < report.shape[0]:
+        report[k] = n if BAD_FORCE <= k <= BAD_POS else 0.0
+        k += cuda.blockDim.x
+
+
+@device
+def block_add2(sa, sb, a, b, out, k):
+    """out[k] += sum of a and out[k + 1] += sum of b over the thread block.
+
+    Tree reduction in the shared arrays ``sa``, ``sb`` (one float64 per
+    thread; blockDim.x a power of two), then one atomic add per block. Every
+    thread of the block must call it.
+    """
+    t = cuda.threadIdx.x
+    sa[t] = a
+    sb[t] = b
+    cuda.syncthreads()
+    s = cuda.blockDim.x // 2
+    while s > 0:
+        if t < s:
+            sa[t] += sa[t + s]
+            sb[t] += sb[t + s]
+        cuda.syncthreads()
+        s //= 2
+    if t == 0:
+        cuda.atomic.add(out, k, sa[0])
+        cuda.atomic.add(out, k + 1, sb[0])
 
 
 @device
@@ -70,13 +102,11 @@ def left_skin(x, y, z, ref, i, lim2, cg):
 def plate_sums(force, pinned, out):
     """out[0] += sum of F_x over top-pinned, out[1] += over bottom-pinned particles (float64).
 
-    Tree reduction in shared memory per block, one atomic add per block.
-    Launch with REDUCE_BLOCK threads per block; ``out`` (2,) zeroed first.
+    ``force`` (3, N); launch with REDUCE_BLOCK threads per block; ``out`` (2,) zeroed first.
     """
-    top = cuda.shared.array(REDUCE_BLOCK, float64)
-    bot = cuda.shared.array(REDUCE_BLOCK, float64)
+    sa = cuda.shared.array(REDUCE_BLOCK, float64)
+    sb = cuda.shared.array(REDUCE_BLOCK, float64)
     i = cuda.grid(1)
-    t = cuda.threadIdx.x
     a = 0.0
     b = 0.0
     if i < pinned.shape[0]:
@@ -85,19 +115,7 @@ def plate_sums(force, pinned, out):
             a = np.float64(force[0, i])
         elif p < 0:
             b = np.float64(force[0, i])
-    top[t] = a
-    bot[t] = b
-    cuda.syncthreads()
-    s = REDUCE_BLOCK // 2
-    while s > 0:
-        if t < s:
-            top[t] += top[t + s]
-            bot[t] += bot[t + s]
-        cuda.syncthreads()
-        s //= 2
-    if t == 0:
-        cuda.atomic.add(out, 0, top[0])
-        cuda.atomic.add(out, 1, bot[0])
+    block_add2(sa, sb, a, b, out, 0)
 
 
 @functools.lru_cache(maxsize=None)
@@ -112,9 +130,17 @@ def for_precision(name):
         return real(dx), real(dy), real(dz)
 
     @kernel
-    def dipole_sweep(pos, m_old, m_new, nbr, n_nbr, cg, c):
-        """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old) [m0]."""
+    def dipole_sweep(pos, m_old, m_new, nbr, n_nbr, cg, c, report, k_slot):
+        """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old) [m0].
+
+        Adds sum |m_new - m_old|^2 and sum |m_new|^2 to report[k_slot], report[k_slot + 1].
+        Launch with BLOCK threads per block.
+        """
+        sa = cuda.shared.array(BLOCK, float64)
+        sb = cuda.shared.array(BLOCK, float64)
         i = cuda.grid(1)
+        d2 = 0.0
+        m2 = 0.0
         if i < pos.shape[0]:
             hx = c.zero
             hy = c.zero
@@ -134,9 +160,18 @@ def for_precision(name):
                     hx += fx
                     hy += fy
                     hz += fz
-            m_new[i, 0] = c.beta * hx
-            m_new[i, 1] = c.one + c.beta * hy
-            m_new[i, 2] = c.beta * hz
+            mx = c.beta * hx
+            my = c.one + c.beta * hy
+            mz = c.beta * hz
+            m_new[i, 0] = mx
+            m_new[i, 1] = my
+            m_new[i, 2] = mz
+            ex = np.float64(mx - m_old[i, 0])
+            ey = np.float64(my - m_old[i, 1])
+            ez = np.float64(mz - m_old[i, 2])
+            d2 = ex * ex + ey * ey + ez * ez
+            m2 = np.float64(mx) * mx + np.float64(my) * my + np.float64(mz) * mz
+        block_add2(sa, sb, d2, m2, report, k_slot)
 
     @device
     def force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c):
@@ -168,14 +203,14 @@ def for_precision(name):
         return fx, fy, fz, best
 
     @device
-    def check_force(i, fx, fy, fz, best, c, status):
+    def check_force(i, fx, fy, fz, best, c, report):
         if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
-            cuda.atomic.min(status, BAD_FORCE, i)
+            cuda.atomic.min(report, BAD_FORCE, np.float64(i))
         if best < c.one:
-            cuda.atomic.min(status, CLOSE, i)
+            cuda.atomic.min(report, CLOSE, np.float64(i))
 
     @kernel
-    def forces_predict(pos, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, force, vel, x_pred, ref, lim2, status):
+    def forces_predict(pos, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, force, vel, x_pred, ref, lim2, report):
         """First Heun evaluation at x_n: forces, v1 = V(x_n), x~ = wrap(x_n + dt v1).
 
         Flags REBUILD when x~ left the list's skin.
@@ -189,7 +224,7 @@ def for_precision(name):
             force[0, i] = fx
             force[1, i] = fy
             force[2, i] = fz
-            check_force(i, fx, fy, fz, best, c, status)
+            check_force(i, fx, fy, fz, best, c, report)
             vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
             vel[0, i] = vx
             vel[1, i] = vy
@@ -201,11 +236,11 @@ def for_precision(name):
             x_pred[i, 1] = py
             x_pred[i, 2] = pz
             if left_skin(px, py, pz, ref, i, lim2, cg):
-                status[REBUILD] = 1
+                report[REBUILD] = 1.0
 
     @kernel
     def forces_correct(x_pred, m, nbr, n_nbr, rep_inv_r, pos, vel, pinned, cg, c, pos_new, pinned_new, ref, lim2,
-                       status):
+                       report):
         """Second evaluation at x~, v2 = V(x~), corrector and wall pinning.
 
         x_{n+1} = wrap(x_n + dt (v1 + v2) / 2); a free particle with y <= a
@@ -218,7 +253,7 @@ def for_precision(name):
             yi = x_pred[i, 1]
             zi = x_pred[i, 2]
             fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c)
-            check_force(i, fx, fy, fz, best, c, status)
+            check_force(i, fx, fy, fz, best, c, report)
             p = pinned[i]
             vx, vy, vz = velocity(p, yi, fx, fy, fz, cg)
             hdt = cg.half * cg.dt
@@ -237,9 +272,9 @@ def for_precision(name):
             pos_new[i, 1] = y
             pos_new[i, 2] = z
             if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-                cuda.atomic.min(status, BAD_POS, i)
+                cuda.atomic.min(report, BAD_POS, np.float64(i))
             elif left_skin(x, y, z, ref, i, lim2, cg):
-                status[REBUILD] = 1
+                report[REBUILD] = 1.0
 
     @kernel
     def nearest(pos, nbr, n_nbr, cg, c, rmin2, jmin):

@@ -1,0 +1,109 @@
+"""Solvers for the mutual-dipole moments on the CPU [kernel units].
+
+The mutual model (Eq. 12) is the linear system
+
+    (I - beta T) m = y,      (T m)_i = sum_{j, r_ij < R_c} (3 (m_j.u) u - m_j) / r^3
+
+with beta = chi_eff / 3 (C_p T in SI). One Jacobi sweep is m <- y + beta T m,
+so one sweep costs one matrix-vector product. Three solvers:
+
+* ``jacobi`` with ``dipole_tolerance = 0``: exactly ``dipole_iterations``
+  sweeps (the paper's method, 3 sweeps);
+* ``jacobi`` with a tolerance: sweeps until the relative change
+  ||m^{k+1} - m^k|| / ||m^{k+1}|| falls below it (at most ``dipole_iterations``);
+* ``cg``: conjugate gradients on the symmetric matrix I - beta T to a relative
+  residual below ``dipole_tolerance`` (at most ``dipole_iterations`` products).
+
+Divergence guard: beta T is symmetric, so the sweep changes d_k = m^{k+1} - m^k
+obey ||d_k|| <= rho ||d_{k-1}|| with rho the spectral radius of beta T. A
+growing change therefore proves rho > 1, where Jacobi cannot converge; the run
+stops with a clear error instead of producing runaway moments. CG stops the
+same way when I - beta T turns out not to be positive definite.
+"""
+
+import numpy as np
+
+from ..errors import SimulationError
+
+
+def norm(a):
+    return float(np.sqrt(np.sum(np.square(a, dtype=np.float64))))
+
+
+def _dot(a, b):
+    return float(np.sum(a.astype(np.float64) * b))
+
+
+def jacobi(p, sweep, m, bufs, step, first_delta=None):
+    """Run Jacobi sweeps from ``m`` (N, 3); returns (moments, sweeps done).
+
+    ``sweep(src, dst)`` writes y + beta T src into dst. ``bufs`` are two (N, 3)
+    work arrays; ``first_delta`` is ||m - y|| when ``m`` is already the first
+    sweep of a cold start (that sweep counts as done).
+    """
+    tol = p.dipole_tolerance
+    done = 0 if first_delta is None else 1
+    last = first_delta
+    while done < p.dipole_iterations:
+        dst = bufs[1] if m is bufs[0] else bufs[0]
+        sweep(m, dst)
+        delta = norm(dst - m)
+        done += 1
+        if last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * norm(dst):
+            raise SimulationError(
+                step, None,
+                f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
+                f"{done}): the spectral radius of C_p T exceeds 1 for this configuration; use "
+                "dipole_solver: cg, fewer sweeps or dipole_model: fixed",
+            )
+        m, last = dst, delta
+        if tol > 0 and delta <= tol * norm(m):
+            return m, done
+    if tol > 0 and p.dipole_iterations > 0:
+        raise SimulationError(
+            step, None,
+            f"mutual-dipole sweeps did not reach dipole_tolerance={tol:g} in {done} sweeps "
+            f"(last relative change {last / max(norm(m), 1e-300):.3g})",
+        )
+    return m, done
+
+
+def cg(p, sweep, m0, cold, work, step):
+    """Conjugate gradients for (I - beta T) m = y from ``m0``; returns (moments, products).
+
+    ``sweep(src, dst)`` writes y + beta T src, so (I - beta T) v = v + y - sweep(v).
+    ``work``: four (N, 3) arrays. Accumulations are float64 and in fixed order.
+    """
+    x, r, d, q = (w for w in work)
+    x[...] = m0
+    sweep(x, q)
+    r[...] = q - x  # y - A x
+    d[...] = r
+    rr = _dot(r, r)
+    ynorm = norm(cold)
+    products = 1
+    while np.sqrt(rr) > p.dipole_tolerance * ynorm:
+        if products >= max(p.dipole_iterations, 1):
+            raise SimulationError(
+                step, None,
+                f"dipole CG did not reach dipole_tolerance={p.dipole_tolerance:g} in {products} products "
+                f"(relative residual {np.sqrt(rr) / ynorm:.3g})",
+            )
+        sweep(d, q)
+        q[...] = d + cold - q  # A d
+        products += 1
+        dq = _dot(d, q)
+        if dq <= 0:
+            raise SimulationError(
+                step, None,
+                "the mutual-dipole matrix I - C_p T is not positive definite here "
+                "(polarization catastrophe of point dipoles); use dipole_model: fixed",
+            )
+        alpha = rr / dq
+        x += alpha * d
+        r -= alpha * q
+        rr_new = _dot(r, r)
+        d *= rr_new / rr
+        d += r
+        rr = rr_new
+    return x, products
