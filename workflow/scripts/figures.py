@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from io_helpers import atomic_output, setup_log, write_text  # noqa: E402
 
@@ -259,6 +260,7 @@ def fig_time(ds, fig_name, var, scale, ylabel, refs, what, extra=None):
             ax.axhline(y, linestyle=ls, label=text if ax is axes[0] else None, **REF)
         if extra:
             extra(ax, ax is axes[0])
+        ax.xaxis.set_major_locator(MaxNLocator(6))
         ax.set_xlabel("time [ms]")
         ax.set_ylabel(ylabel)
         if facet:
