@@ -116,6 +116,23 @@ class CPUBackend:
         def sweep(src, dst):
             kernels.dipole_sweep(nl.start, nl.index, self.geom, src, dst, c, self.bufs, win)
 
+        try:
+            m, done = self._solve_moments(p, sweep, mutual, warm, fuse)
+        except SimulationError as e:  # report the particle by its original index
+            if e.particle is None:
+                raise
+            raise SimulationError(e.step, int(self.perm[e.particle]), str(e).split(": ", 1)[1]) from None
+        self.sweeps += done
+        if m is not self.cold and m is not self.buf[0] and m is not self.buf[1]:
+            self.buf[0][...] = m  # keep the moments out of the CG work arrays
+            m = self.buf[0]
+        self.moments = m
+        f = self.force[slot]
+        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, win, f, self.rep_inv_r)
+        self._check(pos, f)
+        return m, f
+
+    def _solve_moments(self, p, sweep, mutual, warm, fuse):
         if not mutual:
             m, done = self.cold, 0
         elif p.dipole_solver == "cg":
@@ -128,15 +145,7 @@ class CPUBackend:
         else:
             first = dipoles.norm(fuse - self.cold)
             m, done = dipoles.jacobi(p, sweep, fuse, self.buf, self.step_index, first_delta=first)
-        self.sweeps += done
-        if m is not self.cold and m is not self.buf[0] and m is not self.buf[1]:
-            self.buf[0][...] = m  # keep the moments out of the CG work arrays
-            m = self.buf[0]
-        self.moments = m
-        f = self.force[slot]
-        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, win, f, self.rep_inv_r)
-        self._check(pos, f)
-        return m, f
+        return m, done
 
     def _check(self, pos, f):
         bad = ~np.isfinite(f).all(axis=1)

@@ -50,8 +50,9 @@ def jacobi(p, sweep, m, bufs, step, first_delta=None):
         delta = norm(dst - m)
         done += 1
         if last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * norm(dst):
+            worst = int(np.argmax(np.square(dst - m).sum(axis=1)))
             raise SimulationError(
-                step, None,
+                step, worst,
                 f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
                 f"{done}): the spectral radius of C_p T exceeds 1 for this configuration; use "
                 "dipole_solver: cg, fewer sweeps or dipole_model: fixed",

@@ -187,8 +187,9 @@ class CUDABackend:
 
     # ---- measurements -----------------------------------------------------------
     def _current_list(self):
-        """Make the list valid for x_n (it is after :meth:`begin_step`)."""
-        if self._stale or self.nl.moved(self.pos, self.cg):
+        """Make the list valid for x_n (it is after :meth:`begin_step`; the corrector
+        flags when x_{n+1} left its skin)."""
+        if self._stale:
             self.nl.build(self.pos, self.cg)
             self._stale = False
 

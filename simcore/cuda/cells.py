@@ -131,16 +131,6 @@ def build_rows(pos, nc, size, cell_start, order, r_list2, cg, nbr, n_nbr, row_ma
     cuda.atomic.max(row_max, 0, cnt)
 
 
-@kernel
-def mark_moved(pos, ref, lim2, cg, flag):
-    """flag[0] = 1 if some particle moved more than sqrt(lim2) from ``ref`` (minimum image)."""
-    i = cuda.grid(1)
-    if i < pos.shape[0]:
-        dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], ref[i, 0], ref[i, 1], ref[i, 2], cg)
-        if dx * dx + dy * dy + dz * dz > lim2:
-            flag[0] = 1
-
-
 def _round_up(n, m=32):
     return int(m * math.ceil(n / m))
 
@@ -205,14 +195,6 @@ class DeviceNeighbourList:
         self.longest_row = longest
         self.ref.copy_to_device(pos)
         self.builds += 1
-
-    def moved(self, pos, cg):
-        """True when ``pos`` left the skin of the last build (or none was made)."""
-        if self.builds == 0:
-            return True
-        fill[1, 1](self.flag, 0)
-        mark_moved[grid(self.n), BLOCK](pos, self.ref, self.lim2, cg, self.flag)
-        return bool(self.flag.copy_to_host()[0])
 
     def host_rows(self):
         """The list as host CSR ``(start (N+1,) int64, index int32)``, for tests."""
