@@ -1,0 +1,326 @@
+"""CUDA backend cases, run under numba's CUDA simulator by tests/test_cuda_sim.py.
+
+The simulator must be switched on before numba.cuda is first imported, so
+these cases run in their own interpreter with NUMBA_ENABLE_CUDASIM=1 (this
+file does not match pytest's test_*.py pattern and is not collected by the
+default suite on its own). The simulator is slow (about 4e4 pair terms per
+second), so the systems are small: 300 particles at the paper's settings
+for the comparisons with the CPU, 64 dilute particles for the rest.
+
+Tolerances against the CPU backend in float64 (measured on the simulator:
+float64 ~1e-15; float32, forces 2.0e-6, moments 2.6e-7, positions 1.1e-6):
+"""
+
+import argparse
+import csv
+
+import numpy as np
+import pytest
+from numba.cuda.core import config
+
+if not config.ENABLE_CUDASIM:
+    pytest.skip("run through tests/test_cuda_sim.py (needs NUMBA_ENABLE_CUDASIM=1)", allow_module_level=True)
+
+from numba import cuda  # noqa: E402
+
+import simcore  # noqa: E402
+from simcore.cpu.backend import CPUBackend  # noqa: E402
+from simcore.cuda.backend import CUDABackend  # noqa: E402
+from simcore.cuda.cells import DeviceNeighbourList  # noqa: E402
+from simcore.errors import SimulationError  # noqa: E402
+from simcore.initial import random_state  # noqa: E402
+from simcore.params import make_params  # noqa: E402
+from simcore.units import Scales, make_consts  # noqa: E402
+
+# max relative error against the CPU in float64, per quantity and precision
+TOL = {
+    "float64": {"force": 1e-10, "moment": 1e-10, "position": 1e-10, "plate": 1e-10},
+    "float32": {"force": 2e-5, "moment": 3e-6, "position": 1e-5, "plate": 1e-4},
+}
+
+
+def rel_err(a, b):
+    """max |a - b| / max |b|; max |a| when b vanishes."""
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    scale = np.abs(b).max() if b.size else 0.0
+    diff = np.abs(a - b).max() if b.size else 0.0
+    return float(diff / scale) if scale > 0 else float(diff)
+
+
+def folded(d, h):
+    """Differences with the minimum image in x and z."""
+    d = np.array(d, np.float64)
+    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
+    return d
+
+
+def pair_set(pairs):
+    return set(map(tuple, np.sort(np.asarray(pairs, np.int64), axis=1).tolist()))
+
+
+def test_rel_err_helper():
+    b = np.array([[1.0, -2.0], [0.5, 4.0]])
+    assert rel_err(b, b) == 0.0
+    c = b.copy()
+    c[1, 0] += 4e-3  # a change in one element only, scaled by max |b| = 4
+    assert rel_err(c, b) == pytest.approx(1e-3)
+    assert rel_err(b, c) > 0
+    assert rel_err(np.zeros(2), np.zeros(2)) == 0.0
+    assert rel_err([1e-3, 0], [0.0, 0.0]) == pytest.approx(1e-3)
+    with pytest.raises(AssertionError):
+        rel_err(np.zeros(3), np.zeros(2))
+
+
+# ---- the paper's system, 300 particles -----------------------------------------
+
+@pytest.fixture(scope="module")
+def paper300():
+    p = make_params({"N": 300, "shear_rate": 500.0})
+    return p, random_state(p, make_consts(p, np.float64))
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_steps_match_cpu(paper300, precision):
+    """Three Heun steps, N = 300: moments, forces, contacts, plate forces, positions, pinning."""
+    p, x0 = paper300
+    tol = TOL[precision]
+    h = p.h / p.a
+    pin = np.zeros(p.N, np.int8)
+    cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
+    gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
+    for step in range(3):
+        mc, fc = cpu.begin_step()
+        mg, fg = gpu.begin_step()
+        assert rel_err(np.asarray(mg), mc) <= tol["moment"], step
+        assert rel_err(np.asarray(fg).T, fc) <= tol["force"], step
+        assert rel_err(gpu.forces_x(fg), fc[:, 0]) <= tol["force"]
+        a, b = pair_set(cpu.contact_pairs()), pair_set(gpu.contact_pairs())
+        assert len(a) > 300
+        assert len(a ^ b) <= (0 if precision == "float64" else 2), step
+        pinned = cpu.state()[1]
+        top, bottom = gpu.plate_forces(fg)
+        ref = np.array([fc[pinned > 0, 0].sum(), fc[pinned < 0, 0].sum()])
+        assert rel_err([top, bottom], ref) <= tol["plate"], step
+        cpu.finish_step()
+        gpu.finish_step()
+        xc, pc = cpu.state()
+        xg, pg = gpu.state()
+        assert xg.dtype == np.float64 and pg.dtype == np.int8
+        np.testing.assert_array_equal(pg, pc)
+        disp = np.abs(folded(xc - x0, h)).max()
+        assert disp > 0
+        assert np.abs(folded(xg - xc, h)).max() / disp <= tol["position"], step
+    assert (cpu.state()[1] != 0).any(), "the test should see pinned particles"
+    assert gpu.step_index == 3
+
+
+# ---- a dilute lattice with wall layers: cheap cases ------------------------------
+
+def lattice(seed=0):
+    """64 particles, phi = 0.05, on a jittered 4x4x4 lattice (spacing h/4 ~ 4.4 a).
+
+    The bottom layer sits at y = 0.9999 a and the top layer at h - 0.9999 a,
+    free, so the first corrector pins them; particle 0 is already pinned to
+    the bottom (y = a) and particle 63 to the top (y = h - a).
+    """
+    p = make_params({"N": 64, "phi": 0.05, "shear_rate": 500.0})
+    h = p.h / p.a
+    rng = np.random.default_rng(seed)
+    g = (np.arange(4) + 0.5) * h / 4
+    ly = np.array([0.9999, 1 + (h - 2) / 3, 1 + 2 * (h - 2) / 3, h - 0.9999])
+    pos = np.array([[x, y, z] for y in ly for x in g for z in g], np.float64)
+    pos[:, [0, 2]] += rng.uniform(-0.3, 0.3, (64, 2))
+    pos[16:48, 1] += rng.uniform(-0.3, 0.3, 32)
+    pinned = np.zeros(64, np.int8)
+    pos[0, 1], pinned[0] = 1.0, -1
+    pos[63, 1], pinned[63] = h - 1.0, 1
+    return p, pos, pinned
+
+
+def brute_rows(pos, h, r_list):
+    """Sorted j != i with r_ij < r_list (minimum image), and pairs too close to r_list to call."""
+    d = pos[None, :, :] - pos[:, None, :]
+    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
+    r = np.sqrt((d**2).sum(-1))
+    np.fill_diagonal(r, np.inf)
+    rows = [np.flatnonzero(r[i] < r_list) for i in range(len(pos))]
+    unsure = {(i, j) for i, j in zip(*np.nonzero(np.abs(r - r_list) < 1e-9))}
+    return rows, unsure
+
+
+@pytest.mark.parametrize("n, phi, cutoff, seed", [
+    (64, 0.05, 8.0, 0),   # 2 cells per side: periodic neighbour cells repeat
+    (64, 0.05, 8.0, 1),
+    (120, 0.1, 3.0, 2),   # 4 cells per side
+    (200, 0.05, 2.5, 3),  # 8 cells per side
+])
+def test_neighbour_list_matches_brute_force(n, phi, cutoff, seed):
+    p = make_params({"N": n, "phi": phi, "cutoff": cutoff, "contact": 2.0})
+    h = p.h / p.a
+    rng = np.random.default_rng(seed)
+    pos = np.column_stack([rng.uniform(0, h, n), rng.uniform(1, h - 1, n), rng.uniform(0, h, n)])
+    pos[:4] = [[0.0, 1.0, 0.0], [np.nextafter(h, 0), h - 1, np.nextafter(h, 0)], [h / 2, 1.0, 0.0], [0.0, h - 1, h / 2]]
+    nl = DeviceNeighbourList(n, cutoff, h, skin=0.5)
+    nl.build(cuda.to_device(pos), make_consts(p, np.float64))
+    start, index = nl.host_rows()
+    rows, unsure = brute_rows(pos, h, nl.r_list)
+    assert nl.reallocations == 0
+    for i in range(n):
+        got = index[start[i]:start[i + 1]]
+        assert np.all(np.diff(got) > 0), f"row {i} not strictly ascending"
+        want = rows[i]
+        diff = set(got.tolist()) ^ set(want.tolist())
+        assert all((i, j) in unsure for j in diff), (i, sorted(diff))
+    assert nl.longest_row == int(np.diff(start).max())
+
+
+def test_overflow_reallocates():
+    p, pos, pinned = lattice()
+    h = p.h / p.a
+    nl = DeviceNeighbourList(p.N, p.cutoff, h, capacity=2)
+    nl.build(cuda.to_device(pos), make_consts(p, np.float64))
+    assert nl.reallocations == 1
+    assert nl.cap >= nl.longest_row > 2
+    start, index = nl.host_rows()
+    rows, _ = brute_rows(pos, h, nl.r_list)
+    for i in range(p.N):
+        np.testing.assert_array_equal(index[start[i]:start[i + 1]], rows[i])
+    # a run that starts too small ends with the same numbers as one that does not
+    small = CUDABackend(p, np.float64, pos.copy(), pinned.copy(), capacity=4)
+    big = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
+    for be in (small, big):
+        be.begin_step()
+        be.finish_step()
+    assert small.nl.reallocations >= 1 and big.nl.reallocations == 0
+    np.testing.assert_array_equal(small.state()[0], big.state()[0])
+
+
+def test_pinning():
+    p, pos, pinned = lattice()
+    h = p.h / p.a
+    cg = make_consts(p, np.float64)
+    cpu = CPUBackend(p, np.float64, pos.copy(), pinned.copy())
+    gpu = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
+    x_prev = pos.copy()
+    for step in range(2):
+        for be in (cpu, gpu):
+            be.begin_step()
+            be.finish_step()
+        xg, pg = gpu.state()
+        xc, pc = cpu.state()
+        np.testing.assert_array_equal(pg, pc)
+        assert np.abs(folded(xg - xc, h)).max() <= 1e-12
+        assert (pg[:16] == -1).all() and (xg[:16, 1] == 1.0).all()
+        assert (pg[48:] == 1).all() and (xg[48:, 1] == h - 1.0).all()
+        assert (pg[16:48] == 0).all()
+        np.testing.assert_array_equal(xg[0], pos[0])  # bottom-pinned from the start: at rest
+        # top-pinned from the start: x += dt (v1 + v2) / 2 with v = gamma h, wrapped
+        x_top = x_prev[63, 0] + cg.half * cg.dt * (cg.gamma * cg.h + cg.gamma * cg.h)
+        assert xg[63, 0] == (x_top - h if x_top >= h else x_top)
+        assert xg[63, 1] == pos[63, 1] and xg[63, 2] == pos[63, 2]
+        x_prev = xg.copy()
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_plate_force_reduction(precision):
+    p, pos, pinned = lattice()
+    gpu = CUDABackend(p, np.dtype(precision), pos, pinned)
+    gpu.begin_step()
+    gpu.finish_step()  # pins both wall layers
+    _, f = gpu.begin_step()
+    pin = gpu.state()[1]
+    fx = gpu.forces_x(f).astype(np.float64)
+    top, bottom = gpu.plate_forces(f)
+    assert top == pytest.approx(fx[pin > 0].sum(), rel=1e-12, abs=1e-300)
+    assert bottom == pytest.approx(fx[pin < 0].sum(), rel=1e-12, abs=1e-300)
+    # known values across several blocks: F_x = i + 1
+    synth = np.zeros((3, p.N), np.dtype(precision))
+    synth[0] = np.arange(1, p.N + 1)
+    top, bottom = gpu.plate_forces(cuda.to_device(synth))
+    assert top == float(synth[0][pin > 0].sum()) and bottom == float(synth[0][pin < 0].sum())
+    assert top == sum(range(49, 65)) and bottom == sum(range(1, 17))
+
+
+@pytest.mark.parametrize("cfg", [
+    {"moment_init": "warm"},
+    {"dipole_model": "fixed"},
+    {"dipole_iterations": 1},
+    {"repulsion_cutoff": 3.0},
+    {"repulsion_Q": "paper_eq15"},
+])
+def test_options_match_cpu(cfg):
+    p0, pos, pinned = lattice(seed=1)
+    p = make_params({**{k: getattr(p0, k) for k in ("N", "phi", "shear_rate")}, **cfg})
+    h = p.h / p.a
+    cpu = CPUBackend(p, np.float64, pos.copy(), pinned.copy())
+    gpu = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
+    for _ in range(2):
+        mc, fc = cpu.begin_step()
+        mg, fg = gpu.begin_step()
+        assert rel_err(np.asarray(mg), mc) <= 1e-10
+        assert rel_err(np.asarray(fg).T, fc) <= 1e-10
+        cpu.finish_step()
+        gpu.finish_step()
+    assert np.abs(folded(gpu.state()[0] - cpu.state()[0], h)).max() <= 1e-12
+    assert rel_err(gpu.last_moments(), cpu.last_moments()) <= 1e-10
+
+
+def _failure(be_cls, p, pos, pinned, steps=2):
+    be = be_cls(p, np.float64, pos, pinned)
+    with pytest.raises(SimulationError) as info:
+        for _ in range(steps):
+            be.begin_step()
+            be.finish_step()
+    return info.value
+
+
+@pytest.mark.parametrize("model", ["mutual", "fixed"])
+def test_errors_match_cpu(model):
+    """Same step, particle and cause as the CPU: diverging sweeps or r < a, and NaN."""
+    p0, pos, pinned = lattice()
+    p = make_params({"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate, "dipole_model": model})
+    close = pos.copy()
+    close[21] = close[22] + [0.0, 0.9, 0.0]  # r = 0.9 a along the field
+    nan = pos.copy()
+    nan[30, 2] = np.nan
+    for bad in (close, nan):
+        e_cpu = _failure(CPUBackend, p, bad.copy(), pinned.copy())
+        e_gpu = _failure(CUDABackend, p, bad.copy(), pinned.copy())
+        assert (e_gpu.step, e_gpu.particle) == (e_cpu.step, e_cpu.particle), (str(e_gpu), str(e_cpu))
+        assert str(e_gpu).split("(")[0] == str(e_cpu).split("(")[0], (str(e_gpu), str(e_cpu))
+
+
+def test_runner_records_cuda_and_matches_cpu():
+    p, pos, pinned = lattice()
+    s = Scales(p)
+    cfg = {"N": p.N, "phi": p.phi, "shear_rate": p.shear_rate, "t_end": 3 * p.dt, "metrics_every": 1,
+           "snapshot_every": 1, "precision": "float64"}
+    ds_cpu = simcore.run({**cfg, "backend": "cpu"}, (pos * s.length, pinned), progress=False)
+    ds_gpu = simcore.run({**cfg, "backend": "cuda"}, (pos * s.length, pinned), progress=False)
+    assert ds_gpu.attrs["backend"] == "cuda" and ds_gpu.attrs["precision"] == "float64"
+    assert ds_gpu.attrs["device"] == "numba CUDA simulator"
+    assert "cuda_unavailable_reason" not in ds_gpu.attrs
+    assert ds_gpu.sizes["frame"] == 4
+    for name in ("position", "moment", "stress", "stress_bottom"):
+        assert rel_err(ds_gpu[name].values, ds_cpu[name].values) <= 1e-10, name
+    for name in ("pinned", "c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom", "L"):
+        np.testing.assert_array_equal(ds_gpu[name].values, ds_cpu[name].values, err_msg=name)
+    assert (ds_gpu.stress.values[1:] != 0).all()
+    ds_auto = simcore.run({**cfg, "t_end": p.dt, "precision": "auto", "backend": "auto"},
+                          (pos * s.length, pinned), progress=False)
+    assert ds_auto.attrs["backend"] == "cuda" and ds_auto.attrs["precision"] == "float32"
+
+
+def test_bench_script(tmp_path):
+    from simcore.cuda.bench import main
+
+    out = tmp_path / "bench.csv"
+    args = argparse.Namespace(backend="cuda", N=[250], steps=1, repeats=1, precision=None, out=str(out))
+    assert main(args) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 1
+    r = rows[0]
+    assert r["N"] == "250" and r["device"] == "numba CUDA simulator" and r["precision"] == "float32"
+    assert float(r["seconds_per_step"]) > 0 and int(r["pairs_in_cutoff"]) > 0
