@@ -321,7 +321,7 @@ def fig3(ds):
     span_palette = plt.get_cmap("tab10")
     for k, cid in enumerate(span_ids):
         colours[c == cid] = span_palette(k % 10)
-    size = max(4.0, min(9.0, 9.0 * 120.0 / (h * 1e6)))
+    size = 6.0 if h < 150e-6 else 9.0  # inches: particles of ~10 px and more at 150 dpi
     fig, ax = plt.subplots(figsize=(size + 1.2, size), layout="constrained")
     d = 2 * a * 1e6
     for mask, edge, lw in ((~in_span, "none", 0.0), (in_span, "black", 0.5)):
