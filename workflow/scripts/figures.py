@@ -322,7 +322,7 @@ def fig3(ds):
     for k, cid in enumerate(span_ids):
         colours[c == cid] = span_palette(k % 10)
     size = 6.0 if h < 150e-6 else 9.0  # inches: particles of ~10 px and more at 150 dpi
-    fig, ax = plt.subplots(figsize=(size + 1.2, size), layout="constrained")
+    fig, ax = plt.subplots(figsize=(size + 1.6, size), layout="constrained")
     d = 2 * a * 1e6
     for mask, edge, lw in ((~in_span, "none", 0.0), (in_span, "black", 0.5)):
         if mask.any():
@@ -334,7 +334,7 @@ def fig3(ds):
         Patch(facecolor=span_palette(0), edgecolor="black", label="spanning chain"),
         Patch(facecolor=palette(1), label="other chain"),
         Patch(facecolor=(0.82, 0.82, 0.82), label="in no chain"),
-    ], fontsize=7, loc="upper right", framealpha=0.85)
+    ], fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.set_xlim(0, h * 1e6)
     ax.set_ylim(0, h * 1e6)
     ax.set_aspect("equal")
