@@ -37,8 +37,9 @@ SPEC: dict = {
     "k_rep": (20.0, "float", lambda v: v > 0, "exponential repulsion constant, > 0"),
     "cutoff": (8.0, "float", lambda v: v > 2.0, "interaction cutoff R_c in radii, > 2"),
     "repulsion_cutoff": (0.0, "float", lambda v: v == 0 or v > 2.0,
-                         "range of the contact exponential in radii (0 = all of R_c; beyond "
-                         "2(1 + 16/k) radii it is below 1e-7 of its contact value)"),
+                         "range of the contact exponential in radii; 0 = where it exceeds the "
+                         "precision's rounding of its contact value (5.61a in float64 at k = 20); "
+                         ">= cutoff = every pair inside R_c"),
     "contact": (2.2, "float", lambda v: v > 0, "connection threshold in radii, > 0"),
     "dipole_model": ("mutual", ("mutual", "fixed"), None, "mutual (Eq. 12) or fixed (Eq. 11)"),
     "dipole_iterations": (3, "int", lambda v: v >= 0,

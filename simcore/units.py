@@ -85,3 +85,21 @@ def make_consts(p: Params, dtype) -> Consts:
         ymax=t(h - 1.0),
         inf=t(np.inf),
     )
+
+
+def repulsion_inv_range(p: Params, dtype) -> float:
+    """1 / (range of the contact exponential) [1/a]; 0 means everywhere inside R_c.
+
+    ``repulsion_cutoff = 0`` (default) picks the range beyond which the
+    exponential is below the rounding of the run's precision relative to its
+    contact value Q: exp(-k (r/2 - 1)) < eps for r > 2 (1 + ln(1/eps) / k),
+    5.61a in float64 and 3.59a in float32 at k = 20. Dropping those terms
+    changes no force by more than rounding. A value >= ``cutoff`` keeps the
+    exponential on every pair inside R_c.
+    """
+    if p.repulsion_cutoff == 0:
+        eps = float(np.finfo(dtype).eps)
+        r = 2.0 * (1.0 + math.log(1.0 / eps) / p.k_rep)
+    else:
+        r = p.repulsion_cutoff
+    return 0.0 if r >= p.cutoff else 1.0 / r

@@ -167,6 +167,20 @@ def test_repulsion_cutoff_changes_forces_below_1e6():
     # particle's neighbours the change measured 1.06e-7 of the largest force
     p = make_params({"N": 300})
     pos = random_positions(p, seed=5)
-    f_full = backend_for(pos, N=300).begin_step()[1].copy()
+    f_full = backend_for(pos, N=300, repulsion_cutoff=8.0).begin_step()[1].copy()
     f_cut = backend_for(pos, N=300, repulsion_cutoff=3.61).begin_step()[1]
     assert 0 < rel_err(f_cut, f_full) < 1e-6
+
+
+def test_default_repulsion_range_is_below_float64_rounding():
+    # default: the exponential is dropped where it is < 2.2e-16 of Q (r > 5.61a at k = 20)
+    from simcore.units import repulsion_inv_range
+
+    p = make_params({"N": 300})
+    assert 1 / repulsion_inv_range(p, np.float64) == pytest.approx(2 * (1 + 36.04365 / 20), rel=1e-6)
+    assert 1 / repulsion_inv_range(p, np.float32) == pytest.approx(2 * (1 + 15.9424 / 20), rel=1e-6)
+    assert repulsion_inv_range(make_params({"N": 300, "repulsion_cutoff": 8.0}), np.float64) == 0.0
+    pos = random_positions(p, seed=5)
+    f_full = backend_for(pos, N=300, repulsion_cutoff=8.0).begin_step()[1].copy()
+    f_auto = backend_for(pos, N=300).begin_step()[1]
+    assert rel_err(f_auto, f_full) < 1e-14

@@ -13,7 +13,7 @@ moments) is in the original order.
 import numpy as np
 
 from ..errors import SimulationError
-from ..units import make_consts
+from ..units import make_consts, repulsion_inv_range
 from . import dipoles, integrate, kernels
 from .neighbors import VerletList
 
@@ -48,8 +48,7 @@ class CPUBackend:
         self.bufs = None
         self.geom = None
         self.cg_work = None
-        rc_rep = p.repulsion_cutoff if 0 < p.repulsion_cutoff < p.cutoff else 0.0
-        self.rep_inv_r = 1.0 / rc_rep if rc_rep else 0.0
+        self.rep_inv_r = repulsion_inv_range(p, self.dtype)
         self.rmin2 = np.inf
         self.step_index = 0
         self.sweeps = 0  # dipole sweeps done, for benchmarks
