@@ -53,7 +53,8 @@ class CUDABackend:
         cold = np.zeros((n, 3), self.dtype)
         cold[:, 1] = 1
         self.cold = cuda.to_device(cold)
-        self.buf = [cuda.device_array((n, 3), self.dtype), cuda.device_array((n, 3), self.dtype)]
+        # three buffers, so that the sweeps never overwrite a warm start's moments
+        self.buf = [cuda.device_array((n, 3), self.dtype) for _ in range(3)]
         self.moments = None if moments is None else cuda.to_device(np.ascontiguousarray(moments, self.dtype))
         self.force = cuda.device_array((3, n), self.dtype)
         self.vel = cuda.device_array((3, n), np.float64)
@@ -75,27 +76,42 @@ class CUDABackend:
         self._host = None
 
     # ---- one force evaluation -------------------------------------------------
-    def moments_at(self, pos):
-        """Moments (N, 3) [m0] at ``pos`` (the list must be current; the report reset)."""
-        p = self.p
-        if self.sweeps_per_eval == 0:
-            return self.cold
-        src = self.moments if (p.moment_init == "warm" and self.moments is not None) else self.cold
-        for k in range(self.sweeps_per_eval):
-            dst = self.buf[0] if src is not self.buf[0] else self.buf[1]
+    def _sweep_start(self):
+        """Where this evaluation's sweeps start: the last moments (warm) or C_p H0 y (cold)."""
+        warm = self.p.moment_init == "warm" and self.moments is not None
+        return self.moments if warm else self.cold
+
+    def moments_at(self, pos, sweeps=None):
+        """Moments (N, 3) [m0] after ``sweeps`` (default: all) Jacobi sweeps at ``pos``.
+
+        The list must be current and the report reset. The start (a warm
+        start's moments) is never overwritten, so an evaluation can be redone.
+        Returns (moments, moments of the sweep before).
+        """
+        src = prev = start = self._sweep_start()
+        for k in range(self.sweeps_per_eval if sweeps is None else sweeps):
+            dst = next(b for b in self.buf if b is not src and b is not start)
             self.k.dipole_sweep[grid(self.n), BLOCK](pos, src, dst, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
                                                      self.report, SWEEP + 2 * k)
-            src = dst
-        self.sweeps += self.sweeps_per_eval
-        return src
+            prev, src = src, dst
+        self.sweeps += self.sweeps_per_eval if sweeps is None else sweeps
+        return src, prev
 
     def _evaluate(self, pos, launch):
         """Reset the report, sweep the moments at ``pos``, run ``launch(m)``; returns m."""
         reset_report[1, 32](self.report, self.n)
-        m = self.moments_at(pos)
-        self.moments = m
+        m, _ = self.moments_at(pos) if self.sweeps_per_eval else (self.cold, None)
         launch(m)
         return m
+
+    def _diverging_particle(self, pos, sweep):
+        """The particle whose moment changed most in sweep ``sweep`` (1-based), as on the CPU.
+
+        Redoes the evaluation's sweeps (they are deterministic) up to that one.
+        """
+        m, before = self.moments_at(pos, sweep)
+        d = m.copy_to_host() - before.copy_to_host()
+        return int(np.argmax(np.square(d).sum(axis=1)))
 
     def _read_report(self, pos, final):
         """Raise SimulationError for what the last evaluation flagged; returns REBUILD.
@@ -111,7 +127,7 @@ class CUDABackend:
             size = float(np.sqrt(rep[SWEEP + 2 * k + 1]))
             if last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * size:
                 raise SimulationError(
-                    self.step_index, None,
+                    self.step_index, self._diverging_particle(pos, k + 1),
                     f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
                     f"{k + 1}): the spectral radius of C_p T exceeds 1 for this configuration; use "
                     "fewer sweeps or dipole_model: fixed",
@@ -164,6 +180,7 @@ class CUDABackend:
 
         m1 = self._evaluate(self.pos, launch)
         self._stale_pred = self._read_report(self.pos, final=False)
+        self.moments = m1
         return m1, self.force
 
     def finish_step(self):
@@ -178,8 +195,9 @@ class CUDABackend:
                 self.cg, self.c, self.pos_new, self.pinned_new, nl.ref, nl.lim2, self.report,
             )
 
-        self._evaluate(self.x_pred, launch)
+        m2 = self._evaluate(self.x_pred, launch)
         self._stale = self._read_report(self.x_pred, final=True)
+        self.moments = m2
         self.pos, self.pos_new = self.pos_new, self.pos
         self.pinned, self.pinned_new = self.pinned_new, self.pinned
         self._version += 1

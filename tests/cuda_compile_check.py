@@ -1,0 +1,67 @@
+"""Compile every CUDA kernel to PTX for sm_90, without a GPU (run by test_cuda_compile.py).
+
+The simulator runs the kernels as Python; this compiles them as numba-cuda
+does on a GPU (typing, lowering, NVVM), so that a kernel that only the real
+compiler rejects fails on a machine without a GPU. Needs libNVVM and NVRTC
+(``pip install nvidia-nvvm nvidia-cuda-nvrtc``, or numba-cuda[cu13]); exits
+with status 77 (skip) without them. Device functions ask the driver for the
+compute capability; with no driver, that one query is answered here.
+
+Each kernel is compiled with the argument types the backend launches it with.
+"""
+import sys
+import types as _t
+
+try:
+    from numba.cuda.cudadrv import nvrtc, nvvm
+
+    nvvm.NVVM()
+    nvrtc.get_supported_ccs()
+    from numba.cuda import dispatcher as D
+
+    D.get_current_device  # noqa: B018 - the hook this script answers
+except Exception as e:  # noqa: BLE001
+    print(f"skip: cannot compile CUDA here ({type(e).__name__}: {e})")
+    sys.exit(77)
+D.get_current_device = lambda: _t.SimpleNamespace(compute_capability=(9, 0))
+
+import numpy as np
+from numba import cuda, typeof, types
+from simcore.params import make_params
+from simcore.units import make_consts
+from simcore.cuda import cells, kernels, scan
+
+def arr(dt, nd): return types.Array(typeof(np.dtype(dt).type(0)), nd, "C")
+p = make_params({"N": 300})
+I32, I8, F64 = arr(np.int32, 1), arr(np.int8, 1), arr(np.float64, 1)
+cg = typeof(make_consts(p, np.float64))
+todo = [
+    (cells.fill, (I32, types.int64)),
+    (cells.fill, (F64, types.float64)),
+    (cells.bin_count, (arr(np.float64, 2), types.int64, types.float64, I32, I32)),
+    (cells.bin_fill, (I32, I32, I32, I32)),
+    (cells.build_rows, (arr(np.float64, 2), types.int64, types.float64, I32, I32, types.float64, cg, arr(np.int32, 2), I32, I32)),
+
+    (scan._exclusive_scan, (I32, I32, types.int64)),
+    (kernels.reset_report, (F64, types.int64)),
+]
+for prec in ("float32", "float64"):
+    k = kernels.for_precision(prec)
+    c = typeof(make_consts(p, np.dtype(prec)))
+    R = typeof(np.dtype(prec).type(0))
+    P2, M2, F2 = arr(np.float64, 2), arr(prec, 2), arr(prec, 2)
+    NB = arr(np.int32, 2)
+    todo += [
+        (k.dipole_sweep, (P2, M2, M2, NB, I32, cg, c, F64, types.int64)),
+        (k.forces_predict, (P2, M2, NB, I32, R, I8, cg, c, F2, P2, P2, P2, types.float64, F64)),
+        (k.forces_correct, (P2, M2, NB, I32, R, P2, P2, I8, cg, c, P2, I8, P2, types.float64, F64)),
+        (k.contact_count, (P2, NB, I32, cg, c, I32)),
+        (k.contact_write, (P2, NB, I32, cg, c, I32, NB)),
+        (k.cutoff_count, (P2, NB, I32, cg, c, arr(np.int64, 1))),
+        (k.nearest, (P2, NB, I32, cg, c, arr(prec, 1), I32)),
+        (kernels.plate_sums, (F2, I8, F64)),
+    ]
+for kern, sig in todo:
+    ptx, _ = cuda.compile_ptx(kern.py_func, sig, cc=(9, 0))
+    print(f"{kern.py_func.__name__:16s} {len(ptx):7d} chars of PTX, {ptx.count('.f64')} float64 ops")
+print(f"compiled {len(todo)} kernels")
