@@ -42,6 +42,8 @@ todo = [
     (cells.bin_fill, (I32, I32, I32, I32)),
     (cells.build_rows, (arr(np.float64, 2), types.int64, types.float64, I32, I32, types.float64, cg, arr(np.int32, 2), I32, I32)),
 
+    (cells.sort_rows, (arr(np.int32, 2), I32, types.int64)),
+    (cells.sort_rows_long, (arr(np.int32, 2), I32)),
     (scan._exclusive_scan, (I32, I32, types.int64)),
     (kernels.reset_report, (F64, types.int64)),
 ]

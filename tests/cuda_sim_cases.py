@@ -176,6 +176,24 @@ def test_neighbour_list_matches_brute_force(n, phi, cutoff, seed):
     assert nl.longest_row == int(np.diff(start).max())
 
 
+@pytest.mark.parametrize("method", ["bitonic", "insertion"])
+def test_row_sort(method):
+    """Both row sorts give np.sort of every row and leave the rest of the column alone."""
+    from simcore.cuda.cells import sort_list
+
+    rng = np.random.default_rng(5)
+    cnt = np.array([0, 1, 2, 3, 31, 32, 33, 64], np.int32)
+    nbr = np.full((64, cnt.size), -7, np.int32)
+    for i, c in enumerate(cnt):
+        nbr[:c, i] = rng.choice(10**7, c, replace=False)
+    d = cuda.to_device(nbr)
+    sort_list(d, cuda.to_device(cnt), int(cnt.max()), method)
+    out = d.copy_to_host()
+    for i, c in enumerate(cnt):
+        np.testing.assert_array_equal(out[:c, i], np.sort(nbr[:c, i]))
+        assert (out[c:, i] == -7).all()
+
+
 def test_overflow_reallocates():
     p, pos, pinned = lattice()
     h = p.h / p.a

@@ -3,27 +3,33 @@
 Binning is a counting sort: each particle's cell (side >= r_list, periodic in
 x and z, clamped in y, the same grid as the CPU backend) is counted with
 atomics, the counts are scanned into cell starts, and particles are scattered
-into their cell's slots. The order inside a cell depends on atomic timing,
-which is harmless: every neighbour row is then kept sorted by j (insertion
-as it is filled), so each per-particle sum runs in ascending j exactly as on
-the CPU, whatever the build order.
+into their cell's slots. The order inside a cell depends on atomic timing;
+it does not matter, because every neighbour row is then sorted by j. Sorted
+rows make each per-particle sum run in ascending j, an order that does not
+depend on the cell layout or on when the list was last rebuilt: a run is
+bit-reproducible, also across a resume from a checkpoint.
 
 The neighbour list is ``nbr`` (cap, N) int32, column-major so that the
 threads of a warp read consecutive addresses at each step k of their rows,
-and ``n_nbr`` (N,) int32. A row longer than ``cap`` only counts; the build
-reports the longest row, and the host answers an overflow by reallocating
-with room to spare and building the rows again.
+and ``n_nbr`` (N,) int32. A build appends each row unsorted (one thread per
+particle), then sorts it: one thread block per row, bitonic sort in shared
+memory (rows up to SORT_MAX; longer rows, denser than any packing of hard
+spheres, only occur in a blown-up state), or one thread per row by insertion
+(rows longer than SORT_MAX, and the simulator). A row longer than ``cap`` only counts: the build reports the longest
+row, and the host answers an overflow by reallocating with room to spare and
+building the rows again.
 """
 
 import math
 
 import numpy as np
-from numba import cuda
+from numba import cuda, int32
 
 from . import scan
-from .device import BLOCK, device, formulas, grid, kernel
+from .device import BLOCK, SIMULATOR, SORT_MAX, SORT_THREADS, device, formulas, grid, kernel
 
 separation = formulas.separation
+INT32_MAX = np.iinfo(np.int32).max
 
 ROW_SLACK = 1.15  # capacity over the mean row length of a uniform fluid
 REALLOC_SLACK = 1.1  # capacity over the longest row seen at an overflow
@@ -121,14 +127,82 @@ def build_rows(pos, nc, size, cell_start, order, r_list2, cg, nbr, n_nbr, row_ma
                     dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], cg)
                     if dx * dx + dy * dy + dz * dz < r_list2:
                         if cnt < cap:
-                            k = cnt
-                            while k > 0 and nbr[k - 1, i] > j:
-                                nbr[k, i] = nbr[k - 1, i]
-                                k -= 1
-                            nbr[k, i] = j
+                            nbr[cnt, i] = j
                         cnt += 1
     n_nbr[i] = cnt
     cuda.atomic.max(row_max, 0, cnt)
+
+
+@kernel
+def sort_rows(nbr, n_nbr, width):
+    """Sort row ``blockIdx.x`` of the list ascending: bitonic sort in shared memory.
+
+    ``width``: a power of two >= the longest row, <= SORT_MAX; the row is
+    padded with INT32_MAX. Launch with one block of SORT_THREADS per row.
+    """
+    buf = cuda.shared.array(SORT_MAX, int32)
+    i = cuda.blockIdx.x
+    t = cuda.threadIdx.x
+    nt = cuda.blockDim.x
+    cnt = n_nbr[i]
+    k = t
+    while k < width:
+        buf[k] = nbr[k, i] if k < cnt else INT32_MAX
+        k += nt
+    cuda.syncthreads()
+    size = 2
+    while size <= width:
+        stride = size // 2
+        while stride > 0:
+            q = t
+            while q < width // 2:
+                lo = 2 * stride * (q // stride) + q % stride
+                hi = lo + stride
+                a = buf[lo]
+                b = buf[hi]
+                if (a > b) == ((lo & size) == 0):
+                    buf[lo] = b
+                    buf[hi] = a
+                q += nt
+            cuda.syncthreads()
+            stride //= 2
+        size *= 2
+    k = t
+    while k < cnt:
+        nbr[k, i] = buf[k]
+        k += nt
+
+
+@kernel
+def sort_rows_long(nbr, n_nbr):
+    """Sort every row ascending by insertion, one thread per row."""
+    i = cuda.grid(1)
+    if i < n_nbr.shape[0]:
+        for m in range(1, n_nbr[i]):
+            j = nbr[m, i]
+            k = m
+            while k > 0 and nbr[k - 1, i] > j:
+                nbr[k, i] = nbr[k - 1, i]
+                k -= 1
+            nbr[k, i] = j
+
+
+def sort_list(nbr, n_nbr, longest, method=None):
+    """Sort every row of the list (device arrays) whose longest row is ``longest``.
+
+    ``method``: "bitonic" (one block per row, the default on a GPU) or
+    "insertion" (one thread per row; the default under the simulator, where
+    every block barrier costs milliseconds; always used for rows > SORT_MAX).
+    Both give the same sorted rows.
+    """
+    if longest < 2:
+        return
+    width = 1 << (int(longest) - 1).bit_length()
+    method = method or ("insertion" if SIMULATOR else "bitonic")
+    if method == "bitonic" and width <= SORT_MAX:
+        sort_rows[n_nbr.shape[0], SORT_THREADS](nbr, n_nbr, width)
+    else:
+        sort_rows_long[grid(n_nbr.shape[0]), BLOCK](nbr, n_nbr)
 
 
 def _round_up(n, m=32):
@@ -193,6 +267,7 @@ class DeviceNeighbourList:
             self.nbr = cuda.device_array((self.cap, n), np.int32)
             self.reallocations += 1
         self.longest_row = longest
+        sort_list(self.nbr, self.n_nbr, longest)
         self.ref.copy_to_device(pos)
         self.builds += 1
 

@@ -31,6 +31,8 @@ DEVICE = dict(device=True, forceinline=True)
 BLOCK = 64 if SIMULATOR else 128
 SCAN_BLOCK = 32 if SIMULATOR else 1024
 REDUCE_BLOCK = BLOCK  # must be a power of two (tree reduction in shared memory)
+SORT_THREADS = 32 if SIMULATOR else 128  # threads sorting one neighbour row
+SORT_MAX = 1024  # longest row sorted in shared memory (4 KB); close packing gives ~450
 
 
 def kernel(fn):
