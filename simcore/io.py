@@ -76,7 +76,7 @@ def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
     attrs.update(backend=backend, precision=precision)
     attrs.update(
         h=p.h, L0=p.L0, c0=p.c0, n_steps=p.n_steps,
-        seconds_per_step=float(seconds_per_step),
+        seconds_per_step=float(seconds_per_step),  # wall time per step after the first
         simcore_version=__version__,
         title="MR-fluid discrete-particle run (Sherman, Paley & Wereley, SMASIS 2011 model)",
     )

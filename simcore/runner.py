@@ -162,9 +162,11 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
         if n == n_steps:
             break
         backend.finish_step()
+        if n == start_step:  # the first step pays the compile (or cache load): not timed
+            t_loop = time.perf_counter()
         bar.update(n + 1)
     elapsed = time.perf_counter() - t_loop
-    steps_done = max(n_steps - start_step, 1)
+    steps_done = max(n_steps - start_step - 1, 1)
     bar.update(n_steps, force=True)
     extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
     extra.update(getattr(backend, "provenance", lambda: {})())
