@@ -175,3 +175,15 @@ def test_kill_then_resume_equals_uninterrupted_run(tmp_path):
     b = xr.open_dataset(ref_out)
     for name in list(a.data_vars) + ["time", "frame_step"]:
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+
+
+def test_bench_prints_seconds_per_step_and_machine(tmp_path):
+    out = tmp_path / "bench.csv"
+    res = simcore_cli("bench", "--N", "300", "--steps", "2", "--repeats", "2", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "machine:" in res.stdout and "s/step" in res.stdout
+    import csv
+
+    rows = list(csv.DictReader(open(out)))
+    assert rows[0]["N"] == "300" and float(rows[0]["seconds_per_step"]) > 0
+    assert float(rows[0]["pairs_per_second"]) > 0 and rows[0]["machine"]
