@@ -194,6 +194,16 @@ def test_row_sort(method):
         assert (out[c:, i] == -7).all()
 
 
+def test_device_memory_per_particle():
+    from simcore.cuda.backend import bytes_per_particle
+
+    p, pos, pinned = lattice()
+    for precision in ("float32", "float64"):
+        be = CUDABackend(p, np.dtype(precision), pos, pinned)
+        cells = 12 * be.nl.nc**3 + 8
+        assert be.device_bytes() == p.N * bytes_per_particle(precision, be.nl.cap) + cells
+
+
 def test_overflow_reallocates():
     p, pos, pinned = lattice()
     h = p.h / p.a
@@ -266,6 +276,7 @@ def test_plate_force_reduction(precision):
     {"dipole_model": "fixed"},
     {"dipole_iterations": 1},
     {"repulsion_cutoff": 3.0},
+    {"repulsion_cutoff": 8.0},
     {"repulsion_Q": "paper_eq15"},
 ])
 def test_options_match_cpu(cfg):

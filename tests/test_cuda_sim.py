@@ -4,7 +4,8 @@ The simulator has to be switched on (NUMBA_ENABLE_CUDASIM=1) before
 numba.cuda is first imported, and it must not leak into the rest of the
 suite. So the cases live in tests/cuda_sim_cases.py and run once, in a
 child interpreter with the variable set; each case is reported here as its
-own test. About two minutes on two cores.
+own test. Two children share the cases; about a minute and a half on two
+idle cores.
 """
 
 import ast
@@ -26,19 +27,42 @@ def case_names():
     return [n.name for n in tree.body if isinstance(n, ast.FunctionDef) and n.name.startswith("test_")]
 
 
+# the longest case (two precisions) goes to the first child, everything else to the second
+FIRST_CHILD = ("test_steps_match_cpu",)
+
+
+def _run_children(groups, tmp):
+    """Run each group of cases in its own simulator child, concurrently; junit files and logs."""
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
+    procs = []
+    for k, names in enumerate(groups):
+        xml = tmp / f"cases{k}.xml"
+        cmd = [sys.executable, "-m", "pytest", str(CASES), "-q", "-p", "no:cacheprovider",
+               f"--junitxml={xml}", "-k", " or ".join(names)]
+        procs.append((xml, subprocess.Popen(cmd, cwd=HERE.parent, env=env, text=True,
+                                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)))
+    out = []
+    for xml, proc in procs:
+        log, _ = proc.communicate(timeout=1200)
+        out.append((xml, log[-6000:]))
+    return out
+
+
 @pytest.fixture(scope="module")
 def sim_results(request, tmp_path_factory):
-    """Run the selected cases under the simulator; {case: [(outcome, text), ...]} and the log."""
+    """Run the selected cases under the simulator; {case: [(name, outcome, text), ...]} and the logs.
+
+    Two children share the work (the machines here have two cores).
+    """
     selected = sorted({item.callspec.params["case"] for item in request.session.items
                        if item.module is request.module and hasattr(item, "callspec")})
-    xml = tmp_path_factory.mktemp("cudasim") / "cases.xml"
-    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
-    cmd = [sys.executable, "-m", "pytest", str(CASES), "-q", "-p", "no:cacheprovider",
-           f"--junitxml={xml}", "-k", " or ".join(selected)]
-    proc = subprocess.run(cmd, cwd=HERE.parent, env=env, capture_output=True, text=True, timeout=1200)
-    log = proc.stdout[-6000:] + proc.stderr[-3000:]
-    results = {}
-    if xml.exists():
+    groups = [[n for n in selected if n in FIRST_CHILD], [n for n in selected if n not in FIRST_CHILD]]
+    runs = _run_children([g for g in groups if g], tmp_path_factory.mktemp("cudasim"))
+    results, logs = {}, []
+    for xml, log in runs:
+        logs.append(log)
+        if not xml.exists():
+            continue
         for tc in ET.parse(xml).getroot().iter("testcase"):
             name = tc.get("name").split("[")[0]
             bad = [c for c in tc if c.tag in ("failure", "error")]
@@ -46,7 +70,7 @@ def sim_results(request, tmp_path_factory):
             outcome = "failed" if bad else ("skipped" if skipped else "passed")
             text = "\n".join((c.get("message") or "") + "\n" + (c.text or "") for c in bad + skipped)
             results.setdefault(name, []).append((tc.get("name"), outcome, text))
-    return results, log
+    return results, "\n".join(logs)
 
 
 @pytest.mark.cudasim

@@ -19,7 +19,7 @@ from numba import cuda
 from ..cpu.backend import SKIN
 from ..errors import SimulationError
 from ..params import ConfigError
-from ..units import make_consts
+from ..units import make_consts, repulsion_inv_range
 from . import device_name, scan
 from .cells import DeviceNeighbourList, fill
 from .device import BLOCK, REDUCE_BLOCK, grid
@@ -66,8 +66,7 @@ class CUDABackend:
         self.contact_out = cuda.device_array((max(n, 1), 2), np.int32)
         self.plates = cuda.device_array(2, np.float64)
         self.total = cuda.device_array(1, np.int64)
-        rc_rep = p.repulsion_cutoff if 0 < p.repulsion_cutoff < p.cutoff else 0.0
-        self.rep_inv_r = self.dtype.type(1.0 / rc_rep if rc_rep else 0.0)
+        self.rep_inv_r = self.dtype.type(repulsion_inv_range(p, self.dtype))
         self.step_index = 0
         self.sweeps = 0
         self._stale = True  # x_n left the skin of the current list (or there is none)
@@ -282,7 +281,21 @@ class CUDABackend:
             "cuda_neighbour_rebuilds": int(self.nl.builds),
             "cuda_neighbour_reallocations": int(self.nl.reallocations),
             "cuda_device_bytes": self.device_bytes(),
+            "cuda_bytes_per_particle": bytes_per_particle(self.dtype, self.nl.cap),
         }
+
+
+def bytes_per_particle(precision, capacity):
+    """Device memory per particle [bytes] of a run with neighbour-row ``capacity``.
+
+    float64 positions (x_n, x_{n+1}, x~, list reference: 4 x 24), velocities
+    v1 (24), 4 moment arrays (cold, 3 sweep buffers) and the forces in the
+    run's precision (5 x 3 x 4 or 8), pinned (2 x 1), cell and order (2 x 4),
+    row lengths (4), contact counts, offsets and pairs (4 + 4 + 8), and the
+    rows, 4 x capacity. The cell grid (3 x 4 bytes per cell) comes on top.
+    """
+    real = np.dtype(precision).itemsize
+    return 4 * 24 + 24 + 5 * 3 * real + 2 + 2 * 4 + 4 + 16 + 4 * int(capacity)
 
 
 def _refuse_unsupported(p):

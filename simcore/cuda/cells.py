@@ -205,7 +205,7 @@ def sort_list(nbr, n_nbr, longest, method=None):
         sort_rows_long[grid(n_nbr.shape[0]), BLOCK](nbr, n_nbr)
 
 
-def _round_up(n, m=32):
+def _round_up(n, m=8):
     return int(m * math.ceil(n / m))
 
 
@@ -229,8 +229,7 @@ class DeviceNeighbourList:
         self.size = h / self.nc
         ncell = self.nc**3
         if capacity is None:
-            mean = min(self.n - 1, self.n * 4.0 / 3.0 * math.pi * self.r_list**3 / h**3)
-            capacity = _round_up(ROW_SLACK * mean + 16)
+            capacity = self.default_capacity(n, cutoff, h, skin)
         self.cap = max(1, int(capacity))
         self.cell = cuda.device_array(self.n, np.int32)
         self.order = cuda.device_array(self.n, np.int32)
@@ -278,6 +277,13 @@ class DeviceNeighbourList:
         start = np.concatenate([[0], np.cumsum(cnt)])
         index = np.concatenate([nbr[: cnt[i], i] for i in range(self.n)]).astype(np.int32)
         return start, index
+
+    @staticmethod
+    def default_capacity(n, cutoff, h, skin=0.5):
+        """Initial row capacity: ROW_SLACK times the mean row of a uniform fluid, + 16."""
+        r_list = float(cutoff) + max(0.0, min(float(skin), 0.5 * float(h) - float(cutoff)))
+        mean = min(n - 1, n * 4.0 / 3.0 * math.pi * r_list**3 / h**3)
+        return _round_up(ROW_SLACK * mean + 16)
 
     def nbytes(self):
         """Device bytes held by the list."""
