@@ -29,7 +29,7 @@ import numpy as np
 from numba import cuda, typeof, types
 from simcore.params import make_params
 from simcore.units import make_consts
-from simcore.cuda import cells, kernels, scan
+from simcore.cuda import cells, chains, kernels, scan
 
 def arr(dt, nd): return types.Array(typeof(np.dtype(dt).type(0)), nd, "C")
 p = make_params({"N": 300})
@@ -46,6 +46,10 @@ todo = [
     (cells.sort_rows_long, (arr(np.int32, 2), I32)),
     (scan._exclusive_scan, (I32, I32, types.int64)),
     (kernels.reset_report, (F64, types.int64)),
+    (chains.init_parent, (I32, I32, I8, I8)),
+    (chains.union_pairs, (arr(np.int32, 2), types.int64, I32)),
+    (chains.count_roots, (I32, I8, I32, I8, I8, F64)),
+    (chains.chain_sums, (I32, I8, I8, F64)),
 ]
 for prec in ("float32", "float64"):
     k = kernels.for_precision(prec)

@@ -29,6 +29,7 @@ from simcore.cuda.backend import CUDABackend  # noqa: E402
 from simcore.cuda.cells import DeviceNeighbourList  # noqa: E402
 from simcore.errors import SimulationError  # noqa: E402
 from simcore.initial import random_state  # noqa: E402
+from simcore.measure import chain_labels, chain_statistics, metrics  # noqa: E402
 from simcore.params import make_params  # noqa: E402
 from simcore.units import Scales, make_consts  # noqa: E402
 
@@ -100,6 +101,14 @@ def test_steps_match_cpu(paper300, precision):
         assert len(a) > 300
         assert len(a ^ b) <= (0 if precision == "float64" else 2), step
         pinned = cpu.state()[1]
+        want = metrics(p, fc[:, 0] * Scales(p).force, pinned, cpu.contact_pairs())
+        got = gpu.sample_metrics(fg)
+        assert got.keys() == want.keys()
+        for key in want:
+            if isinstance(want[key], int) and precision == "float64":
+                assert got[key] == want[key], key
+            else:
+                assert got[key] == pytest.approx(want[key], rel=10 * tol["plate"], abs=1e-300), key
         top, bottom = gpu.plate_forces(fg)
         ref = np.array([fc[pinned > 0, 0].sum(), fc[pinned < 0, 0].sum()])
         assert rel_err([top, bottom], ref) <= tol["plate"], step
@@ -202,6 +211,30 @@ def test_device_memory_per_particle():
         be = CUDABackend(p, np.dtype(precision), pos, pinned)
         cells = 12 * be.nl.nc**3 + 8
         assert be.device_bytes() == p.N * bytes_per_particle(precision, be.nl.cap) + cells
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_chains_match_union_find(seed):
+    """Device union-find: the labels and statistics of simcore.measure on random graphs."""
+    from simcore.cuda import chains
+
+    rng = np.random.default_rng(seed)
+    n = 150
+    pairs = rng.integers(0, n, (120, 2))
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    pairs = np.concatenate([pairs, pairs[:5]])  # repeated pairs are harmless
+    pinned = rng.choice(np.array([-1, 0, 0, 0, 1], np.int8), n)
+    work = [cuda.device_array(n, t) for t in (np.int32, np.int32, np.int8, np.int8)]
+    got = chains.statistics(cuda.to_device(pairs.astype(np.int32)), len(pairs), cuda.to_device(pinned),
+                            *work, cuda.device_array(chains.RESULT_SIZE))
+    labels = chain_labels(n, np.sort(pairs, axis=1).astype(np.int64))
+    want = (*chain_statistics(labels, pinned), int((pinned > 0).sum()), int((pinned < 0).sum()))
+    assert got == want
+    parent = work[0].copy_to_host()
+    roots = np.arange(n)
+    for _ in range(n):
+        roots = parent[roots]
+    np.testing.assert_array_equal(roots, labels)
 
 
 def test_overflow_reallocates():

@@ -19,8 +19,8 @@ from numba import cuda
 from ..cpu.backend import SKIN
 from ..errors import SimulationError
 from ..params import ConfigError
-from ..units import make_consts, repulsion_inv_range
-from . import device_name, scan
+from ..units import Scales, make_consts, repulsion_inv_range
+from . import chains, device_name, scan
 from .cells import DeviceNeighbourList, fill
 from .device import BLOCK, REDUCE_BLOCK, grid
 from .kernels import (BAD_FORCE, BAD_POS, CLOSE, REBUILD, SWEEP, for_precision, plate_sums, report_size,
@@ -65,6 +65,11 @@ class CUDABackend:
         self.contact_offsets = cuda.device_array(n + 1, np.int32)
         self.contact_out = cuda.device_array((max(n, 1), 2), np.int32)
         self.plates = cuda.device_array(2, np.float64)
+        self.parent = cuda.device_array(n, np.int32)  # chains at sample steps
+        self.chain_size = cuda.device_array(n, np.int32)
+        self.chain_top = cuda.device_array(n, np.int8)
+        self.chain_bottom = cuda.device_array(n, np.int8)
+        self.chain_out = cuda.device_array(chains.RESULT_SIZE, np.float64)
         self.total = cuda.device_array(1, np.int64)
         self.rep_inv_r = self.dtype.type(repulsion_inv_range(p, self.dtype))
         self.step_index = 0
@@ -210,8 +215,8 @@ class CUDABackend:
             self.nl.build(self.pos, self.cg)
             self._stale = False
 
-    def contact_pairs(self):
-        """Connected pairs (n, 2) int64, i < j, rows in ascending (i, j), at x_n."""
+    def _contacts_on_device(self):
+        """Write the contact pairs of x_n to ``contact_out[:total]`` (rows ascending); returns total."""
         self._current_list()
         n = self.n
         self.k.contact_count[grid(n), BLOCK](self.pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
@@ -222,7 +227,43 @@ class CUDABackend:
             self.contact_out = cuda.device_array((int(total * 1.2) + 16, 2), np.int32)
         self.k.contact_write[grid(n), BLOCK](self.pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
                                              self.contact_offsets, self.contact_out)
+        return total
+
+    def contact_pairs(self):
+        """Connected pairs (n, 2) int64, i < j, rows in ascending (i, j), at x_n, on the host."""
+        total = self._contacts_on_device()
         return self.contact_out[:total].copy_to_host().astype(np.int64)
+
+    def chain_statistics(self):
+        """(c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom) at x_n, on the device.
+
+        c = contact pairs; the rest as :func:`simcore.measure.chain_statistics`
+        and the pinned counts. Only six numbers cross to the host.
+        """
+        total = self._contacts_on_device()
+        stats = chains.statistics(self.contact_out, total, self.pinned, self.parent, self.chain_size,
+                                  self.chain_top, self.chain_bottom, self.chain_out)
+        return (total, *stats)
+
+    def sample_metrics(self, f):
+        """The measurement sample of step n from forces ``f`` of x_n: the dict of
+        :func:`simcore.measure.metrics`, with every reduction on the device."""
+        p, s = self.p, Scales(self.p)
+        top, bottom = self.plate_forces(f)
+        c, n_chains, members, spanning, n_top, n_bottom = self.chain_statistics()
+        L = members / n_chains if n_chains else 0.0
+        return {
+            "stress": -top * s.force / p.h**2,
+            "stress_bottom": bottom * s.force / p.h**2,
+            "c": c,
+            "c_over_c0": c / p.c0,
+            "L": L,
+            "L_over_L0": L / p.L0,
+            "n_chains": n_chains,
+            "n_spanning": spanning,
+            "n_pinned_top": n_top,
+            "n_pinned_bottom": n_bottom,
+        }
 
     def plate_forces(self, f):
         """(sum of F_x over top-pinned, over bottom-pinned particles) [F_u], reduced on the device.
@@ -267,7 +308,8 @@ class CUDABackend:
     def device_bytes(self):
         """Device memory held by this backend [bytes]."""
         arrs = [self.pos, self.pos_new, self.x_pred, self.pinned, self.pinned_new, self.cold, *self.buf,
-                self.force, self.vel, self.contact_counts, self.contact_offsets, self.contact_out]
+                self.force, self.vel, self.contact_counts, self.contact_offsets, self.contact_out,
+                self.parent, self.chain_size, self.chain_top, self.chain_bottom]
         return int(sum(a.size * a.dtype.itemsize for a in arrs)) + self.nl.nbytes()
 
     def provenance(self):
@@ -292,10 +334,11 @@ def bytes_per_particle(precision, capacity):
     v1 (24), 4 moment arrays (cold, 3 sweep buffers) and the forces in the
     run's precision (5 x 3 x 4 or 8), pinned (2 x 1), cell and order (2 x 4),
     row lengths (4), contact counts, offsets and pairs (4 + 4 + 8), and the
-    rows, 4 x capacity. The cell grid (3 x 4 bytes per cell) comes on top.
+    rows, 4 x capacity, and the chain work arrays (4 + 4 + 1 + 1). The cell
+    grid (3 x 4 bytes per cell) comes on top.
     """
     real = np.dtype(precision).itemsize
-    return 4 * 24 + 24 + 5 * 3 * real + 2 + 2 * 4 + 4 + 16 + 4 * int(capacity)
+    return 4 * 24 + 24 + 5 * 3 * real + 2 + 2 * 4 + 4 + 16 + 4 * int(capacity) + 10
 
 
 def _refuse_unsupported(p):

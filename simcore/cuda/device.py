@@ -6,7 +6,7 @@ run the same physics. A formula that calls another (``separation`` calls
 ``minimum_image``) is re-bound to the device version of the callee, so that
 the whole call tree is compiled for the GPU from the same source.
 
-Under numba's CUDA simulator the formulas are returned as plain Python
+Under numba's CUDA simulator the formulas are called as plain Python
 functions: they never touch the ``cuda`` module, and the simulator's
 device-function wrapper (which swaps module globals on every call) would cost
 several microseconds per pair.
@@ -41,9 +41,14 @@ def kernel(fn):
 
 
 def device(fn):
-    """A CUDA device function with the project's options."""
+    """A CUDA device function with the project's options.
+
+    Under the simulator, a function that does not use the ``cuda`` module is
+    returned as it is (see the module docstring); one that does keeps the
+    simulator's wrapper, which gives it the simulated thread's ``cuda``.
+    """
     if SIMULATOR:
-        return fn
+        return fn if "cuda" not in fn.__code__.co_names else cuda.jit(device=True)(fn)
     return cuda.jit(**DEVICE)(fn)
 
 
