@@ -7,7 +7,9 @@
    the script stops with status 1 when an error is outside ``TOLERANCE``.
 2. Timing: seconds per step (median of ``repeats`` blocks of ``steps``
    steps after warm-up, synchronised) for N = 1380, 10480, 103100, 10^6 (or
-   ``--N``), beside the paper's GTX 480 numbers with the speed-up.
+   ``--N``), beside the paper's GTX 480 numbers with the speed-up; and the
+   seconds of one measurement sample with the chains found on the host (the
+   contact pairs copied out) and on the device.
 3. The table, with the device's name, goes to
    ``results/bench/cuda_<device>.csv`` (or ``--out``).
 
@@ -107,6 +109,26 @@ def check(N, steps, precisions):
     return ok
 
 
+def time_sample(p, be):
+    """Seconds for one measurement sample: (as the runner takes it now, with the contact
+    pairs copied out and the chains found on the host; all on the device)."""
+    import time
+
+    from ..measure import metrics
+    from ..units import Scales
+
+    _, f = be.begin_step()
+    t0 = time.perf_counter()
+    fx = np.asarray(be.forces_x(f), np.float64) * Scales(p).force
+    host = metrics(p, fx, be.state()[1], be.contact_pairs())
+    t1 = time.perf_counter()
+    dev = be.sample_metrics(f)
+    t2 = time.perf_counter()
+    if host["c"] != dev["c"] or host["n_chains"] != dev["n_chains"]:
+        print(f"bench: host and device chains differ: {host} vs {dev}", file=sys.stderr)
+    return t1 - t0, t2 - t1
+
+
 def _slug(name):
     return re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_") or "device"
 
@@ -140,6 +162,7 @@ def main(args) -> int:
         med, all_, be = time_backend(p, steps, args.repeats, warmup=1 if SIMULATOR else 3,
                                      backend_name="cuda", sync=cuda.synchronize)
         pairs = be.pair_count_within_cutoff()
+        host_s, device_s = time_sample(p, be)
         passes = 2 * ((p.dipole_iterations if p.dipole_model == "mutual" else 0) + 1)
         paper = PAPER_GTX480.get(N, "")
         rows.append({
@@ -148,11 +171,13 @@ def main(args) -> int:
             "pairs_in_cutoff": pairs, "pairs_per_second": pairs * passes / med,
             "neighbour_list_rebuilds": be.nl.builds, "neighbour_capacity": be.nl.cap,
             "device_MB": be.device_bytes() / 1e6, "bytes_per_particle": be.device_bytes() / N,
+            "sample_host_chains_s": host_s, "sample_device_chains_s": device_s,
             "paper_gtx480_s": paper, "speedup_vs_gtx480": paper / med if paper else "",
             "steps": steps, "repeats": args.repeats, "device": name,
         })
         print(f"N={N:>8d}  {med * 1e3:9.3f} ms/step (median of {args.repeats}x{steps}; "
-              f"{min(all_) * 1e3:.3f}-{max(all_) * 1e3:.3f})  {be.device_bytes() / 1e6:.0f} MB", flush=True)
+              f"{min(all_) * 1e3:.3f}-{max(all_) * 1e3:.3f})  {be.device_bytes() / 1e6:.0f} MB; "
+              f"sample {host_s * 1e3:.1f} ms with host chains, {device_s * 1e3:.1f} ms on the device", flush=True)
         del be
 
     print(f"\n{'N':>8} {'h [mm]':>7} {'s/step':>10} {'pairs/s':>10} {'GTX 480 s/step':>15} {'speed-up':>9}")
