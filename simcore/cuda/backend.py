@@ -16,7 +16,6 @@ CPU backend, a run whose sweeps diverge stops with a SimulationError.
 import numpy as np
 from numba import cuda
 
-from ..cpu.backend import SKIN
 from ..errors import SimulationError
 from ..params import ConfigError
 from ..units import Scales, make_consts, repulsion_inv_range
@@ -25,6 +24,8 @@ from .cells import DeviceNeighbourList, fill
 from .device import BLOCK, REDUCE_BLOCK, grid
 from .kernels import (BAD_FORCE, BAD_POS, CLOSE, REBUILD, SWEEP, for_precision, plate_sums, report_size,
                       reset_report)
+
+SKIN = 0.5  # Verlet skin [a], as on the CPU; any skin gives the same sums (sorted rows)
 
 
 class CUDABackend:

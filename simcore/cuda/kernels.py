@@ -184,6 +184,9 @@ def for_precision(name):
         fy = c.zero
         fz = c.zero
         best = c.rc2
+        mix = m[i, 0]
+        miy = m[i, 1]
+        miz = m[i, 2]
         for k in range(n_nbr[i]):
             j = nbr[k, i]
             dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
@@ -192,7 +195,7 @@ def for_precision(name):
                 inv_r = c.one / math.sqrt(r2)
                 r = c.one / inv_r if inv_r > rep_inv_r else c.inf
                 gx, gy, gz = pair_force(
-                    m[i, 0], m[i, 1], m[i, 2], m[j, 0], m[j, 1], m[j, 2],
+                    mix, miy, miz, m[j, 0], m[j, 1], m[j, 2],
                     dx * inv_r, dy * inv_r, dz * inv_r, r, inv_r, c,
                 )
                 fx += gx
