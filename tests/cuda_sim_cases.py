@@ -329,6 +329,29 @@ def test_options_match_cpu(cfg):
     assert rel_err(gpu.last_moments(), cpu.last_moments()) <= 1e-10
 
 
+@pytest.mark.parametrize("moment_init", ["cold", "warm"])
+def test_resume_is_bit_identical(moment_init):
+    """A run rebuilt from state() and last_moments() (what the runner checkpoints)
+    continues bit for bit: sorted rows make the sums independent of the list."""
+    p0, pos, pinned = lattice(seed=2)
+    p = make_params({"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate, "moment_init": moment_init})
+    whole = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
+    part = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
+    for be in (whole, part):
+        be.begin_step()
+        be.finish_step()
+    x, pin = part.state()
+    resumed = CUDABackend(p, np.float64, x.copy(), pin.copy(), part.last_moments())
+    resumed.step_index = part.step_index
+    for be in (whole, resumed):
+        for _ in range(2):
+            be.begin_step()
+            be.finish_step()
+    assert resumed.nl.builds >= 1
+    np.testing.assert_array_equal(resumed.state()[0], whole.state()[0])
+    np.testing.assert_array_equal(resumed.last_moments(), whole.last_moments())
+
+
 def _failure(be_cls, p, pos, pinned, steps=2):
     be = be_cls(p, np.float64, pos, pinned)
     with pytest.raises(SimulationError) as info:
