@@ -20,6 +20,8 @@ from numba.cuda.core import config
 from .. import pairs
 
 SIMULATOR = bool(config.ENABLE_CUDASIM)
+# the one-thread launches (report resets, counters) are small by design
+config.CUDA_LOW_OCCUPANCY_WARNINGS = 0
 
 # IEEE division and square root (no fast math), so that float64 agrees with
 # the CPU backend to rounding; NVVM still contracts a*b+c into fma.
