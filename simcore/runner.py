@@ -175,6 +175,8 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
 
 
 def _sample(p, s, backend, f1):
+    if hasattr(backend, "sample_metrics"):  # reductions and chains on the device
+        return backend.sample_metrics(f1)
     force_x = np.asarray(backend.forces_x(f1), np.float64) * s.force
     _, pinned = backend.state()
     return metrics(p, force_x, pinned, backend.contact_pairs())
