@@ -1,0 +1,196 @@
+"""The accuracy and stability studies: property tests of the core on random
+small systems, the run-time guards, and the studies' Snakemake targets.
+
+Property tests (hypothesis) draw 2-40 particles in a dilute box (phi set so
+that h >= 2 R_c) at random positions without overlap (r_ij >= 2a), and random
+valid parameters (k_rep 12-20, shear rate 0-2000 1/s, H0 5e4-2e5 A/m, fixed
+or mutual dipoles with 1-5 cold or warm sweeps, float32 or float64):
+
+* every force of the first evaluation is finite;
+* the pair forces sum to zero (Newton's third law);
+* one Heun step at the documented stable time step leaves every pair at
+  r >= 0.9 * 2a (the stability study's bounded-overlap criterion).
+"""
+
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import simcore
+from simcore.io import load_checkpoint
+from simcore.params import make_params
+from simcore.runner import make_backend
+
+REPO = Path(__file__).resolve().parents[1]
+
+# The documented stable time step (results/stability/CONCLUSION.md): the
+# smallest dt_stable of the stability map, halved, at the paper's H0 and eta.
+# It scales with the time unit t0 = C_d a / F0, i.e. with eta / H0^2.
+DT_STABLE = 1.0e-6  # [s]
+PAPER = make_params({})
+
+
+def documented_dt(p):
+    """The documented stable dt [s] for run ``p``, scaled by its t0 = C_d a / F0."""
+    return DT_STABLE * (p.C_d * p.a / p.F0) / (PAPER.C_d * PAPER.a / PAPER.F0)
+
+
+@st.composite
+def small_systems(draw):
+    n = draw(st.integers(2, 40))
+    cutoff = draw(st.sampled_from([4.0, 6.0, 8.0]))
+    h_over_a = draw(st.floats(2.05 * cutoff, 3.0 * cutoff))
+    model = draw(st.sampled_from(["fixed", "mutual"]))
+    cfg = {
+        "N": n, "phi": n * 4.0 / 3.0 * math.pi / h_over_a**3, "cutoff": cutoff,
+        "k_rep": draw(st.floats(12.0, 20.0)), "shear_rate": draw(st.floats(0.0, 2000.0)),
+        "H0": draw(st.floats(5.0e4, 2.0e5)), "dipole_model": model,
+        "dipole_iterations": draw(st.integers(1, 5)), "moment_init": draw(st.sampled_from(["cold", "warm"])),
+        "precision": draw(st.sampled_from(["float32", "float64"])), "backend": "cpu",
+    }
+    p = make_params(cfg)
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    h = p.h / p.a
+    pos = np.empty((0, 3))
+    while len(pos) < n:  # random sequential placement, no pair closer than 2a
+        x = np.array([rng.uniform(0, h), rng.uniform(1.0, h - 1.0), rng.uniform(0, h)])
+        d = pos - x
+        d[:, [0, 2]] -= h * np.rint(d[:, [0, 2]] / h)
+        if len(pos) == 0 or (d**2).sum(axis=1).min() >= 4.0:
+            pos = np.vstack([pos, x])
+    return p, pos
+
+
+def min_pair_distance(pos, h):
+    """Smallest pair distance (minimum image in x and z); pos (N, 3), h in the same units."""
+    d = pos[:, None, :] - pos[None, :, :]
+    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
+    r = np.sqrt((d**2).sum(axis=-1))
+    r[np.diag_indices(len(pos))] = np.inf
+    return r.min()
+
+
+PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@PROPERTY
+@given(small_systems())
+def test_forces_are_finite_and_obey_newtons_third_law(system):
+    p, pos = system
+    dtype = np.float32 if p.precision == "float32" else np.float64
+    be = make_backend("cpu", p, dtype, pos, np.zeros(p.N, np.int8))
+    m, f = be.begin_step()
+    f = np.asarray(f, np.float64)
+    assert np.isfinite(m).all() and np.isfinite(f).all()
+    tol = 1e-5 if dtype == np.float32 else 1e-12
+    assert np.abs(f.sum(axis=0)).max() <= tol * max(np.abs(f).sum(), 1e-300)
+
+
+@PROPERTY
+@given(small_systems())
+def test_no_overlap_after_one_step_at_the_documented_stable_dt(system):
+    p, pos = system
+    dt = documented_dt(p)
+    cfg = dict(p.as_dict(), dt=dt, t_end=dt, snapshot_every=1, metrics_every=1)
+    ds = simcore.run(cfg, (pos * p.a, np.zeros(p.N, np.int8)), progress=False)
+    final = ds["position"].isel(frame=-1).values / p.a
+    assert np.isfinite(final).all()
+    assert min_pair_distance(final, p.h / p.a) >= 0.9 * 2.0
+
+
+# ---- run-time guards ------------------------------------------------------------
+
+GUARD = {"N": 300, "dt": 1.0e-5, "t_end": 2.0e-4, "metrics_every": 1, "snapshot_every": 1,
+         "checkpoint_every": 1, "backend": "cpu"}  # dt 10x above the stable limit
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "simcore", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_time_step_far_above_the_limit_stops_cleanly_and_keeps_the_checkpoint(tmp_path):
+    config = tmp_path / "guard.yaml"
+    config.write_text(yaml.safe_dump(GUARD))
+    out = tmp_path / "run.nc"
+    ckpt = tmp_path / "run.nc.ckpt"
+    first = cli("run", str(config), "--out", str(out), "--quiet")
+    assert first.returncode == 1, first.stderr
+    assert "simulation failed: step" in first.stderr, first.stderr
+    step = int(first.stderr.split("simulation failed: step ")[1].split(",")[0].split(":")[0])
+    assert not out.exists(), "a failed run wrote its run file"
+    assert not list(tmp_path.glob(".*tmp*")), "temporary files left behind"
+    # the last checkpoint is usable: it loads, holds no NaN, and belongs to a step before the failure
+    state = load_checkpoint(str(ckpt))
+    assert state is not None and 1 <= state["step"] <= step
+    assert np.isfinite(state["backend"]["pos"]).all()
+    if state["backend"].get("moments") is not None:
+        assert np.isfinite(state["backend"]["moments"]).all()
+    for _, metrics in state["samples"]:
+        assert all(np.isfinite(v) for v in metrics.values())
+    for _, pos, mom, _ in state["frames"]:
+        assert np.isfinite(pos).all() and np.isfinite(mom).all()
+    # the same command again resumes from it and fails again, at the same step, cleanly
+    again = cli("run", str(config), "--out", str(out), "--quiet")
+    assert again.returncode == 1
+    assert "resuming" in again.stderr and f"simulation failed: step {step}" in again.stderr, again.stderr
+    assert not out.exists()
+    assert load_checkpoint(str(ckpt))["step"] == state["step"]
+
+
+def test_python_api_names_the_step():
+    with pytest.raises(simcore.SimulationError) as e:
+        simcore.run({k: v for k, v in GUARD.items() if k != "checkpoint_every"}, progress=False)
+    assert isinstance(e.value.step, int) and f"step {e.value.step}" in str(e.value)
+
+
+# ---- the studies' Snakemake targets ---------------------------------------------
+
+def workdir(path):
+    shutil.copy(REPO / "Snakefile", path / "Snakefile")
+    for name in ("workflow", "config"):
+        shutil.copytree(REPO / name, path / name, ignore=shutil.ignore_patterns("__pycache__"))
+    return path
+
+
+def snakemake(cwd, *args):
+    return subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300)
+
+
+@pytest.mark.parametrize("target, rules", [
+    ("accuracy", ("accuracy_reference", "accuracy_run", "accuracy_collect", "accuracy_timing",
+                  "accuracy_solvers", "accuracy_table", "accuracy_figure")),
+    ("stability", ("stability_search", "stability_map", "stability_chain_run", "stability_spectral")),
+])
+def test_study_target_lists_its_jobs(tmp_path, target, rules):
+    out = snakemake(workdir(tmp_path), "-n", target)
+    assert out.returncode == 0, out.stderr
+    for rule in rules:
+        assert f"rule {rule}:" in out.stdout, rule
+
+
+@pytest.mark.parametrize("study, edit, names", [
+    ("accuracy", lambda c: c["variants"]["dt_x2"]["set"].update(dtt=1e-7), ["variants.dt_x2.set.dtt", "did you mean dt"]),
+    ("accuracy", lambda c: c["variants"]["dt_x2"]["runs"].update(n999=1), ["variants.dt_x2.runs.n999"]),
+    ("accuracy", lambda c: c["variants"]["dt_x2"]["set"].update(dt=7e-8), ["dt_x2", "sample_every"]),
+    ("stability", lambda c: c["settings"].update(k_rp=[12]), ["settings.k_rp", "did you mean k_rep"]),
+    ("stability", lambda c: c["search"].update(min_gap=2), ["search.min_gap"]),
+])
+def test_bad_study_config_names_the_key(tmp_path, study, edit, names):
+    wd = workdir(tmp_path)
+    path = wd / "config" / f"{study}.yaml"
+    cfg = yaml.safe_load(path.read_text())
+    edit(cfg)
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    out = snakemake(wd, "-n", study)
+    assert out.returncode != 0
+    for name in names:
+        assert name in out.stdout + out.stderr, out.stdout + out.stderr

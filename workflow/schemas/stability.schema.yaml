@@ -1,0 +1,66 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: stability study configuration (config/stability.yaml)
+description: >
+  The largest stable time step of each setting (the Cartesian product of
+  `settings`, each run the `base` physics otherwise), found by bisection on
+  dt; and the spectral radius of C_p T on chain states and close-packed
+  clusters. Model parameters are simcore's (simcore/params.py SPEC), SI units;
+  workflow/rules/stability.smk checks the names and every setting through
+  simcore.make_params.
+type: object
+additionalProperties: false
+required: [study, base, settings, search, spectral]
+properties:
+  study:
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    description: outputs go to results/<study>/
+  base:
+    type: object
+    additionalProperties: {type: [number, string]}
+    description: simcore parameter -> value for every run
+  settings:
+    type: object
+    minProperties: 1
+    additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {type: [number, string]}}
+    description: simcore parameter -> values; the map is their Cartesian product
+  search:
+    type: object
+    additionalProperties: false
+    required: [t_end, dt_start, dt_min, dt_max, bisections, min_gap, frames]
+    properties:
+      t_end: {type: number, exclusiveMinimum: 0, description: "[s] simulated time of a trial"}
+      dt_start: {type: number, exclusiveMinimum: 0, description: "[s] first trial time step"}
+      dt_min: {type: number, exclusiveMinimum: 0, description: "[s] smallest time step tried"}
+      dt_max: {type: number, exclusiveMinimum: 0, description: "[s] largest time step tried"}
+      bisections: {type: integer, minimum: 0, description: geometric bisections of the bracket}
+      min_gap: {type: number, exclusiveMinimum: 0, maximum: 1, description: "[1] smallest allowed min r_ij / 2a"}
+      frames: {type: integer, minimum: 2, description: most snapshots checked per trial}
+  spectral:
+    type: object
+    additionalProperties: false
+    required: [dt, t_end, chain_states, quick_final_state, clusters, sweeps]
+    properties:
+      dt: {type: number, exclusiveMinimum: 0, description: "[s] time step of the chain-forming runs"}
+      t_end: {type: number, exclusiveMinimum: 0, description: "[s] span of the chain-forming runs"}
+      chain_states:
+        type: object
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [N, shear_rate]
+          properties:
+            N: {type: integer, minimum: 2}
+            shear_rate: {type: number, minimum: 0, description: "[1/s]"}
+      quick_final_state: {type: string, description: the quick study's final_state.nc, read when present}
+      clusters:
+        type: object
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [lattice]
+          properties:
+            lattice: {enum: [chain, fcc, hcp, bct, sc]}
+            size: {type: integer, minimum: 2, description: "spheres in a chain"}
+            radius: {type: number, exclusiveMinimum: 0, description: "[a] lattice sites within this distance of a site"}
+      sweeps: {type: integer, minimum: 1, description: most Jacobi sweeps (and CG products) of the guard check}

@@ -1,0 +1,86 @@
+"""The stability study's config (config/stability.yaml): validation and the settings.
+
+Used by workflow/rules/stability.smk when Snakemake reads the workflow, before
+any job: a bad key or value raises WorkflowError naming it, e.g.
+``config/stability.yaml: settings.k_rp: not a simcore parameter (did you mean k_rep?)``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import posixpath
+from pathlib import Path
+
+import yaml
+
+from accuracy_config import Checker
+from simcore.params import ConfigError, make_params
+
+SCHEMA = Path(__file__).resolve().parents[1] / "schemas" / "stability.schema.yaml"
+# simcore parameters the study sets itself, per trial
+STUDY_SET = ("dt", "t_end", "metrics_every", "snapshot_every", "checkpoint_every")
+FIGURES = ("map", "spectral")
+
+
+def value_text(value):
+    """Directory form of a value: 500.0 -> 500, float32 -> float32."""
+    if isinstance(value, float) and value.is_integer():
+        return str(int(value))
+    return str(value)
+
+
+def load(path="config/stability.yaml"):
+    """The validated config, with ``_settings`` {directory: parameters} and ``_chains``."""
+    chk = Checker(path)
+    with open(path) as fh:
+        cfg = yaml.safe_load(fh)
+    if not isinstance(cfg, dict):
+        chk.fail("(top level)", "must be a mapping")
+    chk.schema(cfg, SCHEMA)
+    chk.names("base", cfg["base"], STUDY_SET)
+    chk.names("settings", cfg["settings"], STUDY_SET)
+    both = set(cfg["base"]) & set(cfg["settings"])
+    if both:
+        chk.fail(f"base.{sorted(both)[0]}", "is also in settings; give it in one of them")
+    s = cfg["search"]
+    if not s["dt_min"] <= s["dt_start"] <= s["dt_max"]:
+        chk.fail("search.dt_start", "must lie in [dt_min, dt_max]")
+    cfg["_settings"] = settings(cfg, chk)
+    cfg["_chains"] = chain_runs(cfg, chk)
+    return cfg
+
+
+def settings(cfg, chk):
+    """{directory, e.g. precision~float64/dipole_model~mutual/k_rep~20/shear_rate~500: parameters}.
+
+    dt and t_end are those of the first trial; the search sets dt per trial.
+    """
+    out = {}
+    keys = list(cfg["settings"])
+    for combo in itertools.product(*cfg["settings"].values()):
+        point = dict(zip(keys, combo))
+        name = posixpath.join(*(f"{k}~{value_text(v)}" for k, v in point.items()))
+        prm = dict(cfg["base"], **point, dt=cfg["search"]["dt_start"], t_end=cfg["search"]["t_end"])
+        try:
+            out[name] = make_params(prm).as_dict()
+        except ConfigError as e:
+            where = f"settings.{e.key}" if e.key in cfg["settings"] else f"base.{e.key}"
+            chk.fail(where, f"{e} (setting {name})")
+    return out
+
+
+def chain_runs(cfg, chk):
+    """{state: parameters} of the chain-forming runs: the paper's physics, float64, k = 20."""
+    out = {}
+    sp = cfg["spectral"]
+    for name, c in sp["chain_states"].items():
+        prm = dict(cfg["base"], dipole_model="mutual", k_rep=20.0, precision="float64", N=c["N"],
+                   shear_rate=c["shear_rate"], dt=sp["dt"], t_end=sp["t_end"])
+        try:
+            p = make_params(prm)
+        except ConfigError as e:
+            chk.fail(f"spectral.chain_states.{name}", str(e))
+        prm = p.as_dict()
+        prm.update(metrics_every=max(1, p.n_steps // 40), snapshot_every=p.n_steps)
+        out[name] = prm
+    return out
