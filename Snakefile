@@ -35,3 +35,7 @@ if not FROM_DATASETS:
 
 include: "workflow/rules/figures.smk"
 
+
+
+include: "workflow/rules/accuracy.smk"
+include: "workflow/rules/stability.smk"
