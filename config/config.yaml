@@ -1,5 +1,6 @@
-# The quick study: N = 1380 and 10480 at four shear rates, the paper's physics
-# over a shorter time span. `snakemake --cores 2` runs it (docs/pipeline.md).
+# The quick study: N = 1380 and 10480 at four shear rates, the paper's model
+# with the time step and dipole sweeps the accuracy study chose, over 1 ms.
+# `snakemake --cores 2` runs it (docs/pipeline.md).
 study: quick
 
 sweep:
@@ -16,18 +17,26 @@ fixed:
   cutoff: 8.0               # R_c in radii
   contact: 2.2              # in radii
   dipole_model: mutual
-  dipole_iterations: 3
   repulsion_Q: contact
-  dt: 5.0e-8                # [s], the paper's time step
-  # Departure from the paper: 0.2 ms instead of 2 ms, long enough for chain
-  # formation (~0.2 ms at 100 kA/m) and the first stress response, short enough
-  # for a 2-core laptop.
-  # TODO(accuracy study): justify t_end (and any coarser dt) by the accuracy study.
-  t_end: 2.0e-4             # [s]
+  # Departures from the paper, chosen by the accuracy study
+  # (results/accuracy/CONCLUSION.md, table.md): an 8x longer time step and one
+  # warm-started Jacobi sweep per evaluation (the paper: dt = 5e-8 s, 3 cold
+  # sweeps). Variant x8_warm1 there: 8.9x cheaper per simulated time than the
+  # paper's settings and within 0.31 % of the reference (float64, dt = 1.25e-8 s,
+  # CG-converged dipoles) on every steady figure metric, where the paper's
+  # settings themselves are off by up to 11 % (L/L0, the 3 cold sweeps leave
+  # ~3 % error in the moments). dt = 4e-7 s is 4x below the smallest unstable
+  # step found (1.6e-6 s).
+  dt: 4.0e-7                # [s]
+  moment_init: warm
+  dipole_iterations: 1
+  # Departure: 1 ms instead of the paper's 2 ms, for a 2-core laptop; long
+  # enough for chain formation (~0.2 ms at 100 kA/m) and a strain of 0.1-1.
+  t_end: 1.0e-3             # [s]
   seed: 0
   backend: cpu
   precision: auto           # float64 on cpu
-  metrics_every: 100        # one sample every 5 us
+  metrics_every: 10         # one sample every 4 us
 
 snapshots: first_last       # frames at step 0 and the last step (Fig. 3)
 steady_fraction: 0.5        # steady values: mean over the last half of each run
