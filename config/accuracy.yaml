@@ -41,7 +41,8 @@ steady_fraction: 0.25       # steady value: mean over the last quarter of a long
 cases:
   n1380_g0: {N: 1380, shear_rate: 0, span: long}
   n1380_g500: {N: 1380, shear_rate: 500, span: long}
-  # Cut: at N = 10480 only 500 1/s and the short window (chains barely start).
+  # Cut: at N = 10480 only 500 1/s, the short window (chains barely start),
+  # and the paper's settings, dt_x16 and three candidates.
   n10480_g500: {N: 10480, shear_rate: 500, span: short}
 
 reference_variant: reference
@@ -157,7 +158,7 @@ variants:
   x16_warm1:
     group: combined
     set: {dt: 8.0e-7, dipole_iterations: 1, moment_init: warm}
-    runs: {n1380_g0: long, n1380_g500: long}
+    runs: {n1380_g0: long, n1380_g500: long, n10480_g500: short}
   x16_warm2:
     group: combined
     set: {dt: 8.0e-7, dipole_iterations: 2, moment_init: warm}
@@ -188,7 +189,7 @@ variants:
 # all variants interleaved so that a change in the machine's load hits them alike.
 timing:
   warmup: 3                 # untimed steps
-  repeats: 5
+  repeats: 9
   # case: timed steps per repeat. A variant is timed at each N it runs at, on
   # the final frame of the paper's run of the case named here for that N.
   states:

@@ -14,18 +14,22 @@ base:
   cutoff: 8.0               # R_c in radii
   repulsion_cutoff: 0.0
   contact: 2.2
-  dipole_iterations: 3      # "mutual" below = the paper's 3 cold Jacobi sweeps
   dipole_solver: jacobi
   dipole_tolerance: 0.0
-  moment_init: cold
   repulsion_Q: contact
   backend: cpu
   seed: 0
 
-# The stability map: the Cartesian product; each key a directory level.
+# The stability map: the Cartesian product; each key a directory level. A
+# key holds a list of values of that simcore parameter, or named presets
+# (name: {parameter: value, ...}) that set several parameters together.
 settings:
   precision: [float32, float64]
-  dipole_model: [fixed, mutual]
+  dipoles:
+    fixed: {dipole_model: fixed}
+    mutual3: {dipole_model: mutual, dipole_iterations: 3, moment_init: cold}   # the paper's
+    # the accuracy study's cheapest setting within 1% (results/accuracy/CONCLUSION.md)
+    warm2: {dipole_model: mutual, dipole_iterations: 2, moment_init: warm}
   k_rep: [12.0, 20.0]
   shear_rate: [0, 500, 2000]      # [1/s]
 

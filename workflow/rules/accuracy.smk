@@ -79,6 +79,7 @@ rule accuracy_collect:
         cases=ACC["cases"],
         reference=ACC_REF,
         cutoff_reference=ACC["cutoff_reference"],
+        chaos_variant=ACC["chaos_variant"],
         sample_every=ACC["sample_every"],
         trajectory_time=ACC["trajectory_time"],
         steady_fraction=ACC["steady_fraction"],

@@ -37,7 +37,8 @@ rule stability_search:
     wildcard_constraints:
         setting="|".join(re.escape(s) for s in STAB_SETTINGS),
     params:
-        config=lambda wildcards: STAB_SETTINGS[wildcards.setting],
+        config=lambda wildcards: STAB_SETTINGS[wildcards.setting]["params"],
+        point=lambda wildcards: STAB_SETTINGS[wildcards.setting]["point"],
         search=STAB["search"],
     log:
         f"{STAB_RESULTS}/logs/search/{{setting}}.log",

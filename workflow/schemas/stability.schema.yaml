@@ -22,8 +22,18 @@ properties:
   settings:
     type: object
     minProperties: 1
-    additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {type: [number, string]}}
-    description: simcore parameter -> values; the map is their Cartesian product
+    additionalProperties:
+      oneOf:
+        - {type: array, minItems: 1, uniqueItems: true, items: {type: [number, string]}}
+        - type: object
+          minProperties: 1
+          additionalProperties:
+            type: object
+            additionalProperties: {type: [number, string]}
+    description: >
+      axis -> values; the map is their Cartesian product. An axis is a simcore
+      parameter with a list of values, or any name with presets (preset name ->
+      {simcore parameter: value}) that set several parameters together
   search:
     type: object
     additionalProperties: false

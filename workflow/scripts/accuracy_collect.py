@@ -12,6 +12,9 @@
   final frame, m* the moments converged (``converged`` solver settings, the
   run's own cutoff) at the same positions: the dipole solver's error along
   its own trajectory (warm starts included).
+* ``chaos_separation`` (case, frame_time): mean |r_chaos - r_paper| / a, the
+  paper's settings from a perturbed initial state against the unperturbed
+  run: how fast a small difference grows (chaos).
 * ``failed``, ``error``, ``run_seconds_per_step`` [s] (the run's own wall time
   per step, first-step compile included), ``dt`` [s], ``span`` [s].
 """
@@ -80,6 +83,8 @@ def main(snakemake):
     mdiff = np.full(shape2 + (n_frame,), np.nan)
     scalars = {k: np.full(shape2, np.nan) for k in ("moment_error_final", "run_seconds_per_step", "dt", "span", "failed")}
     errors = np.full(shape2, "", dtype=object)
+    chaos = snakemake.params.chaos_variant
+    separation = np.full((len(cases), n_frame), np.nan)
     paths = dict(zip([(r["case"], r["variant"]) for r in runs], snakemake.input.runs))
 
     def early_frames(ds):
@@ -95,6 +100,7 @@ def main(snakemake):
             cut = None
         cut_frames = early_frames(cut) if cut is not None else None
         h, a, m0 = ref.attrs["h"], ref.attrs["a"], physical_params(ref).m0
+        frames = {}
         for r in (r for r in runs if r["case"] == case):
             vi = variants.index(r["variant"])
             ds = ref if r["variant"] == ref_name else xr.open_dataset(paths[(case, r["variant"])]).load()
@@ -110,6 +116,7 @@ def main(snakemake):
             for m in SERIES:
                 series[m][ci, vi, k] = ds[m].values
             idx, pos, mom = early_frames(ds)
+            frames[r["variant"]] = (idx, pos)
             for against, out in (((ref_idx, ref_pos, ref_mom), traj), (cut_frames, traj_cut)):
                 if against is None:
                     continue
@@ -122,6 +129,12 @@ def main(snakemake):
             scalars["moment_error_final"][ci, vi] = converged_moment_error(ds, dict(snakemake.params.converged))
             log.info("%s/%s: trajectory error at %g s = %.3g a, final moment error %.3g",
                      case, r["variant"], t_traj, traj[ci, vi, n_frame - 1], scalars["moment_error_final"][ci, vi])
+        if chaos in frames and "paper" in frames:
+            (ic, pc), (ip, pp) = frames[chaos], frames["paper"]
+            common = {int(j): n for n, j in enumerate(ip)}
+            for n, j in enumerate(ic):
+                if int(j) in common:
+                    separation[ci, j] = displacement(pc[n], pp[common[int(j)]], h).mean() / a
 
     coords = {
         "case": ("case", cases),
@@ -139,12 +152,14 @@ def main(snakemake):
                                        {"units": "1", "long_name": f"mean |r - r_{cutref}| / a"})
     data["moment_difference"] = (("case", "variant", "frame_time"), mdiff,
                                  {"units": "1", "long_name": f"mean |m - m_{ref_name}| / m0"})
+    data["chaos_separation"] = (("case", "frame_time"), separation,
+                                {"units": "1", "long_name": f"mean |r_{chaos} - r_paper| / a"})
     units = {"moment_error_final": "1", "run_seconds_per_step": "s", "dt": "s", "span": "s", "failed": "1"}
     for k, v in scalars.items():
         data[k] = (("case", "variant"), v, {"units": units[k]})
     data["error"] = (("case", "variant"), errors.astype(str))
     out = xr.Dataset(data, coords=coords)
-    out.attrs.update(reference=ref_name, cutoff_reference=cutref, sample_every=every,
+    out.attrs.update(reference=ref_name, cutoff_reference=cutref, chaos_variant=chaos, sample_every=every,
                      trajectory_time=t_traj, steady_fraction=snakemake.params.steady_fraction)
     with atomic_output(snakemake.output[0]) as tmp:
         out.to_netcdf(tmp, engine="netcdf4")

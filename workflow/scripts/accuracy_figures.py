@@ -31,6 +31,7 @@ LABELS = {"c_over_c0": "c/c0", "L_over_L0": "L/L0", "stress": "stress [Pa]"}
 
 
 def save(fig, out, caption):
+    fig.tight_layout()
     for key in ("png", "pdf"):
         with atomic_output(out[key]) as tmp:
             fig.savefig(tmp, dpi=150, bbox_inches="tight", format=key)
@@ -59,14 +60,22 @@ def pareto(snakemake):
     prm = snakemake.params
     long_cases = [c for c, cc in prm.cases.items() if cc["span"] == "long"]
     short_cases = [c for c, cc in prm.cases.items() if cc["span"] == "short"]
-    fig, axes = plt.subplots(1, 3, figsize=(17, 5.5))
+    fig, axes = plt.subplots(2, 2, figsize=(14, 11))
+    axes = axes.ravel()
+    for r in rows:  # the worst steady error in units of the seed spread of its metric and case
+        r["worst_over_spread"] = max((abs(q[f"err_{m}"]) / q[f"spread_{m}"] for q in rows
+                                      if q["variant"] == r["variant"] and q["case"] in long_cases
+                                      for m in ("c", "L", "stress") if fnum(q[f"err_{m}"]) and fnum(q[f"spread_{m}"])),
+                                     default=float("nan"))
     panels = [
         (axes[0], long_cases, "trajectory_error",
-         f"N = 1380: trajectory error at {1e6 * prm.spans['short']:g} us (worst of {', '.join(long_cases)})",
+         f"(a) N = 1380: trajectory error at {1e6 * prm.spans['short']:g} us (worst of 0 and 500 1/s)",
          "mean |r - r_ref| / a"),
-        (axes[1], long_cases, "worst_err", "N = 1380: worst steady error (c/c0, L/L0, stress; both shear rates)",
+        (axes[1], long_cases, "worst_err", "(b) N = 1380: worst steady error (c/c0, L/L0, stress; 0 and 500 1/s)",
          "max |X - X_ref| / X_ref"),
-        (axes[2], short_cases, "trajectory_error", f"N = 10480, 500 1/s: trajectory error at {1e6 * prm.spans['short']:g} us",
+        (axes[2], long_cases, "worst_over_spread", "(c) N = 1380: worst steady error / seed spread of its metric",
+         "max |X - X_ref| / (1 sigma over 3 seeds)"),
+        (axes[3], short_cases, "trajectory_error", f"(d) N = 10480, 500 1/s: trajectory error at {1e6 * prm.spans['short']:g} us",
          "mean |r - r_ref| / a"),
     ]
     unstable = sorted({f"{r['variant']} ({r['case']})" for r in rows if r["status"] != "ok"})
@@ -94,23 +103,19 @@ def pareto(snakemake):
             ax.axvline(papers[0]["seconds_per_paper_step"] / 10, color="C3", ls=":", lw=1)
             ax.text(papers[0]["seconds_per_paper_step"] / 10, 0.95, "10x cheaper ", transform=ax.get_xaxis_transform(),
                     fontsize=7, color="C3", ha="right")
-        if key == "worst_err":
-            ax.axhline(0.01, color="C3", ls=":", lw=1)
-            ax.text(ax.get_xlim()[0], 0.01, " 1%", fontsize=7, color="C3", va="bottom")
-            spreads = [r[f"spread_{m}"] for r in rows if r["case"] in cases and r["variant"] == "paper"
-                       for m in ("c", "L", "stress") if fnum(r[f"spread_{m}"])]
-            if spreads:
-                ax.axhspan(min(spreads), max(spreads), color="0.85", zorder=0)
-                ax.text(ax.get_xlim()[0], max(spreads), " seed spread (range over metrics)", fontsize=7, va="bottom")
+        if key in ("worst_err", "worst_over_spread"):
+            level, text = (0.01, " 1%") if key == "worst_err" else (1.0, " one seed spread")
+            ax.axhline(level, color="C3", ls=":", lw=1)
+            ax.text(ax.get_xlim()[0], level, text, fontsize=7, color="C3", va="bottom")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("wall seconds per paper time step of simulated time (5e-8 s), one thread")
+        ax.set_xlabel("wall s per 5e-8 s of simulated time (one thread)")
         ax.set_ylabel(ylabel)
         ax.set_title(title, fontsize=9)
     handles = [plt.Line2D([], [], marker="o", ls="", color=c, label=g) for g, c in GROUP_COLOURS.items()
                if g not in ("seed", "reference") and any(r["group"] == g for r in rows)]
     handles.append(plt.Line2D([], [], marker="*", ls="", color="k", ms=12, label="paper's settings"))
-    fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, -0.08))
+    fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, -0.04))
     machine = rows[0]["machine"] if rows else "?"
     caption = f"""
 Accuracy study, error against cost. One point per variant (the paper's
@@ -123,10 +128,14 @@ reference (dt = 1.25e-8 s, CG to 1e-10, float64). (a) short-time
 trajectory error (mean particle displacement from the reference, over a)
 at t = {prm.spans['short']:g} s, worst of the N = 1380 cases at 0 and 500
 1/s; (b) the largest relative error of the steady c/c0, L/L0 (both shear
-rates) and stress (500 1/s) over the last quarter of a 0.192 ms window,
-long runs only (cutoff and float32 variants: 500 1/s only); grey band: the
-seed spread (1 sigma over 3 seeds) of those metrics; (c) as (a) at N =
-10480, 500 1/s (short window only). Errors of zero are not drawn.
+rates) and stress (500 1/s), means over the last quarter of a 0.192 ms
+window, long runs only (cutoff and float32 variants: 500 1/s only), the
+dotted line at 1%; (c) the same errors, each over the seed spread (1 sigma
+over 3 seeds at the paper's settings) of its metric and case, worst of
+them, the dotted line at one spread; (d) as (a) at N = 10480, 500 1/s
+(short window only). Errors of zero are not drawn. Timing noise on this
+shared machine is about +-10% (the paper's settings timed twice, as paper
+and as perturbed, differ by that much).
 Cuts: window 0.192 ms instead of 0.5 ms; N = 10480 only at 500 1/s and over
 {prm.spans['short']:g} s; some variants run short only (table.md).
 Unstable (no error drawn): {', '.join(unstable) if unstable else 'none'}.
@@ -184,7 +193,7 @@ def trajectory(snakemake):
     nrow = -(-len(groups) // ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 3.8 * nrow), squeeze=False)
     t_us = ds["frame_time"].values * 1e6
-    chaos = sub["trajectory_error"].sel(variant=prm.chaos_variant).values
+    chaos = sub["chaos_separation"].values
     paper = sub["trajectory_error"].sel(variant="paper").values
     for ax, g in zip(axes.flat, groups):
         key = "trajectory_error_cutref" if g == "cutoff" else "trajectory_error"
@@ -197,7 +206,7 @@ def trajectory(snakemake):
             ok = np.isfinite(paper) & (paper > 0)
             ax.plot(t_us[ok], paper[ok], color="k", lw=1.5, label="paper's settings")
         ok = np.isfinite(chaos) & (chaos > 0)
-        ax.plot(t_us[ok], chaos[ok], color="0.6", lw=1.5, ls=":", label="perturbed by 1e-6 a (chaos)")
+        ax.plot(t_us[ok], chaos[ok], color="0.6", lw=1.5, ls=":", label="paper's, perturbed by 1e-6 a, vs unperturbed")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_title(g + (f" (against {ds.attrs['cutoff_reference']})" if g == "cutoff" else ""), fontsize=9)
@@ -211,8 +220,9 @@ Accuracy study, short-time trajectory error at N = 1380, {prm.cases[case]['shear
 mean particle displacement from the reference (from the same initial state)
 over a, against time, per group of variants (cutoff: against cut10, the
 largest cutoff, at the paper's other settings). Black: the paper's settings;
-dotted grey: the paper's settings from an initial state displaced by 1e-6 a,
-whose growth shows how fast chaos separates runs. Snapshots every 1.6e-6 s.
+dotted grey: the separation of two runs at the paper's settings whose initial
+states differ by 1e-6 a (rms): its slow growth shows that chaos does not
+separate runs on this time scale. Snapshots every 1.6e-6 s.
 """
     save(fig, snakemake.output, caption)
 

@@ -12,12 +12,15 @@ Errors of a variant against the reference run of the same case:
   (ddof 1) of the steady values over the seed variants over their mean
   magnitude; ``chaos_<metric>``: |X_chaos - X_paper| / |X_paper|, the same
   settings from an initial state displaced by 1e-6 a;
-* cutoff variants: ``cutref_err_<metric>`` against the cutoff reference.
+* cutoff variants: ``cutref_err_<metric>`` against the cutoff reference;
+* ``chaos_separation``: mean |r_chaos - r_paper| / a at ``trajectory_time``
+  (the same for every row of a case).
 
 Per variant, over the long runs at N = 1380 (the cases with statistics):
 ``worst_err`` (largest |err| over every metric and case), ``within_1pct``
 and ``within_spread`` (every |err| <= 0.01, or <= the seed spread of its
-metric and case), and ``speedup`` = the paper's seconds_per_paper_step over
+metric and case), ``worst_ts`` and ``within_1pct_series`` (the same for the
+time-series errors), and ``speedup`` = the paper's seconds_per_paper_step over
 the variant's (same N): > 1 is cheaper than the paper at equal simulated time.
 """
 
@@ -111,6 +114,7 @@ def main(snakemake):
                 "trajectory_error_cutref": float(sub["trajectory_error_cutref"].sel(variant=variant).values[jt]),
                 "moment_error_final": float(sub["moment_error_final"].sel(variant=variant)),
                 "machine": timed["machine"] if timed else "",
+                "chaos_separation": float(sub["chaos_separation"].values[jt]),
             }
             if v["group"] == "seed":  # another initial state: a spread, not an error
                 row["trajectory_error"] = row["trajectory_error_cutref"] = math.nan
@@ -135,13 +139,16 @@ def main(snakemake):
         judged = [r for r in mine if r["case"] in stats_cases and np.isfinite(r["err_c"])]
         errs = [(abs(r[f"err_{SHORT[m]}"]), r[f"spread_{SHORT[m]}"]) for r in judged
                 for m in metrics_of(r["shear_rate"])]
+        series = [r[f"ts_{SHORT[m]}"] for r in judged for m in metrics_of(r["shear_rate"])]
         complete = len(judged) == len(stats_cases) and not any(r["status"] != "ok" for r in mine)
         worst = max((e for e, _ in errs), default=math.nan)
         for r in mine:
             r["worst_err"] = worst
+            r["worst_ts"] = max(series, default=math.nan)
             r["stats_cases"] = len(judged)
             r["within_1pct"] = bool(complete and all(e <= 0.01 for e, _ in errs))
             r["within_spread"] = bool(complete and all(e <= s for e, s in errs))
+            r["within_1pct_series"] = bool(complete and all(e <= 0.01 for e in series))
     if rows:
         with atomic_output(snakemake.output.csv) as tmp:
             with open(tmp, "w", newline="") as fh:
@@ -173,24 +180,32 @@ def render(rows, timing, prm, t_traj):
         "(float64, dt = paper/4, CG to 1e-10). Trajectory error: mean |r - r_ref| / a at "
         f"t = {t_traj:g} s. Steady errors: (X - X_ref) / X_ref of the mean over the last quarter of "
         "the 0.192 ms window. Within the spread: every steady error at most the seed spread (1 sigma "
-        "over 3 seeds) of its metric and case. Cutoff variants also compared with cut10.",
+        "over 3 seeds) of its metric and case. Worst series: the largest time-series error (rms over "
+        "the samples of X(t) - X_ref(t), over mean |X_ref|) of c/c0, L/L0, stress. Cutoff variants also "
+        "compared with cut10.",
         "",
         "## Noise floor (paper's settings)",
         "",
-        "| case | metric | seed spread (1 sigma) | perturbed initial state (1e-6 a) |",
-        "| --- | --- | ---: | ---: |",
+        "Seed spread: 1 sigma of the steady value over the seeds, over their mean. Perturbed: the "
+        "steady value of the paper's settings from the same initial state displaced by 1e-6 a (rms), "
+        "against the unperturbed run; its trajectory separation is in the last column.",
+        "",
+        "| case | metric | seed spread (1 sigma) | perturbed by 1e-6 a: steady difference | perturbed: mean separation "
+        f"at {t_traj:g} s [a] |",
+        "| --- | --- | ---: | ---: | ---: |",
     ]
     for c in long_cases:
         r = next(r for r in rows if r["case"] == c and r["variant"] == prm.reference)
         for m in metrics_of(r["shear_rate"]):
             k = SHORT[m]
-            lines.append(f"| {c} | {m} | {_f(100 * r[f'spread_{k}'], '.2f')}% | {_f(100 * r[f'chaos_{k}'], '.2f')}% |")
+            lines.append(f"| {c} | {m} | {_f(100 * r[f'spread_{k}'], '.2f')}% | {_f(100 * r[f'chaos_{k}'], '.2g')}% "
+                         f"| {_f(r['chaos_separation'])} |")
     head = ["variant", "group", "dt [s]", "s/step", "products/eval", "speed-up"]
     head += [f"traj err {c} [a]" for c in cases]
     for c in long_cases:
         shear = prm.cases[c]["shear_rate"]
         head += [f"{SHORT[m]} {c}" for m in metrics_of(shear)]
-    head += ["worst", "within 1%", "within spread"]
+    head += ["worst", "within 1%", "within spread", "worst series", "series within 1%"]
     lines += ["", "## Variants (N = 1380 cost; steady errors of the long runs)", "",
               "| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
     for variant in dict.fromkeys(r["variant"] for r in rows):
@@ -206,7 +221,9 @@ def render(rows, timing, prm, t_traj):
                 r = mine.get(c)
                 cells.append("-" if r is None else _pct(r[f"err_{SHORT[m]}"]))
         cells += [_pct(first["worst_err"]) if np.isfinite(first["worst_err"]) else "-",
-                  "yes" if first["within_1pct"] else "no", "yes" if first["within_spread"] else "no"]
+                  "yes" if first["within_1pct"] else "no", "yes" if first["within_spread"] else "no",
+                  _pct(first["worst_ts"]).lstrip("+") if np.isfinite(first["worst_ts"]) else "-",
+                  "yes" if first["within_1pct_series"] else "no"]
         lines.append("| " + " | ".join(cells) + " |")
     cut = [r for r in rows if r["group"] == "cutoff" and np.isfinite(r["cutref_err_c"])]
     if cut:

@@ -38,10 +38,17 @@ def load(path="config/stability.yaml"):
         chk.fail("(top level)", "must be a mapping")
     chk.schema(cfg, SCHEMA)
     chk.names("base", cfg["base"], STUDY_SET)
-    chk.names("settings", cfg["settings"], STUDY_SET)
-    both = set(cfg["base"]) & set(cfg["settings"])
-    if both:
-        chk.fail(f"base.{sorted(both)[0]}", "is also in settings; give it in one of them")
+    for axis, values in cfg["settings"].items():
+        if isinstance(values, dict):
+            for name, preset in values.items():
+                chk.names(f"settings.{axis}.{name}", preset, STUDY_SET)
+                clash = set(preset) & set(cfg["base"])
+                if clash:
+                    chk.fail(f"base.{sorted(clash)[0]}", f"is also set by settings.{axis}.{name}; give it in one place")
+        else:
+            chk.names("settings", {axis: values}, STUDY_SET)
+            if axis in cfg["base"]:
+                chk.fail(f"base.{axis}", "is also in settings; give it in one of them")
     s = cfg["search"]
     if not s["dt_min"] <= s["dt_start"] <= s["dt_max"]:
         chk.fail("search.dt_start", "must lie in [dt_min, dt_max]")
@@ -51,21 +58,23 @@ def load(path="config/stability.yaml"):
 
 
 def settings(cfg, chk):
-    """{directory, e.g. precision~float64/dipole_model~mutual/k_rep~20/shear_rate~500: parameters}.
+    """{directory: {"point": axis -> value, "params": complete parameters}}.
 
-    dt and t_end are those of the first trial; the search sets dt per trial.
+    A directory is e.g. precision~float64/dipoles~mutual3/k_rep~20/shear_rate~500;
+    dt and t_end are those of the first trial: the search sets dt per trial.
     """
     out = {}
-    keys = list(cfg["settings"])
-    for combo in itertools.product(*cfg["settings"].values()):
-        point = dict(zip(keys, combo))
+    axes = cfg["settings"]
+    for combo in itertools.product(*(list(v) for v in axes.values())):
+        point = dict(zip(axes, combo))
         name = posixpath.join(*(f"{k}~{value_text(v)}" for k, v in point.items()))
-        prm = dict(cfg["base"], **point, dt=cfg["search"]["dt_start"], t_end=cfg["search"]["t_end"])
+        prm = dict(cfg["base"], dt=cfg["search"]["dt_start"], t_end=cfg["search"]["t_end"])
+        for axis, value in point.items():
+            prm.update(axes[axis][value] if isinstance(axes[axis], dict) else {axis: value})
         try:
-            out[name] = make_params(prm).as_dict()
+            out[name] = {"point": point, "params": make_params(prm).as_dict()}
         except ConfigError as e:
-            where = f"settings.{e.key}" if e.key in cfg["settings"] else f"base.{e.key}"
-            chk.fail(where, f"{e} (setting {name})")
+            chk.fail(f"settings ({name})", str(e))
     return out
 
 
@@ -74,7 +83,8 @@ def chain_runs(cfg, chk):
     out = {}
     sp = cfg["spectral"]
     for name, c in sp["chain_states"].items():
-        prm = dict(cfg["base"], dipole_model="mutual", k_rep=20.0, precision="float64", N=c["N"],
+        prm = dict(cfg["base"], dipole_model="mutual", dipole_iterations=3, moment_init="cold", k_rep=20.0,
+                   precision="float64", N=c["N"],
                    shear_rate=c["shear_rate"], dt=sp["dt"], t_end=sp["t_end"])
         try:
             p = make_params(prm)

@@ -58,7 +58,8 @@ def render(table, keys, search):
         f"{search['t_end']:g} s from the random initial state (seed 0). Stable: no SimulationError "
         f"(r < a, non-finite value, diverging sweeps), all values finite, min r_ij / 2a >= "
         f"{search['min_gap']} in every checked snapshot. Bisection: the limit lies in "
-        "[dt_stable, dt_unstable]. mutual = 3 cold Jacobi sweeps.",
+        "[dt_stable, dt_unstable]. Dipoles: fixed = the fixed model; mutual3 = the paper's 3 Jacobi sweeps "
+        "from the cold start; warm2 = 2 Jacobi sweeps from the previous evaluation's moments.",
         "",
         "| " + " | ".join(keys) + " | dt_stable [s] | dt_unstable [s] | dt_stable / 5e-8 s | min r/2a at dt_stable "
         "| c/c0 at t_end | why dt_unstable failed |",
@@ -81,7 +82,7 @@ def render(table, keys, search):
 
 
 def figure(table, keys, out, paper_dt, search):
-    rows_keys = [k for k in keys if k in ("precision", "dipole_model")]
+    rows_keys = keys[:2]  # precision and dipoles: rows; k_rep and shear rate: columns
     col_keys = [k for k in keys if k not in rows_keys]
     row_vals = list(dict.fromkeys(tuple(r[k] for k in rows_keys) for r in table))
     col_vals = list(dict.fromkeys(tuple(r[k] for k in col_keys) for r in table))
@@ -106,8 +107,9 @@ def figure(table, keys, out, paper_dt, search):
             fig.savefig(tmp, dpi=150, bbox_inches="tight", format=key)
     plt.close(fig)
     write_text(out["caption"], f"""Stability map: the largest stable time step of each setting (rows:
-precision and dipole model, mutual = the paper's 3 cold Jacobi sweeps;
-columns: k_rep and shear rate [1/s]), found by bisection on dt (resolution
+precision and dipoles: fixed model, mutual3 = the paper's 3 cold Jacobi
+sweeps, warm2 = 2 warm-started sweeps, the accuracy study's cheapest setting
+within 1%; columns: k_rep and shear rate [1/s]), by bisection on dt (resolution
 2^(1/{2 ** search['bisections']})) at N = 1380, the paper's physics otherwise,
 runs of {search['t_end']:g} s from the random initial state (seed 0). Stable:
 no SimulationError (no pair closer than one radius, no non-finite value, no

@@ -111,7 +111,8 @@ def main(snakemake):
     numba.set_num_threads(snakemake.threads)
     base = dict(snakemake.params.config)
     rows = search_dt(base, snakemake.params.search, log)
-    setting = {k: base[k] for k in ("precision", "dipole_model", "dipole_iterations", "k_rep", "shear_rate", "N")}
+    setting = dict(snakemake.params.point)
+    setting.update({k: base[k] for k in ("dipole_model", "dipole_iterations", "moment_init", "N") if k not in setting})
     with atomic_output(snakemake.output[0]) as tmp:
         with open(tmp, "w", newline="") as fh:
             fields = list(setting) + ["dt", "stable", "reason", "min_gap", "fail_step", "steps",

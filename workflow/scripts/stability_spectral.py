@@ -12,6 +12,8 @@ is symmetric; the error shrinks by rho per sweep). States:
   simple-cubic sites within a radius of a site.
 
 Per state: rho (power iteration, simcore.analysis.spectral_radius), the
+lowest and highest eigenvalue of C_p T (an independent sparse build, scipy
+eigsh), the
 guard check (Jacobi to a relative change of 1e-10 in at most ``sweeps``
 sweeps, and CG to a residual of 1e-10: sweeps/products used or simcore's
 error message), and the rms moment error of the paper's 3 sweeps against the
@@ -113,11 +115,48 @@ def guard(prm, pos_m, sweeps):
     return out["jacobi"], out["cg"], err3
 
 
+def extreme_eigenvalues(prm, pos_m):
+    """(lambda_min, lambda_max) of C_p T, an independent sparse build of the matrix.
+
+    In units of a: (beta T)_ij = beta (3 u u^T - I) / r^3 for 0 < r_ij < R_c
+    (minimum image in x and z), beta = chi_eff / 3; scipy's eigsh (Lanczos).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import eigsh
+    from scipy.spatial import cKDTree
+
+    p = make_params(prm)
+    pos = pos_m / p.a
+    h = p.h / p.a
+    pts = pos.copy()
+    pts[:, [0, 2]] = np.mod(pts[:, [0, 2]], h)
+    pts[:, [0, 2]] = np.where(pts[:, [0, 2]] >= h, 0.0, pts[:, [0, 2]])
+    pts[:, 1] = np.clip(pts[:, 1], 0.0, 4.0 * h * (1 - 1e-12))
+    pairs = cKDTree(pts, boxsize=[h, 4.0 * h, h]).query_pairs(p.cutoff, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = pts[i] - pts[j]
+    d[:, [0, 2]] -= h * np.rint(d[:, [0, 2]] / h)
+    r = np.linalg.norm(d, axis=1)
+    u = d / r[:, None]
+    block = p.chi_eff / 3.0 * (3.0 * u[:, :, None] * u[:, None, :] - np.eye(3)) / r[:, None, None] ** 3
+    rows = (3 * i[:, None, None] + np.arange(3)[None, :, None]).repeat(3, axis=2)
+    cols = (3 * j[:, None, None] + np.arange(3)[None, None, :]).repeat(3, axis=1)
+    n = 3 * p.N
+    upper = coo_matrix((block.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n)).tocsr()
+    mat = upper + upper.T
+    lo = eigsh(mat, k=1, which="SA", return_eigenvectors=False, tol=1e-8)[0]
+    hi = eigsh(mat, k=1, which="LA", return_eigenvectors=False, tol=1e-8)[0]
+    return float(lo), float(hi)
+
+
 def measure(name, kind, prm, pos_m, sweeps, log):
     rho, iters = spectral_radius(prm, pos_m, iterations=2000, tol=1e-7)
+    lam_min, lam_max = extreme_eigenvalues(prm, pos_m)
     jac, cg, err3 = guard(prm, pos_m, sweeps)
-    log.info("%s: N=%d rho=%.4f (%d iterations); jacobi: %s; cg: %s", name, prm["N"], rho, iters, jac, cg)
+    log.info("%s: N=%d rho=%.4f (%d iterations), eigenvalues in [%.4f, %.4f]; jacobi: %s; cg: %s",
+             name, prm["N"], rho, iters, lam_min, lam_max, jac, cg)
     return {"state": name, "kind": kind, "N": prm["N"], "spectral_radius": rho, "power_iterations": iters,
+            "lambda_min": lam_min, "lambda_max": lam_max,
             "jacobi_to_1e-10": jac, "cg_to_1e-10": cg, "three_sweep_moment_error": err3}
 
 
@@ -125,16 +164,19 @@ def render(rows, quick_path, quick_found):
     lines = [
         "# Spectral radius of C_p T (the Jacobi iteration matrix of the mutual dipoles)",
         "",
-        "Jacobi sweeps converge when rho < 1, by a factor rho per sweep. Guard check: Jacobi to a "
+        "Jacobi sweeps converge when rho < 1, by a factor rho per sweep; CG needs only I - C_p T "
+        "positive definite (lowest eigenvalue of I - C_p T = 1 - highest of C_p T > 0). rho: simcore's "
+        "power iteration; eigenvalues: an independent sparse build of C_p T, scipy eigsh. Guard check: Jacobi to a "
         "relative change of 1e-10 and CG to a residual of 1e-10 from the cold start (sweeps / products "
         "used, or simcore's error). 3-sweep error: rms |m_3 - m_CG| / rms |m_CG| of the paper's 3 sweeps.",
         "",
-        "| state | kind | N | rho(C_p T) | Jacobi to 1e-10 | CG to 1e-10 | 3-sweep moment error |",
-        "| --- | --- | ---: | ---: | --- | --- | ---: |",
+        "| state | kind | N | rho(C_p T) | lowest, highest eigenvalue | Jacobi to 1e-10 | CG to 1e-10 | 3-sweep moment error |",
+        "| --- | --- | ---: | ---: | ---: | --- | --- | ---: |",
     ]
     for r in rows:
-        lines.append(f"| {r['state']} | {r['kind']} | {r['N']} | {r['spectral_radius']:.4f} | {r['jacobi_to_1e-10'][:120]} "
-                     f"| {r['cg_to_1e-10'][:120]} | {r['three_sweep_moment_error']:.3g} |")
+        lines.append(f"| {r['state']} | {r['kind']} | {r['N']} | {r['spectral_radius']:.4f} "
+                     f"| {r['lambda_min']:.4f}, {r['lambda_max']:.4f} | {r['jacobi_to_1e-10'][:110]} "
+                     f"| {r['cg_to_1e-10'][:110]} | {r['three_sweep_moment_error']:.3g} |")
     lines += ["", f"Quick study final state ({quick_path}): " + ("included." if quick_found else "not on disk when this ran.")]
     return "\n".join(lines) + "\n"
 
