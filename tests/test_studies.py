@@ -2,7 +2,8 @@
 small systems, the run-time guards, and the studies' Snakemake targets.
 
 Property tests (hypothesis) draw 2-40 particles in a dilute box (phi set so
-that h >= 2 R_c) at random positions without overlap (r_ij >= 2a), and random
+that h >= 2 R_c) at random positions without overlap (r_ij >= 2a), many of
+them in chains near contact (gaps 0-0.2a, along or across the field), and random
 valid parameters (k_rep 12-20, shear rate 0-2000 1/s, H0 5e4-2e5 A/m, fixed
 or mutual dipoles with 1-5 cold or warm sweeps, float32 or float64):
 
@@ -31,10 +32,11 @@ from simcore.runner import make_backend
 
 REPO = Path(__file__).resolve().parents[1]
 
-# The documented stable time step (results/stability/CONCLUSION.md): the
-# smallest dt_stable of the stability map, halved, at the paper's H0 and eta.
-# It scales with the time unit t0 = C_d a / F0, i.e. with eta / H0^2.
-DT_STABLE = 1.0e-6  # [s]
+# The documented stable time step (results/stability/CONCLUSION.md): 4e-7 s
+# at the paper's H0 and eta, half the smallest dt_stable of the stability map
+# (7.7e-7 s: warm-started mutual dipoles, k_rep = 20, 2000 1/s) and the quick
+# study's dt. It scales with the time unit t0 = C_d a / F0, i.e. with eta / H0^2.
+DT_STABLE = 4.0e-7  # [s]
 PAPER = make_params({})
 
 
@@ -58,10 +60,19 @@ def small_systems(draw):
     }
     p = make_params(cfg)
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    chained = draw(st.floats(0.0, 0.9))  # chance that a particle continues a chain
     h = p.h / p.a
     pos = np.empty((0, 3))
     while len(pos) < n:  # random sequential placement, no pair closer than 2a
-        x = np.array([rng.uniform(0, h), rng.uniform(1.0, h - 1.0), rng.uniform(0, h)])
+        if len(pos) and rng.uniform() < chained:
+            # near contact with the last particle: along the field (head to tail) or across it
+            u = np.array([0.0, 1.0, 0.0]) if rng.uniform() < 0.7 else np.array([1.0, 0.0, 0.0])
+            x = pos[-1] + (2.0 + rng.uniform(0.0, 0.2)) * u + rng.normal(0.0, 0.05, 3)
+            x[[0, 2]] = np.mod(x[[0, 2]], h)
+            if not 1.0 <= x[1] <= h - 1.0:
+                continue
+        else:
+            x = np.array([rng.uniform(0, h), rng.uniform(1.0, h - 1.0), rng.uniform(0, h)])
         d = pos - x
         d[:, [0, 2]] -= h * np.rint(d[:, [0, 2]] / h)
         if len(pos) == 0 or (d**2).sum(axis=1).min() >= 4.0:
@@ -78,7 +89,7 @@ def min_pair_distance(pos, h):
     return r.min()
 
 
-PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+PROPERTY = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @PROPERTY
@@ -109,7 +120,7 @@ def test_no_overlap_after_one_step_at_the_documented_stable_dt(system):
 # ---- run-time guards ------------------------------------------------------------
 
 GUARD = {"N": 300, "dt": 1.0e-5, "t_end": 2.0e-4, "metrics_every": 1, "snapshot_every": 1,
-         "checkpoint_every": 1, "backend": "cpu"}  # dt 10x above the stable limit
+         "checkpoint_every": 1, "backend": "cpu"}  # 9x the mutual dipoles' dt_stable (1.1e-6 s)
 
 
 def cli(*args):
