@@ -172,7 +172,10 @@ def test_quick_config(tmp_path):
     assert config["study"] == "quick"
     assert {1380, 10480} <= set(config["sweep"]["N"])
     assert len(config["sweep"]["shear_rate"]) >= 4
-    assert float(config["fixed"]["dt"]) == 5.0e-8
+    # the accuracy study's settings (results/accuracy/CONCLUSION.md), within the
+    # documented stable time step (results/stability/CONCLUSION.md)
+    assert float(config["fixed"]["dt"]) <= 4.0e-7
+    assert float(config["fixed"]["t_end"]) >= 2.0e-4  # chain formation takes ~0.2 ms
     out = snakemake(workdir(tmp_path), "-n")
     assert job_counts(out.stdout)["simulate"] == len(config["sweep"]["N"]) * len(config["sweep"]["shear_rate"])
 

@@ -54,8 +54,9 @@ def jacobi(p, sweep, m, bufs, step, first_delta=None):
             raise SimulationError(
                 step, worst,
                 f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
-                f"{done}): the spectral radius of C_p T exceeds 1 for this configuration; use "
-                "dipole_solver: cg, fewer sweeps or dipole_model: fixed",
+                f"{done}): the spectral radius of C_p T exceeds 1 for this configuration (a pair pushed too close by a "
+                "too large time step, or a dense cluster); use a smaller dt, dipole_solver: cg or "
+                "dipole_model: fixed",
             )
         m, last = dst, delta
         if tol > 0 and delta <= tol * norm(m):
