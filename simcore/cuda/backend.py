@@ -134,8 +134,9 @@ class CUDABackend:
                 raise SimulationError(
                     self.step_index, self._diverging_particle(pos, k + 1),
                     f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
-                    f"{k + 1}): the spectral radius of C_p T exceeds 1 for this configuration; use "
-                    "fewer sweeps or dipole_model: fixed",
+                    f"{k + 1}): the spectral radius of C_p T exceeds 1 for this configuration (a pair "
+                    "pushed too close by a too large time step, or a dense cluster); use a smaller dt "
+                    "or dipole_model: fixed (dipole_solver: cg runs on the CPU backend)",
                 )
             last = delta
         if rep[BAD_FORCE] < n:
