@@ -142,8 +142,7 @@ class CPUBackend:
         elif warm:
             m, done = dipoles.jacobi(p, sweep, self.moments, self.buf, self.step_index)
         else:
-            first = dipoles.norm(fuse - self.cold)
-            m, done = dipoles.jacobi(p, sweep, fuse, self.buf, self.step_index, first_delta=first)
+            m, done = dipoles.jacobi(p, sweep, fuse, self.buf, self.step_index, start=self.cold)
         return m, done
 
     def _check(self, pos, f):

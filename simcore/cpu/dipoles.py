@@ -34,29 +34,37 @@ def _dot(a, b):
     return float(np.sum(a.astype(np.float64) * b))
 
 
-def jacobi(p, sweep, m, bufs, step, first_delta=None):
+def jacobi(p, sweep, m, bufs, step, start=None):
     """Run Jacobi sweeps from ``m`` (N, 3); returns (moments, sweeps done).
 
     ``sweep(src, dst)`` writes y + beta T src into dst. ``bufs`` are two (N, 3)
-    work arrays; ``first_delta`` is ||m - y|| when ``m`` is already the first
-    sweep of a cold start (that sweep counts as done).
+    work arrays. ``start`` is the cold start y when ``m`` is already the
+    first sweep from it (that sweep counts as done).
+
+    The sweep changes are measured only when something reads them: the
+    tolerance test, or the divergence guard, which compares consecutive
+    changes and so needs two sweeps or more.
     """
     tol = p.dipole_tolerance
-    done = 0 if first_delta is None else 1
-    last = first_delta
+    measure = tol > 0 or p.dipole_iterations > 1
+    done = 0 if start is None else 1
+    last = norm(m - start) if start is not None and measure else None
     while done < p.dipole_iterations:
         dst = bufs[1] if m is bufs[0] else bufs[0]
         sweep(m, dst)
-        delta = norm(dst - m)
         done += 1
+        if not measure:
+            m = dst
+            continue
+        delta = norm(dst - m)
         if last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * norm(dst):
             worst = int(np.argmax(np.square(dst - m).sum(axis=1)))
             raise SimulationError(
                 step, worst,
                 f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
-                f"{done}): the spectral radius of C_p T exceeds 1 for this configuration (a pair pushed too close by a "
-                "too large time step, or a dense cluster); use a smaller dt, dipole_solver: cg or "
-                "dipole_model: fixed",
+                f"{done}): the spectral radius of C_p T exceeds 1 for this configuration (a pair "
+                "pushed too close by a too large time step, or a dense cluster); use a smaller dt, "
+                "dipole_solver: cg or dipole_model: fixed",
             )
         m, last = dst, delta
         if tol > 0 and delta <= tol * norm(m):
