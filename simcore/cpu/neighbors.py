@@ -277,16 +277,14 @@ class VerletList:
         """
         if not self.needs_rebuild(pos, c):
             return None
-        if allow_sort:
-            order, self.start, self.index = build_sorted(pos, self.r_list, c)
-            self.ref = np.ascontiguousarray(pos[order])
-            result = order
-        else:
+        if not allow_sort:
             self.rebuild_in_place(pos, c)
             return True
+        order, self.start, self.index = build_sorted(pos, self.r_list, c)
+        self.ref = np.ascontiguousarray(pos[order])
         self._windows(pos.shape[0])
         self.builds += 1
-        return result
+        return order
 
     def rebuild_in_place(self, pos, c):
         """Rebuild at ``pos`` keeping the particle order (rows sorted ascending)."""
