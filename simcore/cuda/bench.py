@@ -19,14 +19,13 @@ Under numba's CUDA simulator it runs too (for the tests), at a tiny N:
 
 from __future__ import annotations
 
-import csv
 import os
 import re
 import sys
 
 import numpy as np
 
-from ..bench import PAPER_GTX480, bench_config, time_backend
+from ..bench import PAPER_GTX480, bench_config, time_backend, write_csv
 
 DEFAULT_N = (1380, 10480, 103100, 1000000)
 CHECK_N = 1380
@@ -187,10 +186,6 @@ def main(args) -> int:
         print(f"{r['N']:>8} {r['h_mm']:>7.4f} {r['seconds_per_step']:>10.4g} {r['pairs_per_second']:>10.3g} "
               f"{paper if paper else '-':>15} {up:>9}")
     out = args.out or os.path.join("results", "bench", f"cuda_{_slug(name)}.csv")
-    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out)
     print(f"wrote {out}")
     return 0
