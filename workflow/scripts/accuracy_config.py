@@ -29,6 +29,15 @@ class Checker:
     def fail(self, where, message):
         raise WorkflowError(f"{self.path}: {where}: {message}")
 
+    def read(self, schema_path):
+        """The YAML mapping at the checker's path, validated against ``schema_path``."""
+        with open(self.path) as fh:
+            cfg = yaml.safe_load(fh)
+        if not isinstance(cfg, dict):
+            self.fail("(top level)", "must be a mapping")
+        self.schema(cfg, schema_path)
+        return cfg
+
     def schema(self, cfg, schema_path):
         schema = yaml.safe_load(Path(schema_path).read_text())
         validator = jsonschema.validators.validator_for(schema)(schema)
@@ -55,11 +64,7 @@ def _multiple(big, small, tol=1e-9):
 def load(path="config/accuracy.yaml"):
     """The validated config mapping."""
     chk = Checker(path)
-    with open(path) as fh:
-        cfg = yaml.safe_load(fh)
-    if not isinstance(cfg, dict):
-        chk.fail("(top level)", "must be a mapping")
-    chk.schema(cfg, SCHEMA)
+    cfg = chk.read(SCHEMA)
     chk.names("paper", cfg["paper"], STUDY_SET)
     for name, v in cfg["variants"].items():
         chk.names(f"variants.{name}.set", v["set"], STUDY_SET)

@@ -11,8 +11,6 @@ import itertools
 import posixpath
 from pathlib import Path
 
-import yaml
-
 from accuracy_config import Checker
 from simcore.params import ConfigError, make_params
 
@@ -32,11 +30,7 @@ def value_text(value):
 def load(path="config/stability.yaml"):
     """The validated config, with ``_settings`` {directory: parameters} and ``_chains``."""
     chk = Checker(path)
-    with open(path) as fh:
-        cfg = yaml.safe_load(fh)
-    if not isinstance(cfg, dict):
-        chk.fail("(top level)", "must be a mapping")
-    chk.schema(cfg, SCHEMA)
+    cfg = chk.read(SCHEMA)
     chk.names("base", cfg["base"], STUDY_SET)
     for axis, values in cfg["settings"].items():
         if isinstance(values, dict):
