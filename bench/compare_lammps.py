@@ -7,10 +7,12 @@ overlaps removed), radius 1 (LAMMPS lj units, simcore's kernel units), dipole
 cutoff 8 radii, skin 0.5, fixed dipoles along y. LAMMPS runs
 ``pair_style lj/cut/dipole/cut 2.245 8.0`` (WCA contact, sigma = 2) with
 ``newton on`` and a half list; simcore runs one force evaluation of the fixed
-model (pair geometry + forces over its half list). The script alternates the
+model (:func:`simcore.bench.time_evaluations`: neighbour-list check, pair
+geometry and forces over its half list). The script alternates the
 two codes, 1 and 2 threads each, ``--repeats`` times, and reports medians:
 LAMMPS's "Pair" time per step (from its timing breakdown) and simcore's
-seconds per force pass, the neighbours per atom of both lists, simcore's
+seconds per force pass, the neighbours per atom of LAMMPS's list and the pairs
+inside R_c per atom of simcore's, simcore's
 full step at the paper's physics (mutual, 3 sweeps), and the paper's GTX 480
 seconds per step. LAMMPS is installed into its own virtual environment
 (``bench/.lammps-venv`` or ``$LAMMPS_VENV``, git-ignored), never into the
@@ -99,26 +101,6 @@ def run_lammps(lmp, data, steps, threads):
     return float(pair[-1][1]) / steps, float(neigh[-1]) if neigh else float("nan")
 
 
-def our_force_pass(be, repeats=5):
-    """Median seconds of one fixed-dipole force evaluation (geometry + forces)."""
-    from simcore.cpu import kernels
-
-    nl = be.nl
-    win = (nl.lo, nl.hi, nl.offset)
-
-    def once():
-        kernels.pair_geometry(be.pos, nl.start, nl.index, be.c, be.geom, be.bufs, win)
-        kernels.pair_forces(nl.start, nl.index, be.geom, be.cold, be.c, be.bufs, win, be.force[0], 0.0)
-
-    once()
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        once()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts)
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--N", type=int, nargs="+", default=[1380, 10480, 103100])
@@ -127,11 +109,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench", "lammps_comparison"))
     args = ap.parse_args()
 
-    from simcore.bench import machine_name, time_backend, bench_config
-    from simcore.cpu.backend import CPUBackend
-    from simcore.initial import random_state
+    import simcore
+    from simcore.bench import bench_config, machine_name, time_evaluations, time_steps
     from simcore.params import make_params
-    from simcore.units import make_consts
 
     lmp = ensure_lammps()
     machine = machine_name("cpu")
@@ -139,13 +119,12 @@ def main():
     rows = []
     for N in args.N:
         p_fixed = make_params({"N": N, "dipole_model": "fixed"})
-        pos = random_state(p_fixed, make_consts(p_fixed, np.float64))
+        pos_m, pinned = simcore.random_state(p_fixed)
+        pos = pos_m / p_fixed.a
         h = p_fixed.h / p_fixed.a
         data = os.path.join(tempfile.gettempdir(), f"simcore_lammps_{N}.data")
         write_data(data, pos, h)
-        be = CPUBackend(p_fixed, np.float64, pos, np.zeros(N, np.int8))
-        be.begin_step()
-        ours_nb = be.nl.start[-1] / N
+        ours_nb = None
         lmp_t = {1: [], 2: []}
         our_t = {1: [], 2: []}
         lmp_nb = float("nan")
@@ -156,13 +135,15 @@ def main():
                 t, lmp_nb = run_lammps(lmp, data, args.steps, th)
                 lmp_t[th].append(t)
                 numba.set_num_threads(th)
-                our_t[th].append(our_force_pass(be))
+                seconds, be = time_evaluations(p_fixed, pos_m, pinned, 5)
+                our_t[th].append(seconds)
+                ours_nb = be.pair_count_within_cutoff() / N
             print(f"N={N} round {r + 1}/{args.repeats}: LAMMPS {[f'{v[-1] * 1e3:.2f}' for v in lmp_t.values() if v]} ms, "
                   f"simcore {[f'{v[-1] * 1e3:.2f}' for v in our_t.values() if v]} ms", file=sys.stderr, flush=True)
         numba.set_num_threads(min(2, max_threads))
         steps = max(3, min(50, int(5e5 / N)))
-        full, _, _ = time_backend(make_params(bench_config(N)), steps, max(3, args.repeats // 2))
-        row = {"N": N, "neighbours_per_atom_lammps": lmp_nb, "neighbours_per_atom_simcore": ours_nb}
+        full, _, _ = time_steps(bench_config(N), steps, max(3, args.repeats // 2))
+        row = {"N": N, "neighbours_per_atom_lammps": lmp_nb, "pairs_in_cutoff_per_atom_simcore": ours_nb}
         for th in (1, 2):
             if lmp_t[th]:
                 lm, us = statistics.median(lmp_t[th]), statistics.median(our_t[th])
@@ -180,12 +161,12 @@ def main():
         w.writerows(rows)
     lines = [f"Machine: {machine}. Medians of {args.repeats} alternating runs; "
              "LAMMPS 2025.7.22 lj/cut/dipole/cut (OPENMP), simcore fixed-dipole force evaluation.", "",
-             "| N | neigh/atom LAMMPS | neigh/atom simcore | LAMMPS pair ms 1t | simcore ms 1t | ratio 1t "
+             "| N | neigh/atom LAMMPS | pairs in R_c/atom simcore | LAMMPS pair ms 1t | simcore ms 1t | ratio 1t "
              "| LAMMPS pair ms 2t | simcore ms 2t | ratio 2t | simcore full step ms 2t | GTX 480 ms |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(
-            f"| {r['N']} | {r['neighbours_per_atom_lammps']:.1f} | {r['neighbours_per_atom_simcore']:.1f} | "
+            f"| {r['N']} | {r['neighbours_per_atom_lammps']:.1f} | {r['pairs_in_cutoff_per_atom_simcore']:.1f} | "
             f"{r.get('lammps_pair_ms_1t', float('nan')):.2f} | {r.get('simcore_force_pass_ms_1t', float('nan')):.2f} | "
             f"{r.get('speedup_1t', float('nan')):.2f} | {r.get('lammps_pair_ms_2t', float('nan')):.2f} | "
             f"{r.get('simcore_force_pass_ms_2t', float('nan')):.2f} | {r.get('speedup_2t', float('nan')):.2f} | "

@@ -1,6 +1,20 @@
 """simcore: the discrete-particle MR-fluid model of Sherman, Paley & Wereley
 (SMASIS 2011), with a numba CPU backend and a numba-CUDA backend.
 
+The public API, what the studies, the bench scripts and users call:
+
+* :func:`run` - a whole run, as an xarray.Dataset (README, "The run file");
+* :func:`evaluate` - one force evaluation at fixed positions (:class:`Evaluation`);
+* :mod:`simcore.bench` - timings: :func:`simcore.bench.time_steps`,
+  :class:`simcore.bench.StepTimer`, :func:`simcore.bench.time_evaluations`;
+* :mod:`simcore.analysis` - spectral radius of C_p T, lattice clusters,
+  the minimum image;
+* :func:`make_params`, :data:`SPEC`, :data:`METRICS`, :func:`random_state`,
+  and the atomic writers :func:`atomic_output`, :func:`write_csv`,
+  :func:`write_text`;
+* the errors :class:`ConfigError` (bad input, naming the key) and
+  :class:`SimulationError` (fields step, particle, reason).
+
     >>> import simcore
     >>> ds = simcore.run({"N": 300, "t_end": 1e-6, "shear_rate": 500})
     >>> float(ds.c_over_c0[-1])
@@ -9,7 +23,11 @@
 __version__ = "0.1.0"
 
 from .errors import SimulationError  # noqa: E402
-from .params import ConfigError, Params, make_params  # noqa: E402
+from .evaluation import Evaluation, evaluate  # noqa: E402
+from .geometry import minimum_image  # noqa: E402
+from .io import atomic_output, read_csv, write_csv, write_text  # noqa: E402
+from .measure import METRICS  # noqa: E402
+from .params import SPEC, ConfigError, Params, make_params  # noqa: E402
 
 
 def run(config, initial=None, *, checkpoint=None, progress=False):
@@ -19,4 +37,18 @@ def run(config, initial=None, *, checkpoint=None, progress=False):
     return _run(config, initial, checkpoint=checkpoint, progress=progress)
 
 
-__all__ = ["run", "make_params", "Params", "ConfigError", "SimulationError", "__version__"]
+def random_state(config):
+    """simcore's random initial state of run ``config``: positions (N, 3) [m] (overlaps
+    removed, seed ``seed``) and pinned (N,) int8 zeros, as :func:`run` starts from it."""
+    import numpy as np
+
+    from .initial import random_state as _random_state
+    from .units import make_consts
+
+    p = config if isinstance(config, Params) else make_params(config)
+    return _random_state(p, make_consts(p, np.float64)) * p.a, np.zeros(p.N, np.int8)
+
+
+__all__ = ["run", "evaluate", "Evaluation", "make_params", "Params", "SPEC", "METRICS", "ConfigError",
+           "SimulationError", "random_state", "minimum_image", "atomic_output", "write_csv", "write_text",
+           "read_csv", "__version__"]

@@ -11,14 +11,14 @@ pass each) and the machine.
 
 from __future__ import annotations
 
-import csv
-import os
 import platform
 import statistics
 import sys
 import time
 
 import numpy as np
+
+from .io import write_csv
 
 PAPER_GTX480 = {1380: 0.011, 10480: 0.025, 103100: 0.179, 1000000: 1.69}
 DEFAULT_N = (1380, 10480)
@@ -32,29 +32,70 @@ def bench_config(N, backend="cpu", precision=None, **extra):
     return cfg
 
 
-def time_backend(p, steps, repeats, warmup=3, backend_name="cpu", sync=None):
-    """Median seconds per step of ``repeats`` blocks of ``steps`` steps, and the backend."""
-    from .initial import random_state
-    from .runner import make_backend
-    from .units import make_consts
+class StepTimer:
+    """Times blocks of steps of one run: ``StepTimer(config, initial)``, then :meth:`block`.
 
-    dtype = np.float32 if p.resolved_precision(backend_name) == "float32" else np.float64
-    pos = random_state(p, make_consts(p, np.float64))
-    be = make_backend(backend_name, p, dtype, pos, np.zeros(p.N, np.int8))
-    sync = sync or (lambda: None)
-    for _ in range(warmup):
-        be.begin_step()
-        be.finish_step()
-    sync()
-    per_step = []
-    for _ in range(repeats):
+    ``config``: parameters (mapping or Params; its ``backend`` picks the
+    device); ``initial``: None (simcore's random initial state) or
+    (positions (N, 3) [m], pinned (N,)). ``warmup`` untimed steps compile
+    and warm up. Several timers can take turns, so that a change in the load
+    of a shared machine falls on each alike.
+    """
+
+    def __init__(self, config, initial=None, warmup=3):
+        from .backend import create, select
+        from .initial import random_state
+        from .params import Params, make_params
+        from .units import make_consts
+
+        p = config if isinstance(config, Params) else make_params(config)
+        name, _ = select(p)
+        if initial is None:
+            pos, pinned = random_state(p, make_consts(p, np.float64)), np.zeros(p.N, np.int8)
+        else:
+            pos, pinned = np.asarray(initial[0], np.float64) / p.a, np.asarray(initial[1], np.int8)
+        self.p = p
+        self.backend = create(name, p, pos, pinned)
+        self.block(warmup)
+
+    def block(self, steps):
+        """(seconds per step, sweeps or CG products per force evaluation) of ``steps`` steps."""
+        be = self.backend
+        be.synchronize()
+        sweeps0 = be.sweeps
         t0 = time.perf_counter()
         for _ in range(steps):
             be.begin_step()
             be.finish_step()
-        sync()
-        per_step.append((time.perf_counter() - t0) / steps)
-    return statistics.median(per_step), per_step, be
+        be.synchronize()
+        seconds = time.perf_counter() - t0
+        return seconds / max(steps, 1), (be.sweeps - sweeps0) / max(2 * steps, 1)
+
+
+def time_steps(config, steps, repeats, warmup=3, initial=None):
+    """Median seconds per step of ``repeats`` blocks of ``steps`` steps after ``warmup``.
+
+    Returns (median [s], per-block seconds per step [s], the timer's backend).
+    """
+    timer = StepTimer(config, initial, warmup)
+    per_step = [timer.block(steps)[0] for _ in range(repeats)]
+    return statistics.median(per_step), per_step, timer.backend
+
+
+def time_evaluations(config, positions, pinned, repeats):
+    """Median seconds of one force evaluation (geometry, moments, forces) at fixed
+    positions (N, 3) [m] over ``repeats`` evaluations after a first untimed one, and the backend."""
+    from .evaluation import evaluation_backend
+
+    _, be = evaluation_backend(config, positions, pinned)
+    times = []
+    for _ in range(repeats):
+        be.synchronize()
+        t0 = time.perf_counter()
+        be.begin_step()
+        be.synchronize()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), be
 
 
 def machine_name(backend):
@@ -62,29 +103,29 @@ def machine_name(backend):
         from .cuda import device_name
 
         return device_name()
-    from .cpu.backend import _cpu_name
-
     import numba
 
-    return f"{_cpu_name()} ({numba.get_num_threads()} threads, {platform.machine()})"
+    from .cpu.backend import cpu_name
+
+    return f"{cpu_name()} ({numba.get_num_threads()} threads, {platform.machine()})"
 
 
 def main(args) -> int:
+    from .backend import select
     from .params import make_params
-    from .runner import select_backend
 
     Ns = args.N or list(DEFAULT_N)
     rows = []
     name = None
     for N in Ns:
         p = make_params(bench_config(N, args.backend, args.precision))
-        backend_name, reason = select_backend(p)
+        backend_name, reason = select(p)
         if backend_name != args.backend:
             print(f"bench: backend {args.backend} unavailable: {reason}", file=sys.stderr)
             return 2
         name = name or machine_name(backend_name)
         steps = args.steps or max(3, min(200, int(2e6 / N)))
-        med, all_, be = time_backend(p, steps, args.repeats, backend_name=backend_name)
+        med, all_, be = time_steps(p, steps, args.repeats)
         pairs = be.pair_count_within_cutoff()
         passes = 2 * ((p.dipole_iterations if p.dipole_model == "mutual" else 0) + 1)
         rows.append({
@@ -92,7 +133,7 @@ def main(args) -> int:
             "precision": p.resolved_precision(backend_name),
             "seconds_per_step": med, "min": min(all_), "max": max(all_),
             "pairs_per_second": pairs * passes / med, "pairs_in_cutoff": pairs,
-            "neighbour_list_rebuilds": be.nl.builds if hasattr(be, "nl") else "",
+            "neighbour_list_rebuilds": be.neighbour_list_rebuilds(),
             "paper_gtx480_s": PAPER_GTX480.get(N, ""), "machine": name,
         })
         r = rows[-1]
@@ -107,14 +148,5 @@ def main(args) -> int:
         print(f"{r['N']:>8} {r['h_mm']:>7.4f} {r['seconds_per_step']:>10.4g} {r['pairs_per_second']:>10.3g} "
               f"{paper if paper else '-':>14} {ratio:>7}")
     if args.out:
-        write_csv(rows, args.out)
+        write_csv(args.out, rows)
     return 0
-
-
-def write_csv(rows, path):
-    """Write a list of equal-keyed dicts as CSV, creating the folder."""
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)

@@ -55,9 +55,10 @@ def cmd_run(args) -> int:
             from .io import read_initial
 
             initial = read_initial(args.initial, p)
-        from .runner import run, select_backend
+        from .backend import select
+        from .runner import run
 
-        select_backend(p)
+        select(p)
     except ConfigError as e:
         print(f"simcore: error: {e}", file=sys.stderr)
         return 2

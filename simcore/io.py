@@ -1,4 +1,4 @@
-"""Run files: the netCDF schema, atomic writes, initial-state files, checkpoints.
+"""Run files: the netCDF schema, atomic writes (of every output file), initial-state files, checkpoints.
 
 The run file (netCDF4, SI units) has dims ``time`` (samples), ``frame``
 (snapshots), ``particle`` and ``axis`` (x, y, z); see README "Run file".
@@ -6,8 +6,11 @@ The run file (netCDF4, SI units) has dims ``time`` (samples), ``frame``
 
 from __future__ import annotations
 
+import contextlib
+import csv
 import os
 import pickle
+import tempfile
 
 import numpy as np
 import xarray as xr
@@ -85,21 +88,67 @@ def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
     return attrs
 
 
-def _tmp_name(path: str) -> str:
-    d, b = os.path.split(os.path.abspath(path))
-    return os.path.join(d, f".{b}.{os.getpid()}.tmp")
+@contextlib.contextmanager
+def atomic_output(path: str):
+    """Yield a temporary path beside ``path`` (same suffix) to write to; on success
+    it is flushed to disk and renamed onto ``path``.
 
-
-def write_atomic(ds: xr.Dataset, path: str) -> None:
-    """Write ``ds`` to ``path`` through a temporary file and a rename: a reader
-    sees either no file or the complete one."""
-    tmp = _tmp_name(path)
+    The one guarantee of every file simcore and its studies write: a reader
+    sees the old file or the complete new one, never a half-written one (also
+    after a crash: the data is fsync'ed before the rename); the file gets the
+    permissions of a newly created one (umask applied); on failure the
+    temporary file is removed and ``path`` is untouched.
+    """
+    folder, base = os.path.split(os.path.abspath(path))
+    root, ext = os.path.splitext(base)
+    fd, tmp = tempfile.mkstemp(prefix=f".{root}.", suffix=f".tmp{ext}", dir=folder)
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        yield tmp
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; the result is not
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def write_atomic(ds: xr.Dataset, path: str) -> None:
+    """Write ``ds`` to ``path`` as netCDF4 through :func:`atomic_output`."""
+    with atomic_output(path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
+
+
+def write_text(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` through :func:`atomic_output`."""
+    with atomic_output(path) as tmp:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+
+
+def write_csv(path: str, rows, fieldnames=None) -> None:
+    """Write dicts ``rows`` as CSV (header: ``fieldnames``, default the first row's
+    keys) through :func:`atomic_output`, creating the folder."""
+    rows = list(rows)
+    if fieldnames is None:
+        if not rows:
+            raise ValueError(f"{path}: no rows to write and no field names")
+        fieldnames = list(rows[0])
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with atomic_output(path) as tmp:
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(fieldnames))
+            w.writeheader()
+            w.writerows(rows)
+
+
+def read_csv(path: str) -> list:
+    """The rows of a CSV file as dicts of strings."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
 
 
 def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
@@ -140,17 +189,10 @@ def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
 
 
 def save_checkpoint(path: str, state: dict) -> None:
-    """Pickle ``state`` to ``path`` atomically (temporary file, fsync, rename)."""
-    tmp = _tmp_name(path)
-    try:
+    """Pickle ``state`` to ``path`` through :func:`atomic_output`."""
+    with atomic_output(path) as tmp:
         with open(tmp, "wb") as fh:
             pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def load_checkpoint(path: str):

@@ -81,28 +81,60 @@ def chain_statistics(labels, pinned):
     return n_chains, members, spanning
 
 
-def metrics(p, force_x_si, pinned, pairs):
-    """All measurement values of one sample, as a dict of Python scalars.
+def host_chain_counts(pairs, pinned):
+    """(c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom) on the host.
 
-    ``force_x_si`` (N,) [N]: x-force on each particle; ``pinned`` (N,) int8;
-    ``pairs`` (n_pairs, 2) contact pairs i < j.
+    ``pairs`` (c, 2) contact pairs; ``pinned`` (N,) int8. The compiled
+    union-find of :func:`chain_labels` and :func:`chain_statistics`.
     """
-    h = p.h
-    top = pinned > 0
-    bottom = pinned < 0
-    labels = chain_labels(p.N, np.ascontiguousarray(pairs, dtype=np.int64))
+    pinned = np.asarray(pinned)
+    labels = chain_labels(pinned.shape[0], np.ascontiguousarray(pairs, dtype=np.int64))
     n_chains, members, spanning = chain_statistics(labels, pinned)
-    c = int(pairs.shape[0])
+    return (int(pairs.shape[0]), int(n_chains), int(members), int(spanning),
+            int((pinned > 0).sum()), int((pinned < 0).sum()))
+
+
+def assemble(p, plate_forces_si, counts):
+    """The measurement dict of one sample, from its reductions (the one place it is built).
+
+    ``plate_forces_si``: (sum F_x over top-pinned, over bottom-pinned) [N];
+    ``counts``: (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom).
+    Keys: :data:`METRICS`; values Python scalars in SI.
+    """
+    top, bottom = plate_forces_si
+    c, n_chains, members, spanning, n_top, n_bottom = counts
     L = members / n_chains if n_chains else 0.0
+    h = p.h
     return {
-        "stress": -float(np.sum(force_x_si[top])) / h**2,
-        "stress_bottom": float(np.sum(force_x_si[bottom])) / h**2,
-        "c": c,
+        "stress": -float(top) / h**2,
+        "stress_bottom": float(bottom) / h**2,
+        "c": int(c),
         "c_over_c0": c / p.c0,
         "L": L,
         "L_over_L0": L / p.L0,
         "n_chains": int(n_chains),
         "n_spanning": int(spanning),
-        "n_pinned_top": int(top.sum()),
-        "n_pinned_bottom": int(bottom.sum()),
+        "n_pinned_top": int(n_top),
+        "n_pinned_bottom": int(n_bottom),
     }
+
+
+def sample(p, backend):
+    """The measurement sample of the backend's current step (after begin_step())."""
+    from .units import Scales
+
+    scale = Scales(p).force
+    top, bottom = backend.plate_forces()
+    return assemble(p, (top * scale, bottom * scale), backend.chain_counts())
+
+
+def metrics(p, force_x_si, pinned, pairs):
+    """All measurement values of one sample from host arrays, as a dict of Python scalars.
+
+    ``force_x_si`` (N,) [N]: x-force on each particle; ``pinned`` (N,) int8;
+    ``pairs`` (n_pairs, 2) contact pairs i < j.
+    """
+    pinned = np.asarray(pinned)
+    fx = np.asarray(force_x_si, np.float64)
+    plates = (float(np.sum(fx[pinned > 0])), float(np.sum(fx[pinned < 0])))
+    return assemble(p, plates, host_chain_counts(np.asarray(pairs), pinned))

@@ -23,52 +23,12 @@ import time
 import numpy as np
 
 from . import __version__
-from .errors import SimulationError
+from . import backend as backends
 from .initial import random_state
 from .io import load_checkpoint, make_dataset, read_initial, run_attrs, save_checkpoint
-from .measure import metrics
+from .measure import sample
 from .params import ConfigError, Params, make_params
 from .units import Scales, make_consts
-
-
-def select_backend(p: Params):
-    """(backend name, reason CUDA is unavailable or '') for ``p.backend``."""
-    reason = ""
-    if p.backend in ("auto", "cuda"):
-        try:
-            from .cuda import available
-        except ImportError:
-            ok, reason = False, "simcore was built without the CUDA backend"
-        else:
-            ok, reason = available()
-        if p.backend == "cuda" and not ok:
-            raise ConfigError("backend", f"cuda requested but unavailable: {reason}")
-        if ok:
-            return "cuda", ""
-    return "cpu", reason
-
-
-def backend_class(name):
-    if name == "cuda":
-        from .cuda.backend import CUDABackend
-
-        return CUDABackend
-    from .cpu.backend import CPUBackend
-
-    return CPUBackend
-
-
-def make_backend(name, p, dtype, pos, pinned, moments=None):
-    """A fresh backend on positions (N, 3) [a] and pinning (N,) in particle order."""
-    return backend_class(name)(p, dtype, pos, pinned, moments)
-
-
-def restore_backend(name, p, dtype, state):
-    """A backend continuing from a checkpoint's backend state."""
-    cls = backend_class(name)
-    if hasattr(cls, "restore"):
-        return cls.restore(p, dtype, state)
-    return cls(p, dtype, state["pos"], state["pinned"], state["moments"])
 
 
 def _config_key(p: Params, initial_digest: str) -> str:
@@ -108,9 +68,8 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
     ``checkpoint_every`` steps and to resume from when it matches this run.
     """
     p = config if isinstance(config, Params) else make_params(config)
-    backend_name, cuda_reason = select_backend(p)
+    backend_name, cuda_reason = backends.select(p)
     precision = p.resolved_precision(backend_name)
-    dtype = np.float32 if precision == "float32" else np.float64
     s = Scales(p)
 
     if initial is None:
@@ -133,7 +92,7 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
     if state is not None:
         start_step = state["step"]
         samples, frames = state["samples"], state["frames"]
-        backend = restore_backend(backend_name, p, dtype, state["backend"])
+        backend = backends.restore(backend_name, p, state["backend"])
         print(f"simcore: resuming from {checkpoint} at step {start_step}", file=sys.stderr)
     else:
         start_step, samples, frames = 0, [], []
@@ -142,7 +101,7 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
             pinned0 = np.zeros(p.N, np.int8)
         else:
             pos = pos0_si / s.length
-        backend = make_backend(backend_name, p, dtype, pos, pinned0)
+        backend = backends.create(backend_name, p, pos, pinned0)
     backend.step_index = start_step
 
     n_steps = p.n_steps
@@ -153,12 +112,12 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
             save_checkpoint(checkpoint, _checkpoint_state(backend, key, n, samples, frames))
         want_metrics = n % p.metrics_every == 0 or n == n_steps
         want_frame = p.snapshot_every > 0 and (n % p.snapshot_every == 0 or n == n_steps)
-        m1, f1 = backend.begin_step()
+        backend.begin_step()
         if want_metrics:
-            samples.append((n, _sample(p, s, backend, f1)))
+            samples.append((n, sample(p, backend)))
         if want_frame:
             pos_now, pin_now = backend.state()
-            frames.append((n, pos_now * s.length, np.asarray(m1, np.float64) * s.moment, pin_now.copy()))
+            frames.append((n, pos_now * s.length, backend.moments() * s.moment, pin_now.copy()))
         if n == n_steps:
             break
         backend.finish_step()
@@ -169,26 +128,14 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
     steps_done = max(n_steps - start_step - 1, 1)
     bar.update(n_steps, force=True)
     extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
-    extra.update(getattr(backend, "provenance", lambda: {})())
+    extra.update(backend.provenance())
     attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
     return make_dataset(p, samples, frames, attrs)
 
 
-def _sample(p, s, backend, f1):
-    if hasattr(backend, "sample_metrics"):  # reductions and chains on the device
-        return backend.sample_metrics(f1)
-    force_x = np.asarray(backend.forces_x(f1), np.float64) * s.force
-    _, pinned = backend.state()
-    return metrics(p, force_x, pinned, backend.contact_pairs())
-
-
 def _checkpoint_state(backend, key, step, samples, frames):
-    if hasattr(backend, "checkpoint_state"):
-        state = backend.checkpoint_state()
-    else:
-        pos, pinned = backend.state()
-        state = {"pos": np.array(pos), "pinned": np.array(pinned), "moments": backend.last_moments()}
-    return {"key": key, "step": step, "backend": state, "samples": list(samples), "frames": list(frames)}
+    return {"key": key, "step": step, "backend": backend.checkpoint_state(), "samples": list(samples),
+            "frames": list(frames)}
 
 
-__all__ = ["run", "SimulationError"]
+__all__ = ["run"]

@@ -24,11 +24,7 @@ import sys
 
 import numpy as np
 
-
-def folded(d, h):
-    d = np.array(d, np.float64)
-    d[:, [0, 2]] -= h * np.rint(d[:, [0, 2]] / h)
-    return d
+from simcore.geometry import minimum_image as folded
 
 
 def trajectory(make, steps, h):

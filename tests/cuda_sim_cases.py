@@ -29,7 +29,8 @@ from simcore.cuda.backend import CUDABackend  # noqa: E402
 from simcore.cuda.cells import DeviceNeighbourList  # noqa: E402
 from simcore.errors import SimulationError  # noqa: E402
 from simcore.initial import random_state  # noqa: E402
-from simcore.measure import chain_labels, chain_statistics, metrics  # noqa: E402
+from simcore.geometry import minimum_image  # noqa: E402
+from simcore.measure import chain_labels, chain_statistics, metrics, sample  # noqa: E402
 from simcore.params import make_params  # noqa: E402
 from simcore.units import Scales, make_consts  # noqa: E402
 
@@ -50,11 +51,7 @@ def rel_err(a, b):
     return float(diff / scale) if scale > 0 else float(diff)
 
 
-def folded(d, h):
-    """Differences with the minimum image in x and z."""
-    d = np.array(d, np.float64)
-    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
-    return d
+folded = minimum_image  # differences with the minimum image in x and z
 
 
 def pair_set(pairs):
@@ -92,24 +89,25 @@ def test_steps_match_cpu(paper300, precision):
     cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
     gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
     for step in range(3):
-        mc, fc = cpu.begin_step()
-        mg, fg = gpu.begin_step()
-        assert rel_err(np.asarray(mg), mc) <= tol["moment"], step
-        assert rel_err(np.asarray(fg).T, fc) <= tol["force"], step
-        assert rel_err(gpu.forces_x(fg), fc[:, 0]) <= tol["force"]
+        cpu.begin_step()
+        gpu.begin_step()
+        mc, fc, mg, fg = cpu.moments(), cpu.forces(), gpu.moments(), gpu.forces()
+        assert mg.shape == fg.shape == (p.N, 3)
+        assert rel_err(mg, mc) <= tol["moment"], step
+        assert rel_err(fg, fc) <= tol["force"], step
         a, b = pair_set(cpu.contact_pairs()), pair_set(gpu.contact_pairs())
         assert len(a) > 300
         assert len(a ^ b) <= (0 if precision == "float64" else 2), step
         pinned = cpu.state()[1]
         want = metrics(p, fc[:, 0] * Scales(p).force, pinned, cpu.contact_pairs())
-        got = gpu.sample_metrics(fg)
+        got = sample(p, gpu)
         assert got.keys() == want.keys()
         for key in want:
             if isinstance(want[key], int) and precision == "float64":
                 assert got[key] == want[key], key
             else:
                 assert got[key] == pytest.approx(want[key], rel=10 * tol["plate"], abs=1e-300), key
-        top, bottom = gpu.plate_forces(fg)
+        top, bottom = gpu.plate_forces()
         ref = np.array([fc[pinned > 0, 0].sum(), fc[pinned < 0, 0].sum()])
         assert rel_err([top, bottom], ref) <= tol["plate"], step
         cpu.finish_step()
@@ -150,8 +148,7 @@ def lattice(seed=0):
 
 def brute_rows(pos, h, r_list):
     """Sorted j != i with r_ij < r_list (minimum image), and pairs too close to r_list to call."""
-    d = pos[None, :, :] - pos[:, None, :]
-    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
+    d = minimum_image(pos[None, :, :] - pos[:, None, :], h)
     r = np.sqrt((d**2).sum(-1))
     np.fill_diagonal(r, np.inf)
     rows = [np.flatnonzero(r[i] < r_list) for i in range(len(pos))]
@@ -290,16 +287,17 @@ def test_plate_force_reduction(precision):
     gpu = CUDABackend(p, np.dtype(precision), pos, pinned)
     gpu.begin_step()
     gpu.finish_step()  # pins both wall layers
-    _, f = gpu.begin_step()
+    gpu.begin_step()
     pin = gpu.state()[1]
-    fx = gpu.forces_x(f).astype(np.float64)
-    top, bottom = gpu.plate_forces(f)
+    fx = gpu.forces()[:, 0]
+    top, bottom = gpu.plate_forces()
     assert top == pytest.approx(fx[pin > 0].sum(), rel=1e-12, abs=1e-300)
     assert bottom == pytest.approx(fx[pin < 0].sum(), rel=1e-12, abs=1e-300)
     # known values across several blocks: F_x = i + 1
     synth = np.zeros((3, p.N), np.dtype(precision))
     synth[0] = np.arange(1, p.N + 1)
-    top, bottom = gpu.plate_forces(cuda.to_device(synth))
+    gpu.force = cuda.to_device(synth)  # the reduction reads the device forces (3, N)
+    top, bottom = gpu.plate_forces()
     assert top == float(synth[0][pin > 0].sum()) and bottom == float(synth[0][pin < 0].sum())
     assert top == sum(range(49, 65)) and bottom == sum(range(1, 17))
 
@@ -319,19 +317,19 @@ def test_options_match_cpu(cfg):
     cpu = CPUBackend(p, np.float64, pos.copy(), pinned.copy())
     gpu = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
     for _ in range(2):
-        mc, fc = cpu.begin_step()
-        mg, fg = gpu.begin_step()
-        assert rel_err(np.asarray(mg), mc) <= 1e-10
-        assert rel_err(np.asarray(fg).T, fc) <= 1e-10
+        cpu.begin_step()
+        gpu.begin_step()
+        assert rel_err(gpu.moments(), cpu.moments()) <= 1e-10
+        assert rel_err(gpu.forces(), cpu.forces()) <= 1e-10
         cpu.finish_step()
         gpu.finish_step()
     assert np.abs(folded(gpu.state()[0] - cpu.state()[0], h)).max() <= 1e-12
-    assert rel_err(gpu.last_moments(), cpu.last_moments()) <= 1e-10
+    assert rel_err(gpu.moments(), cpu.moments()) <= 1e-10
 
 
 @pytest.mark.parametrize("moment_init", ["cold", "warm"])
 def test_resume_is_bit_identical(moment_init):
-    """A run rebuilt from state() and last_moments() (what the runner checkpoints)
+    """A run rebuilt from checkpoint_state() (what the runner checkpoints)
     continues bit for bit: sorted rows make the sums independent of the list."""
     p0, pos, pinned = lattice(seed=2)
     p = make_params({"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate, "moment_init": moment_init})
@@ -340,8 +338,7 @@ def test_resume_is_bit_identical(moment_init):
     for be in (whole, part):
         be.begin_step()
         be.finish_step()
-    x, pin = part.state()
-    resumed = CUDABackend(p, np.float64, x.copy(), pin.copy(), part.last_moments())
+    resumed = CUDABackend.restore(p, np.float64, part.checkpoint_state())
     resumed.step_index = part.step_index
     for be in (whole, resumed):
         for _ in range(2):
@@ -349,7 +346,7 @@ def test_resume_is_bit_identical(moment_init):
             be.finish_step()
     assert resumed.nl.builds >= 1
     np.testing.assert_array_equal(resumed.state()[0], whole.state()[0])
-    np.testing.assert_array_equal(resumed.last_moments(), whole.last_moments())
+    np.testing.assert_array_equal(resumed.moments(), whole.moments())
 
 
 def _failure(be_cls, p, pos, pinned, steps=2):
@@ -374,7 +371,7 @@ def test_errors_match_cpu(model):
         e_cpu = _failure(CPUBackend, p, bad.copy(), pinned.copy())
         e_gpu = _failure(CUDABackend, p, bad.copy(), pinned.copy())
         assert (e_gpu.step, e_gpu.particle) == (e_cpu.step, e_cpu.particle), (str(e_gpu), str(e_cpu))
-        assert str(e_gpu).split("(")[0] == str(e_cpu).split("(")[0], (str(e_gpu), str(e_cpu))
+        assert e_gpu.reason.split("(")[0] == e_cpu.reason.split("(")[0], (str(e_gpu), str(e_cpu))
 
 
 def test_runner_records_cuda_and_matches_cpu():
@@ -396,6 +393,26 @@ def test_runner_records_cuda_and_matches_cpu():
     ds_auto = simcore.run({**cfg, "t_end": p.dt, "precision": "auto", "backend": "auto"},
                           (pos * s.length, pinned), progress=False)
     assert ds_auto.attrs["backend"] == "cuda" and ds_auto.attrs["precision"] == "float32"
+
+
+@pytest.mark.parametrize("cfg", [{}, {"dipole_model": "fixed"}, {"moment_init": "warm"}])
+def test_evaluate_matches_cpu(cfg):
+    """simcore.evaluate on the cuda backend: the same SI evaluation as on the cpu."""
+    p, pos, pinned = lattice(seed=3)
+    s = Scales(p)
+    base = {"N": p.N, "phi": p.phi, "shear_rate": p.shear_rate, "precision": "float64", **cfg}
+    warm = np.zeros((p.N, 3))
+    warm[:, 1] = 1.01 * s.moment  # a warm start, read only when moment_init is warm
+    ev = {b: simcore.evaluate({**base, "backend": b}, pos * s.length, pinned, warm) for b in ("cpu", "cuda")}
+    cpu, gpu = ev["cpu"], ev["cuda"]
+    assert (cpu.backend, gpu.backend) == ("cpu", "cuda")
+    assert gpu.forces.shape == gpu.moments.shape == (p.N, 3)
+    assert rel_err(gpu.forces, cpu.forces) <= 1e-10
+    assert rel_err(gpu.moments, cpu.moments) <= 1e-10
+    assert rel_err(gpu.plate_forces, cpu.plate_forces) <= 1e-10
+    np.testing.assert_array_equal(gpu.contacts, cpu.contacts)
+    assert gpu.sweeps == cpu.sweeps
+    assert gpu.residual == pytest.approx(cpu.residual, rel=1e-9)
 
 
 def test_bench_script(tmp_path):

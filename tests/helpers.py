@@ -32,3 +32,9 @@ def random_positions(p, seed=0):
     from simcore.initial import random_state
 
     return random_state(p.__class__(**{**p.as_dict(), "seed": seed}), make_consts(p, np.float64))
+
+
+def first_evaluation(be):
+    """(moments (N, 3) [m0], forces (N, 3) [F_u]) of the backend's begin_step()."""
+    be.begin_step()
+    return be.moments(), be.forces()

@@ -6,13 +6,12 @@ numba. O(N^2) memory, for a few hundred particles.
 
 import numpy as np
 
+from simcore.geometry import minimum_image
+
 
 def separations(pos, h):
     """r_i - r_j (N, N, 3) [m] with the minimum image in x and z."""
-    d = pos[:, None, :] - pos[None, :, :]
-    for ax in (0, 2):
-        d[..., ax] -= h * np.rint(d[..., ax] / h)
-    return d
+    return minimum_image(pos[:, None, :] - pos[None, :, :], h)
 
 
 def moments(p, pos, sweeps, m_start=None):

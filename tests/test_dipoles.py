@@ -5,7 +5,7 @@ import pytest
 
 import reference
 import simcore
-from helpers import backend_for, random_positions, rel_err
+from helpers import backend_for, first_evaluation, random_positions, rel_err
 from simcore.params import make_params
 from simcore.units import Scales
 
@@ -25,7 +25,7 @@ def test_solvers_reach_the_converged_moments(state, solver):
     p, pos = state
     cfg = {"N": 300, "dipole_solver": solver, "dipole_tolerance": 1e-12, "dipole_iterations": 400}
     be = backend_for(pos, **cfg)
-    m = be.begin_step()[0]
+    m = first_evaluation(be)[0]
     m_ref = converged_reference(p, pos)
     assert rel_err(m * Scales(p).moment, m_ref) < 1e-10
     if solver == "cg":
@@ -35,7 +35,7 @@ def test_solvers_reach_the_converged_moments(state, solver):
 def test_three_sweeps_error_against_converged(state):
     # the paper's 3 sweeps: small but non-zero error against the converged moments
     p, pos = state
-    m3 = backend_for(pos, N=300).begin_step()[0] * Scales(p).moment
+    m3 = first_evaluation(backend_for(pos, N=300))[0] * Scales(p).moment
     err = rel_err(m3, converged_reference(p, pos))
     assert 1e-6 < err < 0.2
 

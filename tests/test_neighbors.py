@@ -4,15 +4,14 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from simcore.geometry import minimum_image
 from simcore.cpu.neighbors import VerletList, build_sorted, build_verlet, scatter_windows
 from simcore.params import make_params
 from simcore.units import make_consts
 
 
 def brute_force_pairs(pos, h, r):
-    d = pos[:, None, :] - pos[None, :, :]
-    d[..., 0] -= h * np.rint(d[..., 0] / h)
-    d[..., 2] -= h * np.rint(d[..., 2] / h)
+    d = minimum_image(pos[:, None, :] - pos[None, :, :], h)
     r2 = (d**2).sum(-1)
     np.fill_diagonal(r2, np.inf)
     i, j = np.nonzero(r2 < r * r)

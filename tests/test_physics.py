@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from helpers import backend_for, random_positions, rel_err
+from helpers import backend_for, first_evaluation, random_positions, rel_err
 from simcore.cpu import kernels
 from simcore.params import make_params
 from simcore.units import Scales, make_consts
@@ -18,7 +18,7 @@ def two_sphere_moments(direction, sweeps):
     d = np.asarray(direction, float)
     pos = np.stack([c0 - d, c0 + d])
     be = backend_for(pos, dipole_iterations=sweeps, **DILUTE)
-    return be.begin_step()[0]
+    return first_evaluation(be)[0]
 
 
 def test_two_spheres_along_field_converge_to_analytic():
@@ -60,11 +60,11 @@ def test_aligned_pair_rests_at_contact():
     h = make_params(DILUTE).h / 3.5e-6
     pos = np.array([[h / 2, h / 2 - 1, h / 2], [h / 2, h / 2 + 1, h / 2]])
     be = backend_for(pos, dipole_model="fixed", **DILUTE)
-    _, f = be.begin_step()
+    _, f = first_evaluation(be)
     assert np.abs(f).max() < 1e-14
     # paper_eq15: 4 pi times stronger repulsion pushes the pair apart
     be = backend_for(pos, dipole_model="fixed", repulsion_Q="paper_eq15", **DILUTE)
-    _, f = be.begin_step()
+    _, f = first_evaluation(be)
     assert f[1, 1] > 0 and f[0, 1] < 0
 
 
@@ -74,7 +74,7 @@ def test_pair_force_in_SI_matches_formula():
     h = p.h / p.a
     pos = np.array([[h / 2, h / 2, h / 2], [h / 2 + 3, h / 2, h / 2]])
     be = backend_for(pos, dipole_model="fixed", **DILUTE)
-    _, f = be.begin_step()
+    _, f = first_evaluation(be)
     r = 3 * p.a
     magnetic = 3 * p.mu_f * p.m0**2 / (4 * np.pi * r**4)  # side by side: repulsive, on 0 along -x
     contact = 3 * p.mu_f * p.m0**2 / (32 * np.pi * p.a**4) * np.exp(-p.k_rep * (r / (2 * p.a) - 1))
@@ -88,7 +88,7 @@ def test_newtons_third_law(model):
     p = make_params({"N": 400, "dipole_model": model})
     pos = random_positions(p, seed=3)
     be = backend_for(pos, N=400, dipole_model=model)
-    _, f = be.begin_step()
+    _, f = first_evaluation(be)
     total = f.sum(axis=0)
     assert np.abs(total).max() < 1e-12 * np.abs(f).sum()
 
@@ -98,7 +98,7 @@ def test_force_is_minus_energy_gradient():
     p = make_params({"N": 300, "dipole_model": "fixed"})
     pos = random_positions(p, seed=1)
     be = backend_for(pos, N=300, dipole_model="fixed")
-    _, f = be.begin_step()
+    _, f = first_evaluation(be)
     f = f.copy()
     eps = 1e-6
     for i, ax in [(0, 0), (17, 1), (123, 2)]:
@@ -119,11 +119,13 @@ def test_float32_forces_match_float64():
     # error dr into a relative force error k dr / 2 ~ 2e-5.
     p = make_params({"N": 1380})
     pos = random_positions(p)
-    f64 = backend_for(pos, N=1380).begin_step()[1].copy()
+    f64 = first_evaluation(backend_for(pos, N=1380))[1].copy()
     b64 = backend_for(pos, N=1380)
-    m64 = b64.begin_step()[0].copy()
-    m32, f32 = backend_for(pos, np.float32, N=1380).begin_step()
-    assert m32.dtype == np.float32 and f32.dtype == np.float32
+    m64 = first_evaluation(b64)[0].copy()
+    b32 = backend_for(pos, np.float32, N=1380)
+    m32, f32 = first_evaluation(b32)
+    assert b32.dtype == np.float32 and b32.force[0].dtype == np.float32  # computed in float32
+    assert np.array_equal(f32, f32.astype(np.float32))  # and returned exactly, as float64
     assert rel_err(f32, f64) < 1e-4
     assert rel_err(m32, m64) < 1e-5
 
@@ -141,7 +143,7 @@ def test_kernels_match_brute_force_reference(cfg):
     p = make_params({"N": 300, **cfg})
     pos = random_positions(p, seed=11)
     be = backend_for(pos, N=300, **cfg)
-    m, f = be.begin_step()
+    m, f = first_evaluation(be)
     s = Scales(p)
     m_ref = reference.moments(p, pos * p.a, p.dipole_iterations)
     f_ref = reference.forces(p, pos * p.a, m_ref)
@@ -155,8 +157,8 @@ def test_warm_start_continues_from_the_last_moments():
     p = make_params({"N": 300, "moment_init": "warm", "dipole_iterations": 2})
     pos = random_positions(p, seed=2)
     be = backend_for(pos, N=300, moment_init="warm", dipole_iterations=2)
-    m1 = be.begin_step()[0].copy()   # first evaluation: cold
-    m2 = be.begin_step()[0].copy()   # second, same positions: 2 more sweeps from m1
+    m1 = first_evaluation(be)[0].copy()   # first evaluation: cold
+    m2 = first_evaluation(be)[0].copy()   # second, same positions: 2 more sweeps from m1
     s = Scales(p)
     np.testing.assert_allclose(m1 * s.moment, reference.moments(p, pos * p.a, 2), rtol=1e-12, atol=1e-24)
     np.testing.assert_allclose(m2 * s.moment, reference.moments(p, pos * p.a, 4), rtol=1e-11, atol=1e-24)
@@ -167,8 +169,8 @@ def test_repulsion_cutoff_changes_forces_below_1e6():
     # particle's neighbours the change measured 1.06e-7 of the largest force
     p = make_params({"N": 300})
     pos = random_positions(p, seed=5)
-    f_full = backend_for(pos, N=300, repulsion_cutoff=8.0).begin_step()[1].copy()
-    f_cut = backend_for(pos, N=300, repulsion_cutoff=3.61).begin_step()[1]
+    f_full = first_evaluation(backend_for(pos, N=300, repulsion_cutoff=8.0))[1].copy()
+    f_cut = first_evaluation(backend_for(pos, N=300, repulsion_cutoff=3.61))[1]
     assert 0 < rel_err(f_cut, f_full) < 1e-6
 
 
@@ -181,6 +183,6 @@ def test_default_repulsion_range_is_below_float64_rounding():
     assert 1 / repulsion_inv_range(p, np.float32) == pytest.approx(2 * (1 + 15.9424 / 20), rel=1e-6)
     assert repulsion_inv_range(make_params({"N": 300, "repulsion_cutoff": 8.0}), np.float64) == 0.0
     pos = random_positions(p, seed=5)
-    f_full = backend_for(pos, N=300, repulsion_cutoff=8.0).begin_step()[1].copy()
-    f_auto = backend_for(pos, N=300).begin_step()[1]
+    f_full = first_evaluation(backend_for(pos, N=300, repulsion_cutoff=8.0))[1].copy()
+    f_auto = first_evaluation(backend_for(pos, N=300))[1]
     assert rel_err(f_auto, f_full) < 1e-14

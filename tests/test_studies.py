@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 import simcore
 from simcore.io import load_checkpoint
 from simcore.params import make_params
-from simcore.runner import make_backend
+from simcore.geometry import minimum_image
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -73,8 +73,7 @@ def small_systems(draw):
                 continue
         else:
             x = np.array([rng.uniform(0, h), rng.uniform(1.0, h - 1.0), rng.uniform(0, h)])
-        d = pos - x
-        d[:, [0, 2]] -= h * np.rint(d[:, [0, 2]] / h)
+        d = minimum_image(pos - x, h)
         if len(pos) == 0 or (d**2).sum(axis=1).min() >= 4.0:
             pos = np.vstack([pos, x])
     return p, pos
@@ -82,9 +81,7 @@ def small_systems(draw):
 
 def min_pair_distance(pos, h):
     """Smallest pair distance (minimum image in x and z); pos (N, 3), h in the same units."""
-    d = pos[:, None, :] - pos[None, :, :]
-    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
-    r = np.sqrt((d**2).sum(axis=-1))
+    r = np.sqrt((minimum_image(pos[:, None, :] - pos[None, :, :], h) ** 2).sum(axis=-1))
     r[np.diag_indices(len(pos))] = np.inf
     return r.min()
 
@@ -96,12 +93,10 @@ PROPERTY = settings(max_examples=100, deadline=None, suppress_health_check=[Heal
 @given(small_systems())
 def test_forces_are_finite_and_obey_newtons_third_law(system):
     p, pos = system
-    dtype = np.float32 if p.precision == "float32" else np.float64
-    be = make_backend("cpu", p, dtype, pos, np.zeros(p.N, np.int8))
-    m, f = be.begin_step()
-    f = np.asarray(f, np.float64)
+    ev = simcore.evaluate(p, pos * p.a, np.zeros(p.N, np.int8))
+    m, f = ev.moments, ev.forces
     assert np.isfinite(m).all() and np.isfinite(f).all()
-    tol = 1e-5 if dtype == np.float32 else 1e-12
+    tol = 1e-5 if p.precision == "float32" else 1e-12
     assert np.abs(f.sum(axis=0)).max() <= tol * max(np.abs(f).sum(), 1e-300)
 
 

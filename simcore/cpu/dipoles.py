@@ -14,15 +14,15 @@ so one sweep costs one matrix-vector product. Three solvers:
 * ``cg``: conjugate gradients on the symmetric matrix I - beta T to a relative
   residual below ``dipole_tolerance`` (at most ``dipole_iterations`` products).
 
-Divergence guard: beta T is symmetric, so the sweep changes d_k = m^{k+1} - m^k
-obey ||d_k|| <= rho ||d_{k-1}|| with rho the spectral radius of beta T. A
-growing change therefore proves rho > 1, where Jacobi cannot converge; the run
-stops with a clear error instead of producing runaway moments. CG stops the
-same way when I - beta T turns out not to be positive definite.
+Divergence guard (:mod:`simcore.guard`, shared with the CUDA backend): a
+sweep change that grows proves rho(beta T) > 1, where Jacobi cannot converge;
+the run stops with a clear error instead of producing runaway moments. CG
+stops the same way when I - beta T turns out not to be positive definite.
 """
 
 import numpy as np
 
+from .. import guard
 from ..errors import SimulationError
 
 
@@ -57,15 +57,8 @@ def jacobi(p, sweep, m, bufs, step, start=None):
             m = dst
             continue
         delta = norm(dst - m)
-        if last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * norm(dst):
-            worst = int(np.argmax(np.square(dst - m).sum(axis=1)))
-            raise SimulationError(
-                step, worst,
-                f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
-                f"{done}): the spectral radius of C_p T exceeds 1 for this configuration (a pair "
-                "pushed too close by a too large time step, or a dense cluster); use a smaller dt, "
-                "dipole_solver: cg or dipole_model: fixed",
-            )
+        if guard.sweep_grew(last, delta, norm(dst)):
+            raise guard.diverging_sweeps(step, guard.worst_particle(dst - m), last, delta, done)
         m, last = dst, delta
         if tol > 0 and delta <= tol * norm(m):
             return m, done

@@ -16,9 +16,10 @@ CPU backend, a run whose sweeps diverge stops with a SimulationError.
 import numpy as np
 from numba import cuda
 
-from ..errors import SimulationError
+from .. import guard
+from ..backend import Backend
 from ..params import ConfigError
-from ..units import Scales, make_consts, repulsion_inv_range
+from ..units import make_consts, repulsion_inv_range
 from . import chains, device_name, scan
 from .cells import DeviceNeighbourList, fill
 from .device import BLOCK, REDUCE_BLOCK, grid
@@ -28,8 +29,8 @@ from .kernels import (BAD_FORCE, BAD_POS, CLOSE, REBUILD, SWEEP, for_precision, 
 SKIN = 0.5  # Verlet skin [a], as on the CPU; any skin gives the same sums (sorted rows)
 
 
-class CUDABackend:
-    """Advance a run on the GPU (same interface as :class:`simcore.cpu.backend.CPUBackend`).
+class CUDABackend(Backend):
+    """Advance a run on the GPU (the interface of :class:`simcore.backend.Backend`).
 
     ``pos`` (N, 3) [a], ``pinned`` (N,) int8, ``moments`` (N, 3) [m0] or
     None: the warm-start moments carried over from a checkpoint.
@@ -56,11 +57,12 @@ class CUDABackend:
         self.cold = cuda.to_device(cold)
         # three buffers, so that the sweeps never overwrite a warm start's moments
         self.buf = [cuda.device_array((n, 3), self.dtype) for _ in range(3)]
-        self.moments = None if moments is None else cuda.to_device(np.ascontiguousarray(moments, self.dtype))
+        self._m = None if moments is None else cuda.to_device(np.ascontiguousarray(moments, self.dtype))
         self.force = cuda.device_array((3, n), self.dtype)
         self.vel = cuda.device_array((3, n), np.float64)
         self.sweeps_per_eval = p.dipole_iterations if p.dipole_model == "mutual" else 0
         self.report = cuda.device_array(report_size(self.sweeps_per_eval), np.float64)
+        self.sweep_report = cuda.device_array(report_size(1), np.float64)  # for sweep()
         self.nl = DeviceNeighbourList(n, p.cutoff, float(self.cg.h), skin, capacity)
         self.contact_counts = cuda.device_array(n, np.int32)
         self.contact_offsets = cuda.device_array(n + 1, np.int32)
@@ -83,8 +85,8 @@ class CUDABackend:
     # ---- one force evaluation -------------------------------------------------
     def _sweep_start(self):
         """Where this evaluation's sweeps start: the last moments (warm) or C_p H0 y (cold)."""
-        warm = self.p.moment_init == "warm" and self.moments is not None
-        return self.moments if warm else self.cold
+        warm = self.p.moment_init == "warm" and self._m is not None
+        return self._m if warm else self.cold
 
     def moments_at(self, pos, sweeps=None):
         """Moments (N, 3) [m0] after ``sweeps`` (default: all) Jacobi sweeps at ``pos``.
@@ -115,8 +117,7 @@ class CUDABackend:
         Redoes the evaluation's sweeps (they are deterministic) up to that one.
         """
         m, before = self.moments_at(pos, sweep)
-        d = m.copy_to_host() - before.copy_to_host()
-        return int(np.argmax(np.square(d).sum(axis=1)))
+        return guard.worst_particle(m.copy_to_host() - before.copy_to_host())
 
     def _read_report(self, pos, final):
         """Raise SimulationError for what the last evaluation flagged; returns REBUILD.
@@ -130,21 +131,17 @@ class CUDABackend:
         for k in range(self.sweeps_per_eval):
             delta = float(np.sqrt(rep[SWEEP + 2 * k]))
             size = float(np.sqrt(rep[SWEEP + 2 * k + 1]))
-            if last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * size:
-                raise SimulationError(
-                    self.step_index, self._diverging_particle(pos, k + 1),
-                    f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
-                    f"{k + 1}): the spectral radius of C_p T exceeds 1 for this configuration (a pair "
-                    "pushed too close by a too large time step, or a dense cluster); use a smaller dt "
-                    "or dipole_model: fixed (dipole_solver: cg runs on the CPU backend)",
-                )
+            if guard.sweep_grew(last, delta, size):
+                raise guard.diverging_sweeps(
+                    self.step_index, self._diverging_particle(pos, k + 1), last, delta, k + 1,
+                    remedy="use a smaller dt or dipole_model: fixed (dipole_solver: cg runs on the CPU backend)")
             last = delta
         if rep[BAD_FORCE] < n:
-            raise SimulationError(self.step_index, int(rep[BAD_FORCE]), "non-finite force (time step too large?)")
+            raise guard.non_finite(self.step_index, int(rep[BAD_FORCE]))
         if rep[CLOSE] < n:
             self._raise_close(pos)
         if final and rep[BAD_POS] < n:
-            raise SimulationError(self.step_index, int(rep[BAD_POS]), "non-finite position")
+            raise guard.non_finite(self.step_index, int(rep[BAD_POS]), "position")
         return bool(rep[REBUILD])
 
     def _raise_close(self, pos):
@@ -156,23 +153,12 @@ class CUDABackend:
         r2 = rmin2.copy_to_host()
         a = int(np.argmin(r2))
         b = int(jmin.copy_to_host()[a])
-        i, j = min(a, b), max(a, b)
-        x = pos.copy_to_host()
-        d = x[j] - x[i]
-        h = float(self.cg.h)
-        d[[0, 2]] -= h * np.rint(d[[0, 2]] / h)
-        raise SimulationError(
-            self.step_index, i,
-            f"particles {i} and {j} are {float(np.sqrt((d**2).sum())):.4f} a apart, closer than one radius "
-            "(time step too large for the contact stiffness?)",
-        )
+        raise guard.too_close(self.step_index, pos.copy_to_host(), a, b, float(self.cg.h))
 
     # ---- the Heun step -------------------------------------------------------------
     def begin_step(self):
-        """First evaluation at x_n: returns (moments (N, 3), forces (3, N)) device arrays.
-
-        Also computes v1 and the predictor x~ for :meth:`finish_step`.
-        """
+        """First evaluation at x_n: moments, forces (3, N) on the device, v1 and the
+        predictor x~ for :meth:`finish_step`."""
         if self._stale:
             self.nl.build(self.pos, self.cg)
             self._stale = False
@@ -186,8 +172,7 @@ class CUDABackend:
 
         m1 = self._evaluate(self.pos, launch)
         self._stale_pred = self._read_report(self.pos, final=False)
-        self.moments = m1
-        return m1, self.force
+        self._m = m1
 
     def finish_step(self):
         """Second evaluation at x~, corrector and pinning: x_n -> x_{n+1}."""
@@ -203,7 +188,7 @@ class CUDABackend:
 
         m2 = self._evaluate(self.x_pred, launch)
         self._stale = self._read_report(self.x_pred, final=True)
-        self.moments = m2
+        self._m = m2
         self.pos, self.pos_new = self.pos_new, self.pos
         self.pinned, self.pinned_new = self.pinned_new, self.pinned
         self._version += 1
@@ -236,7 +221,7 @@ class CUDABackend:
         total = self._contacts_on_device()
         return self.contact_out[:total].copy_to_host().astype(np.int64)
 
-    def chain_statistics(self):
+    def chain_counts(self):
         """(c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom) at x_n, on the device.
 
         c = contact pairs; the rest as :func:`simcore.measure.chain_statistics`
@@ -247,33 +232,14 @@ class CUDABackend:
                                   self.chain_top, self.chain_bottom, self.chain_out)
         return (total, *stats)
 
-    def sample_metrics(self, f):
-        """The measurement sample of step n from forces ``f`` of x_n: the dict of
-        :func:`simcore.measure.metrics`, with every reduction on the device."""
-        p, s = self.p, Scales(self.p)
-        top, bottom = self.plate_forces(f)
-        c, n_chains, members, spanning, n_top, n_bottom = self.chain_statistics()
-        L = members / n_chains if n_chains else 0.0
-        return {
-            "stress": -top * s.force / p.h**2,
-            "stress_bottom": bottom * s.force / p.h**2,
-            "c": c,
-            "c_over_c0": c / p.c0,
-            "L": L,
-            "L_over_L0": L / p.L0,
-            "n_chains": n_chains,
-            "n_spanning": spanning,
-            "n_pinned_top": n_top,
-            "n_pinned_bottom": n_bottom,
-        }
-
-    def plate_forces(self, f):
-        """(sum of F_x over top-pinned, over bottom-pinned particles) [F_u], reduced on the device.
+    def plate_forces(self):
+        """(sum of F_x over top-pinned, over bottom-pinned particles) [F_u] of the first
+        evaluation of the step, reduced on the device.
 
         The shear stresses are tau = -top / h^2 and tau_bottom = +bottom / h^2.
         """
         fill[1, 2](self.plates, 0.0)
-        plate_sums[grid(self.n, REDUCE_BLOCK), REDUCE_BLOCK](f, self.pinned, self.plates)
+        plate_sums[grid(self.n, REDUCE_BLOCK), REDUCE_BLOCK](self.force, self.pinned, self.plates)
         top, bottom = self.plates.copy_to_host()
         return float(top), float(bottom)
 
@@ -295,17 +261,38 @@ class CUDABackend:
             self._host = (self._version, self.pos.copy_to_host(), self.pinned.copy_to_host())
         return self._host[1], self._host[2]
 
-    def forces_x(self, f):
-        """x-components (N,) of forces ``f`` (3, N) [F_u], on the host."""
-        return f[0].copy_to_host()
+    def forces(self):
+        """Forces (N, 3) float64 [F_u] of the first evaluation of the step, on the host."""
+        return np.ascontiguousarray(self.force.copy_to_host().T, np.float64)
 
-    def host_moments(self, m):
-        """Moments ``m`` (N, 3) [m0] on the host (``np.asarray(m)`` does the same)."""
-        return m.copy_to_host()
+    def moments(self):
+        """Moments (N, 3) float64 [m0] of the last evaluation on the host, or None."""
+        return None if self._m is None else self._m.copy_to_host().astype(np.float64)
 
-    def last_moments(self):
-        """Moments of the last evaluation (the warm start of the next) on the host, or None."""
-        return None if self.moments is None else self.moments.copy_to_host()
+    def sweep(self, v):
+        """y + beta T v (N, 3) float64 [m0] at x_n, by the sweep kernel (after begin_step())."""
+        self._current_list()
+        src = cuda.to_device(np.ascontiguousarray(v, self.dtype))
+        dst = cuda.device_array((self.n, 3), self.dtype)
+        reset_report[1, 32](self.sweep_report, self.n)
+        self.k.dipole_sweep[grid(self.n), BLOCK](self.pos, src, dst, self.nl.nbr, self.nl.n_nbr, self.cg, self.c,
+                                                 self.sweep_report, SWEEP)
+        return dst.copy_to_host().astype(np.float64)
+
+    def checkpoint_state(self):
+        """Positions, pinning and the warm-start moments, on the host."""
+        pos, pinned = self.state()
+        return {"pos": pos.copy(), "pinned": pinned.copy(), "moments": self.moments()}
+
+    @classmethod
+    def restore(cls, p, dtype, state):
+        return cls(p, dtype, state["pos"], state["pinned"], state["moments"])
+
+    def neighbour_list_rebuilds(self):
+        return int(self.nl.builds)
+
+    def synchronize(self):
+        cuda.synchronize()
 
     def device_bytes(self):
         """Device memory held by this backend [bytes]."""
@@ -347,10 +334,9 @@ def _refuse_unsupported(p):
     """ConfigError for options that the CPU backend has and this one does not."""
     if p.dipole_model != "mutual" or p.dipole_iterations == 0:
         return
-    solver = getattr(p, "dipole_solver", "jacobi")
-    if solver != "jacobi":
-        raise ConfigError("dipole_solver", f"{solver} is not available on the cuda backend (jacobi is); "
+    if p.dipole_solver != "jacobi":
+        raise ConfigError("dipole_solver", f"{p.dipole_solver} is not available on the cuda backend (jacobi is); "
                                            "use backend: cpu")
-    if getattr(p, "dipole_tolerance", 0.0) > 0:
+    if p.dipole_tolerance > 0:
         raise ConfigError("dipole_tolerance", "the cuda backend runs exactly dipole_iterations sweeps; "
                                               "set dipole_tolerance: 0 or use backend: cpu")

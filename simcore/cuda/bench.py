@@ -25,7 +25,9 @@ import sys
 
 import numpy as np
 
-from ..bench import PAPER_GTX480, bench_config, time_backend, write_csv
+from ..bench import PAPER_GTX480, bench_config, time_steps
+from ..geometry import minimum_image
+from ..io import write_csv
 
 DEFAULT_N = (1380, 10480, 103100, 1000000)
 CHECK_N = 1380
@@ -35,12 +37,6 @@ CHECK_STEPS = 5
 # ulps that the dynamics carries over a few steps; in float32, the float32
 # rounding of the pair terms (docs/cuda.md).
 TOLERANCE = {"float64": 1e-10, "float32": 1e-4}
-
-
-def _folded(d, h):
-    d = np.array(d, np.float64)
-    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
-    return d
 
 
 def _rel(a, b):
@@ -62,30 +58,29 @@ def compare_with_cpu(p, precision, steps):
     position (max |x_cuda - x_cpu| / max |x_cpu - x_0| after each step),
     contacts (pairs in one list and not the other, summed over steps).
     """
-    from ..cpu.backend import CPUBackend
+    from ..backend import create
     from ..initial import random_state
     from ..units import make_consts
-    from .backend import CUDABackend
 
     x0 = random_state(p, make_consts(p, np.float64))
     pin = np.zeros(p.N, np.int8)
     h = p.h / p.a
-    cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
-    gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
+    cpu = create("cpu", p, x0.copy(), pin.copy(), dtype=np.float64)
+    gpu = create("cuda", p, x0.copy(), pin.copy(), dtype=precision)
     err = {"force": 0.0, "moment": 0.0, "position": 0.0, "contacts": 0}
     for _ in range(steps):
-        mc, fc = cpu.begin_step()
-        mg, fg = gpu.begin_step()
-        err["force"] = max(err["force"], _rel(np.asarray(fg).T, fc))
-        err["moment"] = max(err["moment"], _rel(np.asarray(mg), mc))
+        cpu.begin_step()
+        gpu.begin_step()
+        err["force"] = max(err["force"], _rel(gpu.forces(), cpu.forces()))
+        err["moment"] = max(err["moment"], _rel(gpu.moments(), cpu.moments()))
         a = _pair_set(cpu.contact_pairs())
         b = _pair_set(gpu.contact_pairs())
         err["contacts"] += len(a ^ b)
         cpu.finish_step()
         gpu.finish_step()
         xc = cpu.state()[0]
-        disp = np.abs(_folded(xc - x0, h)).max()
-        err["position"] = max(err["position"], float(np.abs(_folded(gpu.state()[0] - xc, h)).max() / disp))
+        disp = np.abs(minimum_image(xc - x0, h)).max()
+        err["position"] = max(err["position"], float(np.abs(minimum_image(gpu.state()[0] - xc, h)).max() / disp))
     return err
 
 
@@ -113,15 +108,15 @@ def time_sample(p, be):
     pairs copied out and the chains found on the host; all on the device)."""
     import time
 
-    from ..measure import metrics
+    from ..measure import metrics, sample
     from ..units import Scales
 
-    _, f = be.begin_step()
+    be.begin_step()
     t0 = time.perf_counter()
-    fx = np.asarray(be.forces_x(f), np.float64) * Scales(p).force
+    fx = be.forces()[:, 0] * Scales(p).force
     host = metrics(p, fx, be.state()[1], be.contact_pairs())
     t1 = time.perf_counter()
-    dev = be.sample_metrics(f)
+    dev = sample(p, be)
     t2 = time.perf_counter()
     if host["c"] != dev["c"] or host["n_chains"] != dev["n_chains"]:
         print(f"bench: host and device chains differ: {host} vs {dev}", file=sys.stderr)
@@ -133,8 +128,6 @@ def _slug(name):
 
 
 def main(args) -> int:
-    from numba import cuda
-
     from ..params import make_params
     from . import available, device_name
     from .device import SIMULATOR
@@ -158,8 +151,7 @@ def main(args) -> int:
     for N in Ns:
         p = make_params(bench_config(N, "cuda", precision))
         steps = args.steps or (20 if N >= 100000 else 50)
-        med, all_, be = time_backend(p, steps, args.repeats, warmup=1 if SIMULATOR else 3,
-                                     backend_name="cuda", sync=cuda.synchronize)
+        med, all_, be = time_steps(p, steps, args.repeats, warmup=1 if SIMULATOR else 3)
         pairs = be.pair_count_within_cutoff()
         host_s, device_s = time_sample(p, be)
         passes = 2 * ((p.dipole_iterations if p.dipole_model == "mutual" else 0) + 1)
@@ -168,7 +160,7 @@ def main(args) -> int:
             "N": N, "h_mm": p.h * 1e3, "backend": "cuda", "precision": precision,
             "seconds_per_step": med, "min": min(all_), "max": max(all_),
             "pairs_in_cutoff": pairs, "pairs_per_second": pairs * passes / med,
-            "neighbour_list_rebuilds": be.nl.builds, "neighbour_capacity": be.nl.cap,
+            "neighbour_list_rebuilds": be.neighbour_list_rebuilds(), "neighbour_capacity": be.nl.cap,
             "device_MB": be.device_bytes() / 1e6, "bytes_per_particle": be.device_bytes() / N,
             "sample_host_chains_s": host_s, "sample_device_chains_s": device_s,
             "paper_gtx480_s": paper, "speedup_vs_gtx480": paper / med if paper else "",
@@ -186,6 +178,6 @@ def main(args) -> int:
         print(f"{r['N']:>8} {r['h_mm']:>7.4f} {r['seconds_per_step']:>10.4g} {r['pairs_per_second']:>10.3g} "
               f"{paper if paper else '-':>15} {up:>9}")
     out = args.out or os.path.join("results", "bench", f"cuda_{_slug(name)}.csv")
-    write_csv(rows, out)
+    write_csv(out, rows)
     print(f"wrote {out}")
     return 0

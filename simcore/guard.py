@@ -1,0 +1,60 @@
+"""The run-time guard shared by both backends: when the physics leaves its
+valid range, the run stops with a :class:`SimulationError` saying why.
+
+* Diverging sweeps. C_p T is symmetric, so the changes d_k = m^{k+1} - m^k of
+  the Jacobi sweeps obey ||d_k|| <= rho ||d_{k-1}||, rho the spectral radius
+  of C_p T. A change that grows (beyond rounding) proves rho > 1, where the
+  sweeps cannot converge.
+* A pair closer than one radius (r < a): the time step is too large for the
+  contact stiffness.
+* A non-finite force or position.
+"""
+
+import numpy as np
+
+from .errors import SimulationError
+from .geometry import distances
+
+
+def sweep_grew(last, delta, size):
+    """True when the sweep change ``delta`` grew from the one before, ``last``.
+
+    ``size`` is ||m|| after the sweep; changes below 1e-12 ||m|| are rounding.
+    ``last`` None (the first measured sweep) never counts as growth.
+    """
+    return last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * size
+
+
+def diverging_sweeps(step, particle, last, delta, sweep, remedy="use a smaller dt, dipole_solver: cg or dipole_model: fixed"):
+    """The error for a sweep change that grew from ``last`` to ``delta`` [m0] at sweep ``sweep``."""
+    return SimulationError(
+        step, particle,
+        f"mutual-dipole sweeps diverge (change grew from {last:.3g} to {delta:.3g} m0 at sweep "
+        f"{sweep}): the spectral radius of C_p T exceeds 1 for this configuration (a pair "
+        f"pushed too close by a too large time step, or a dense cluster); {remedy}",
+    )
+
+
+def non_finite(step, particle, what="force"):
+    """The error for a non-finite force or position of ``particle``."""
+    hint = " (time step too large?)" if what == "force" else ""
+    return SimulationError(step, particle, f"non-finite {what}{hint}")
+
+
+def too_close(step, pos, i, j, h):
+    """The error for particles i and j closer than one radius; ``pos`` (N, 3) [a], box side ``h`` [a].
+
+    Reported with i < j, the particle being i.
+    """
+    i, j = min(i, j), max(i, j)
+    r = float(distances(pos[i:i + 1], pos[j:j + 1], h)[0])
+    return SimulationError(
+        step, i,
+        f"particles {i} and {j} are {r:.4f} a apart, closer than one radius "
+        "(time step too large for the contact stiffness?)",
+    )
+
+
+def worst_particle(change):
+    """Index of the row of ``change`` (N, 3) with the largest |change|."""
+    return int(np.argmax(np.square(np.asarray(change, np.float64)).sum(axis=1)))
