@@ -2,74 +2,78 @@
 # and the spectral radius of the mutual-dipole iteration on chain states and
 # close-packed clusters.
 #   snakemake stability --cores 2          (docs/stability.md)
-study: stability
+# Read by workflow/rules/stability.smk (configfile) and checked against
+# workflow/schemas/stability.schema.yaml; the study's keys sit under `stability:` so that
+# they never mix with the paper study's config.
+stability:
+  study: stability
 
-# The paper's physics; every run starts here (N = 1380, the paper's smallest system).
-base:
-  N: 1380
-  phi: 0.25
-  a: 3.5e-6                 # [m]
-  H0: 1.0e+5                # [A/m]
-  eta: 0.25                 # [Pa s]
-  cutoff: 8.0               # R_c in radii
-  repulsion_cutoff: 0.0
-  contact: 2.2
-  dipole_solver: jacobi
-  dipole_tolerance: 0.0
-  repulsion_Q: contact
-  backend: cpu
-  seed: 0
+  # The paper's physics; every run starts here (N = 1380, the paper's smallest system).
+  base:
+    N: 1380
+    phi: 0.25
+    a: 3.5e-6                 # [m]
+    H0: 1.0e+5                # [A/m]
+    eta: 0.25                 # [Pa s]
+    cutoff: 8.0               # R_c in radii
+    repulsion_cutoff: 0.0
+    contact: 2.2
+    dipole_solver: jacobi
+    dipole_tolerance: 0.0
+    repulsion_Q: contact
+    backend: cpu
+    seed: 0
 
-# The stability map: the Cartesian product; each key a directory level. A
-# key holds a list of values of that simcore parameter, or named presets
-# (name: {parameter: value, ...}) that set several parameters together.
-settings:
-  precision: [float32, float64]
-  dipoles:
-    fixed: {dipole_model: fixed}
-    mutual3: {dipole_model: mutual, dipole_iterations: 3, moment_init: cold}   # the paper's
-    # the accuracy study's cheapest setting within 1% (results/accuracy/CONCLUSION.md)
-    warm2: {dipole_model: mutual, dipole_iterations: 2, moment_init: warm}
-  k_rep: [12.0, 20.0]
-  shear_rate: [0, 500, 2000]      # [1/s]
+  # The stability map: the Cartesian product; each key a directory level. A
+  # key holds a list of values of that simcore parameter, or named presets
+  # (name: {parameter: value, ...}) that set several parameters together.
+  settings:
+    precision: [float32, float64]
+    dipoles:
+      fixed: {dipole_model: fixed}
+      mutual3: {dipole_model: mutual, dipole_iterations: 3, moment_init: cold}   # the paper's
+      # the accuracy study's cheapest setting within 1% (results/accuracy/CONCLUSION.md)
+      warm2: {dipole_model: mutual, dipole_iterations: 2, moment_init: warm}
+    k_rep: [12.0, 20.0]
+    shear_rate: [0, 500, 2000]      # [1/s]
 
-# Bisection on dt. A trial is stable when it runs t_end without a
-# SimulationError (r < a, non-finite values, diverging sweeps), every sample
-# and snapshot is finite, and every pair keeps r / 2a >= min_gap in every
-# checked snapshot (every step, or `frames` evenly spaced snapshots).
-search:
-  t_end: 2.0e-4             # [s] chain formation takes ~0.2 ms
-  dt_start: 8.0e-7          # [s] the first trial; doubled or halved to a bracket
-  dt_min: 1.0e-8            # [s] below this a setting is reported as unstable everywhere
-  dt_max: 1.0e-4            # [s] above this the search stops (a lower bound)
-  bisections: 4             # geometric bisections of the bracket: 2^(1/16), 4.4%
-  min_gap: 0.9              # smallest allowed min r_ij / 2a
-  frames: 400               # most snapshots checked per trial
+  # Bisection on dt. A trial is stable when it runs t_end without a
+  # SimulationError (r < a, non-finite values, diverging sweeps), every sample
+  # and snapshot is finite, and every pair keeps r / 2a >= min_gap in every
+  # checked snapshot (every step, or `frames` evenly spaced snapshots).
+  search:
+    t_end: 2.0e-4             # [s] chain formation takes ~0.2 ms
+    dt_start: 8.0e-7          # [s] the first trial; doubled or halved to a bracket
+    dt_min: 1.0e-8            # [s] below this a setting is reported as unstable everywhere
+    dt_max: 1.0e-4            # [s] above this the search stops (a lower bound)
+    bisections: 4             # geometric bisections of the bracket: 2^(1/16), 4.4%
+    min_gap: 0.9              # smallest allowed min r_ij / 2a
+    frames: 400               # most snapshots checked per trial
 
-spectral:
-  # short chain-forming runs, the paper's physics (mutual, 3 sweeps, k = 20,
-  # float64) at dt = 4e-7 s, below every stable dt of the map
-  dt: 4.0e-7                # [s]
-  t_end: 2.0e-4             # [s]
-  chain_states:
-    n1380_g0: {N: 1380, shear_rate: 0}
-    n1380_g500: {N: 1380, shear_rate: 500}
-    n1380_g2000: {N: 1380, shear_rate: 2000}
-    n10480_g500: {N: 10480, shear_rate: 500}
-  # the quick study's final state (its t_end), used when it is on disk
-  quick_final_state: results/quick/final_state.nc
-  # close-packed clusters of touching spheres (nearest centres 2a apart):
-  # a straight chain of `size` spheres along the field, or the lattice sites
-  # within `radius` [a] of a site
-  clusters:
-    chain10: {lattice: chain, size: 10}
-    chain40: {lattice: chain, size: 40}
-    fcc13: {lattice: fcc, radius: 2.0}
-    fcc_r4: {lattice: fcc, radius: 4.0}
-    fcc_r6: {lattice: fcc, radius: 6.0}
-    hcp_r6: {lattice: hcp, radius: 6.0}
-    bct_r6: {lattice: bct, radius: 6.0}
-    sc_r6: {lattice: sc, radius: 6.0}
-  # the run-time guard on each state: Jacobi sweeps to 1e-10 (at most this
-  # many), and CG to 1e-10
-  sweeps: 500
+  spectral:
+    # short chain-forming runs, the paper's physics (mutual, 3 sweeps, k = 20,
+    # float64) at dt = 4e-7 s, below every stable dt of the map
+    dt: 4.0e-7                # [s]
+    t_end: 2.0e-4             # [s]
+    chain_states:
+      n1380_g0: {N: 1380, shear_rate: 0}
+      n1380_g500: {N: 1380, shear_rate: 500}
+      n1380_g2000: {N: 1380, shear_rate: 2000}
+      n10480_g500: {N: 10480, shear_rate: 500}
+    # the quick study's final state (its t_end): an input of the spectral rule
+    quick_final_state: results/quick/final_state.nc
+    # close-packed clusters of touching spheres (nearest centres 2a apart):
+    # a straight chain of `size` spheres along the field, or the lattice sites
+    # within `radius` [a] of a site
+    clusters:
+      chain10: {lattice: chain, size: 10}
+      chain40: {lattice: chain, size: 40}
+      fcc13: {lattice: fcc, radius: 2.0}
+      fcc_r4: {lattice: fcc, radius: 4.0}
+      fcc_r6: {lattice: fcc, radius: 6.0}
+      hcp_r6: {lattice: hcp, radius: 6.0}
+      bct_r6: {lattice: bct, radius: 6.0}
+      sc_r6: {lattice: sc, radius: 6.0}
+    # the run-time guard on each state: Jacobi sweeps to 1e-10 (at most this
+    # many), and CG to 1e-10
+    sweeps: 500

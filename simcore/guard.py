@@ -16,13 +16,16 @@ from .errors import SimulationError
 from .geometry import distances
 
 
-def sweep_grew(last, delta, size):
+def sweep_grew(last, delta, size, dtype=np.float64):
     """True when the sweep change ``delta`` grew from the one before, ``last``.
 
-    ``size`` is ||m|| after the sweep; changes below 1e-12 ||m|| are rounding.
-    ``last`` None (the first measured sweep) never counts as growth.
+    ``size`` is ||m|| after the sweep; changes below max(1e-12, 100 eps) ||m||,
+    eps the machine epsilon of the run's ``dtype``, are rounding (a float32
+    run near convergence, e.g. warm-started, changes by a few eps ||m|| per
+    sweep, up or down). ``last`` None (the first measured sweep) never counts.
     """
-    return last is not None and delta > last * (1.0 + 1e-9) and delta > 1e-12 * size
+    floor = max(1e-12, 100.0 * float(np.finfo(dtype).eps))
+    return last is not None and delta > last * (1.0 + 1e-9) and delta > floor * size
 
 
 def diverging_sweeps(step, particle, last, delta, sweep, remedy="use a smaller dt, dipole_solver: cg or dipole_model: fixed"):

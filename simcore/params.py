@@ -86,36 +86,17 @@ def _coerce(key: str, value, kind):
     return float(value)
 
 
-@dataclass(frozen=True)
-class Params:
-    """A validated run configuration in SI units (see ``SPEC`` for meanings)."""
+_TYPES = {"int": int, "float": float}
 
-    N: int
-    phi: float
-    a: float
-    mu_f: float
-    mu_p: float
-    H0: float
-    eta: float
-    shear_rate: float
-    dt: float
-    t_end: float
-    k_rep: float
-    cutoff: float
-    repulsion_cutoff: float
-    contact: float
-    dipole_model: str
-    dipole_iterations: int
-    dipole_solver: str
-    dipole_tolerance: float
-    repulsion_Q: str
-    precision: str
-    seed: int
-    moment_init: str
-    backend: str
-    metrics_every: int
-    snapshot_every: int
-    checkpoint_every: int
+
+class Params:
+    """A validated run configuration in SI units (see ``SPEC`` for meanings).
+
+    A frozen dataclass whose fields are made from ``SPEC``, in its order: the
+    parameters are declared once.
+    """
+
+    __annotations__ = {key: _TYPES.get(spec[1], str) for key, spec in SPEC.items()}
 
     # ---- derived quantities (MODEL.md "Derived") ----
     @property
@@ -173,11 +154,6 @@ class Params:
         """Number of time steps, round(t_end / dt)."""
         return int(round(self.t_end / self.dt))
 
-    def resolved_backend(self, cuda_available: bool) -> str:
-        if self.backend == "auto":
-            return "cuda" if cuda_available else "cpu"
-        return self.backend
-
     def resolved_precision(self, backend: str) -> str:
         if self.precision == "auto":
             return "float32" if backend == "cuda" else "float64"
@@ -185,6 +161,9 @@ class Params:
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+Params = dataclass(frozen=True)(Params)
 
 
 def defaults() -> dict:

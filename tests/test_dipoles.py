@@ -88,3 +88,29 @@ def test_spectral_radius_flags_the_dense_chain():
     pos, cfg = dense_chain()
     rho, _ = spectral_radius(cfg, pos * 3.5e-6)
     assert rho > 1
+
+
+def test_divergence_guard_ignores_rounding_of_the_precision():
+    from simcore.guard import sweep_grew
+
+    # a float32 warm start near convergence: the change moves at the rounding level of ||m|| = 3.3
+    assert not sweep_grew(3.94e-9, 1.19e-7, 3.3, np.float32)
+    assert sweep_grew(3.94e-9, 1.19e-7, 3.3, np.float64)  # far above float64 rounding: growth
+    assert sweep_grew(1e-3, 2e-3, 3.3, np.float32)  # real growth in either precision
+    assert not sweep_grew(None, 2e-3, 3.3) and not sweep_grew(2e-3, 1e-3, 3.3)
+
+
+def test_float32_warm_sweeps_near_convergence_run_on():
+    # found by the property test of test_studies.py: 11 dilute particles, float32, 3 warm sweeps;
+    # the guard once read the float32 rounding of the sweep change as divergence at step 1
+    pos = np.array([[9.14257294, 14.27831433, 2.95628239], [7.05873858, 6.94252144, 7.9746127],
+                    [2.06768426, 14.36505581, 0.11746241], [2.75331647, 9.88931687, 8.37832837],
+                    [8.40955351, 4.30130683, 14.33039897], [14.36873642, 13.517523, 4.31217506],
+                    [15.22403992, 5.87820079, 6.29871217], [8.25480545, 14.72362081, 15.82691786],
+                    [5.29550939, 3.62679762, 1.78500703], [5.4890493, 4.6027014, 9.51336869],
+                    [3.94380255, 8.37347594, 2.18958914]])
+    cfg = dict(N=11, phi=0.01079401874049761, H0=5e4, shear_rate=1258.75, k_rep=15.0, cutoff=6.0,
+               precision="float32", moment_init="warm", backend="cpu", dt=1.6e-6, t_end=3.2e-6,
+               metrics_every=1)
+    ds = simcore.run(cfg, (pos * 3.5e-6, np.zeros(11, np.int8)), progress=False)
+    assert np.isfinite(ds["stress"].values).all() and ds.sizes["time"] == 3

@@ -194,7 +194,7 @@ def test_bad_study_config_names_the_key(tmp_path, study, edit, names):
     wd = workdir(tmp_path)
     path = wd / "config" / f"{study}.yaml"
     cfg = yaml.safe_load(path.read_text())
-    edit(cfg)
+    edit(cfg[study])  # the study's keys sit under its name
     path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     out = snakemake(wd, "-n", study)
     assert out.returncode != 0

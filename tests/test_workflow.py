@@ -5,7 +5,6 @@ Each pipeline test copies Snakefile, workflow/ and config/ into a temporary
 directory and runs Snakemake there (a few dozen steps of N = 300).
 """
 
-import os
 import re
 import shutil
 import subprocess
@@ -17,11 +16,9 @@ import pytest
 import xarray as xr
 import yaml
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+from studies.chains import contact_pairs, contact_pairs_brute, label_chains
 
-from chains import contact_pairs, contact_pairs_brute, label_chains  # noqa: E402
-from io_helpers import atomic_output  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
 TINY = {
@@ -236,22 +233,3 @@ def test_label_chains():
     assert chain.tolist() == [0, 0, 0, -1, 1, 1]
     assert size.tolist() == [3, 2]
     assert spanning.tolist() == [True, False]
-
-
-def test_atomic_output_leaves_nothing_on_failure(tmp_path):
-    target = tmp_path / "out.nc"
-    with pytest.raises(RuntimeError):
-        with atomic_output(str(target)) as tmp:
-            Path(tmp).write_text("half")
-            raise RuntimeError("boom")
-    assert list(tmp_path.iterdir()) == []
-    with atomic_output(str(target)) as tmp:
-        Path(tmp).write_text("whole")
-    assert target.read_text() == "whole"
-    assert oct(target.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
-
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask

@@ -57,7 +57,7 @@ def jacobi(p, sweep, m, bufs, step, start=None):
             m = dst
             continue
         delta = norm(dst - m)
-        if guard.sweep_grew(last, delta, norm(dst)):
+        if guard.sweep_grew(last, delta, norm(dst), dst.dtype):
             raise guard.diverging_sweeps(step, guard.worst_particle(dst - m), last, delta, done)
         m, last = dst, delta
         if tol > 0 and delta <= tol * norm(m):

@@ -131,7 +131,7 @@ class CUDABackend(Backend):
         for k in range(self.sweeps_per_eval):
             delta = float(np.sqrt(rep[SWEEP + 2 * k]))
             size = float(np.sqrt(rep[SWEEP + 2 * k + 1]))
-            if guard.sweep_grew(last, delta, size):
+            if guard.sweep_grew(last, delta, size, self.dtype):
                 raise guard.diverging_sweeps(
                     self.step_index, self._diverging_particle(pos, k + 1), last, delta, k + 1,
                     remedy="use a smaller dt or dipole_model: fixed (dipole_solver: cg runs on the CPU backend)")

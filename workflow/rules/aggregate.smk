@@ -58,4 +58,4 @@ rule table1:
     conda:
         "../envs/simcore.yaml"
     script:
-        "../scripts/table1_merge.py"
+        "../scripts/table1.py"

@@ -1,4 +1,5 @@
-# Config validation, the sweep expansion and the lists of targets.
+# Config validation (the one validator of every study config), the sweep
+# expansion and the lists of targets of the paper study.
 #
 # Everything here runs when Snakemake reads the workflow, before any job: a
 # bad key or value stops the workflow with a message that names it.
@@ -11,7 +12,7 @@ from pathlib import PurePosixPath
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from simcore.params import SPEC, ConfigError, make_params
+from simcore import SPEC, ConfigError, make_params
 
 # simcore parameters the workflow sets itself, with the key that sets them.
 WORKFLOW_SET = {"snapshot_every": "snapshots"}
@@ -21,13 +22,46 @@ ALWAYS_DIMS = ("N", "shear_rate")
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
 
 
-def _fail(where, message):
-    raise WorkflowError(f"config: {where}: {message}")
+# ---- the one validator of every study config ------------------------------------
+# (the paper study below; accuracy.smk and stability.smk call the same functions)
 
 
-def _suggest(key, known):
+def fail(source, where, message):
+    """Stop the workflow: ``<source>: <where>: <message>``, naming the config file and key."""
+    raise WorkflowError(f"{source}: {where}: {message}")
+
+
+def did_you_mean(key, known):
     close = difflib.get_close_matches(str(key), list(known), n=1)
     return f" (did you mean {close[0]}?)" if close else ""
+
+
+def check_names(source, where, block, set_elsewhere):
+    """Every key of ``block`` is a simcore parameter; ``set_elsewhere``: {key: what sets it}."""
+    for key in block:
+        if key in set_elsewhere:
+            fail(source, f"{where}.{key}", set_elsewhere[key])
+        if key not in SPEC:
+            fail(source, f"{where}.{key}", f"not a simcore parameter{did_you_mean(key, SPEC)}; known: {', '.join(SPEC)}")
+
+
+def check_schema(source, cfg, schema):
+    """Validate ``cfg`` against ``schema`` (a path relative to workflow/rules/, defaults filled
+    in), naming the offending key."""
+    import jsonschema
+
+    try:
+        validate(cfg, schema)
+    except WorkflowError as e:
+        cause = e.__context__  # snakemake raises from inside `except ValidationError`
+        if not isinstance(cause, jsonschema.ValidationError):
+            raise
+        where = ".".join(str(p) for p in cause.absolute_path) or "(top level)"
+        fail(source, where, cause.message)  # e.g. "fixed.H0: -5 is less than or equal to the minimum of 0"
+
+
+def _fail(where, message):
+    fail("config", where, message)
 
 
 def _as_number(where, key, value):
@@ -50,18 +84,16 @@ def _as_bool(value):
 
 def check_parameter_names(cfg):
     """Sweep and fixed keys must be simcore parameters, not set by the workflow, not both."""
+    set_elsewhere = {k: f"set by the workflow; use the top-level `{v}` key" for k, v in WORKFLOW_SET.items()}
     for section in ("sweep", "fixed"):
         block = cfg.get(section)
         if block is None:
             continue
         if not isinstance(block, dict):
             _fail(section, f"must be a mapping of simcore parameters, got {block!r}")
+        check_names("config", section, block, set_elsewhere)
         for key, value in block.items():
             where = f"{section}.{key}"
-            if key in WORKFLOW_SET:
-                _fail(where, f"set by the workflow; use the top-level `{WORKFLOW_SET[key]}` key")
-            if key not in SPEC:
-                _fail(where, f"not a simcore parameter{_suggest(key, SPEC)}; known: {', '.join(SPEC)}")
             if section == "sweep":
                 if not isinstance(value, list) or not value:
                     _fail(where, f"a sweep needs a non-empty list of values, got {value!r}")
@@ -72,20 +104,6 @@ def check_parameter_names(cfg):
     if both:
         key = sorted(both)[0]
         _fail(f"fixed.{key}", "is also swept; give it in sweep or in fixed, not both")
-
-
-def check_schema(cfg):
-    """Validate against workflow/schemas/config.schema.yaml, naming the offending key."""
-    import jsonschema
-
-    try:
-        validate(cfg, "../schemas/config.schema.yaml")
-    except WorkflowError as e:
-        cause = e.__context__  # snakemake raises from inside `except ValidationError`
-        if not isinstance(cause, jsonschema.ValidationError):
-            raise
-        where = ".".join(str(p) for p in cause.absolute_path) or "(top level)"
-        _fail(where, cause.message)  # e.g. "fixed.H0: -5 is less than or equal to the minimum of 0"
 
 
 def format_value(value):
@@ -140,12 +158,6 @@ def run_parameters(point):
     snapshots = config["snapshots"]
     params["snapshot_every"] = p.n_steps if snapshots == "first_last" else int(snapshots)
     return params
-
-
-def yaml_text(params):
-    import yaml
-
-    return yaml.safe_dump(params, sort_keys=False, default_flow_style=False)
 
 
 def bench_options():
@@ -228,7 +240,7 @@ if not isinstance(config, dict):
 if "from_datasets" in config:
     config["from_datasets"] = _as_bool(config["from_datasets"])
 check_parameter_names(config)
-check_schema(config)
+check_schema("config", config, "../schemas/config.schema.yaml")
 
 STUDY = config["study"]
 RESULTS = f"results/{STUDY}"

@@ -23,7 +23,7 @@ rule figure:
     conda:
         "../envs/simcore.yaml"
     script:
-        "../scripts/figures.py"
+        "../scripts/figure.py"
 
 
 rule table1_markdown:

@@ -1,8 +1,10 @@
 # One simcore run per point of the sweep, and the short benchmark jobs of Table 1.
 #
 # Threads and GPUs come from the profile (set-threads / set-resources); a rule
-# without them runs on one core. NUMBA_NUM_THREADS makes simcore's parallel
-# loops use exactly the threads Snakemake gave the job.
+# without them runs on one core. A study point runs in-process
+# (workflow/scripts/studies/common.py, run_point) on exactly the threads
+# Snakemake gave the job; a run that fails leaves a run file with failed = 1
+# and the reason, which the aggregation refuses by name.
 
 
 rule simulate:
@@ -10,18 +12,16 @@ rule simulate:
         run=f"{RESULTS}/runs/{{point}}/run.nc",
         params=f"{RESULTS}/runs/{{point}}/params.yaml",
     params:
-        # the complete simcore configuration, written next to the run file
-        config=lambda wildcards: yaml_text(RUN_PARAMETERS[wildcards.point]),
+        # the complete simcore configuration, also written next to the run file
+        config=lambda wildcards: RUN_PARAMETERS[wildcards.point],
     log:
         f"{RESULTS}/logs/simulate/{{point}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/simulate/{{point}}.tsv"
     conda:
         "../envs/simcore.yaml"
-    shell:
-        "printf '%s' {params.config:q} > {output.params} && "
-        "NUMBA_NUM_THREADS={threads} python -m simcore run {output.params} "
-        "--out {output.run} > {log} 2>&1"
+    script:
+        "../scripts/simulate.py"
 
 
 rule bench:

@@ -1,5 +1,5 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-title: accuracy study configuration (config/accuracy.yaml)
+title: accuracy study configuration (config/accuracy.yaml, the keys under `accuracy:`)
 description: >
   Run time against error. Every run is the paper's settings (`paper`) changed
   by one variant's `set`, in one case (N, shear rate), over a short or a long

@@ -143,6 +143,12 @@ properties:
       final_state.nc, table1.csv) as given: no simulation, aggregation or
       benchmark rule is defined, so figures and tables are rebuilt from what
       is on disk (`snakemake figures --cores 1 --config from_datasets=True`)
+  accuracy:
+    type: object
+    description: the accuracy study's config (config/accuracy.yaml; its own schema, accuracy.schema.yaml)
+  stability:
+    type: object
+    description: the stability study's config (config/stability.yaml; its own schema, stability.schema.yaml)
 $defs:
   param:
     N: {type: integer, minimum: 2, default: 1380, description: "number of particles [1]; the box must be at least 2 R_c wide (N >= 245 at phi = 0.25, R_c = 8a)"}

@@ -1,5 +1,5 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-title: stability study configuration (config/stability.yaml)
+title: stability study configuration (config/stability.yaml, the keys under `stability:`)
 description: >
   The largest stable time step of each setting (the Cartesian product of
   `settings`, each run the `base` physics otherwise), found by bisection on
@@ -62,7 +62,7 @@ properties:
           properties:
             N: {type: integer, minimum: 2}
             shear_rate: {type: number, minimum: 0, description: "[1/s]"}
-      quick_final_state: {type: string, description: the quick study's final_state.nc, read when present}
+      quick_final_state: {type: string, description: "the quick study's final_state.nc, an input of the spectral rule"}
       clusters:
         type: object
         additionalProperties:

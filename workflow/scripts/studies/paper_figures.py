@@ -21,7 +21,7 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from io_helpers import atomic_output, setup_log, write_text  # noqa: E402
+from .common import save_figure  # noqa: E402
 
 # The paper's values (Sherman, Paley & Wereley 2011; MODEL.md).
 PAPER_L_OVER_L0 = 3.5  # Fig. 4, 5: steady L/L0, flat in shear rate and N
@@ -360,21 +360,10 @@ def fig3(ds):
 FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8, "fig9": fig9}
 
 
-def main(snakemake):
-    log = setup_log(snakemake)
-    name = snakemake.wildcards.fig
-    path = next(iter(snakemake.input))
+def figure(name, path, out, log):
+    """Figure ``name`` (fig3 ... fig9) from the dataset at ``path`` -> ``out`` png, pdf, caption."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
         ds.load()
     log.info("%s from %s: dims %s", name, path, dict(ds.sizes))
     fig, caption = FIGURES[name](ds)
-    with atomic_output(snakemake.output.png) as tmp:
-        fig.savefig(tmp, format="png", dpi=150)
-    with atomic_output(snakemake.output.pdf) as tmp:
-        fig.savefig(tmp, format="pdf")
-    plt.close(fig)
-    write_text(snakemake.output.caption, caption.strip() + "\n")
-
-
-if __name__ == "__main__":
-    main(snakemake)  # noqa: F821 - provided by Snakemake
+    save_figure(fig, out, caption)

@@ -11,11 +11,11 @@ import itertools
 import networkx as nx
 import numpy as np
 
+from simcore.analysis import minimum_image
+
 
 def _pair_distance2(pos, i, j, h):
-    d = pos[i] - pos[j]
-    d[:, 0] -= h * np.round(d[:, 0] / h)  # minimum image in x and z only:
-    d[:, 2] -= h * np.round(d[:, 2] / h)  # y is bounded by the walls
+    d = minimum_image(pos[i] - pos[j], h)  # x and z periodic; y is bounded by the walls
     return np.einsum("ij,ij->i", d, d)
 
 

@@ -11,7 +11,7 @@
   per evaluation, per state.
 """
 
-import csv
+from types import SimpleNamespace
 
 import matplotlib
 
@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from io_helpers import atomic_output, setup_log, write_text  # noqa: E402
+from .common import numbers, read_csv, save_figure  # noqa: E402
 
 GROUP_COLOURS = {
     "paper": "k", "reference": "0.5", "seed": "0.6", "chaos": "0.6", "time step": "C0",
@@ -32,32 +32,15 @@ LABELS = {"c_over_c0": "c/c0", "L_over_L0": "L/L0", "stress": "stress [Pa]"}
 
 def save(fig, out, caption):
     fig.tight_layout()
-    for key in ("png", "pdf"):
-        with atomic_output(out[key]) as tmp:
-            fig.savefig(tmp, dpi=150, bbox_inches="tight", format=key)
-    write_text(out["caption"], caption.strip() + "\n")
-    plt.close(fig)
-
-
-def read_csv(path):
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    for r in rows:
-        for k, v in r.items():
-            try:
-                r[k] = float(v)
-            except ValueError:
-                pass
-    return rows
+    save_figure(fig, out, caption, bbox_inches="tight")
 
 
 def fnum(x):
     return isinstance(x, float) and np.isfinite(x)
 
 
-def pareto(snakemake):
-    rows = read_csv(snakemake.input.table)
-    prm = snakemake.params
+def pareto(inputs, prm, out):
+    rows = numbers(read_csv(inputs["table"]))
     long_cases = [c for c, cc in prm.cases.items() if cc["span"] == "long"]
     short_cases = [c for c, cc in prm.cases.items() if cc["span"] == "short"]
     fig, axes = plt.subplots(2, 2, figsize=(14, 11))
@@ -140,12 +123,11 @@ Cuts: window 0.192 ms instead of 0.5 ms; N = 10480 only at 500 1/s and over
 {prm.spans['short']:g} s; some variants run short only (table.md).
 Unstable (no error drawn): {', '.join(unstable) if unstable else 'none'}.
 """
-    save(fig, snakemake.output, caption)
+    save(fig, out, caption)
 
 
-def timeseries(snakemake):
-    ds = xr.open_dataset(snakemake.input.collected)
-    prm = snakemake.params
+def timeseries(inputs, prm, out):
+    ds = xr.open_dataset(inputs["collected"])
     long_cases = [c for c, cc in prm.cases.items() if cc["span"] == "long"]
     metrics = ["c_over_c0", "L_over_L0", "stress"]
     fig, axes = plt.subplots(len(metrics), len(long_cases), figsize=(6 * len(long_cases), 9), squeeze=False)
@@ -180,12 +162,11 @@ paper's settings (grey: the noise floor of a single run), and the variants
 {', '.join(prm.figure_variants)}. Samples every 1.6e-6 s (every step for
 dt > 1.6e-6 s). Window 0.192 ms (cut from 0.5 ms).
 """
-    save(fig, snakemake.output, caption)
+    save(fig, out, caption)
 
 
-def trajectory(snakemake):
-    ds = xr.open_dataset(snakemake.input.collected)
-    prm = snakemake.params
+def trajectory(inputs, prm, out):
+    ds = xr.open_dataset(inputs["collected"])
     case = next(c for c, cc in prm.cases.items() if cc["span"] == "long" and cc["shear_rate"] > 0)
     sub = ds.sel(case=case)
     groups = [g for g in dict.fromkeys(sub["group"].values.tolist()) if g not in ("seed", "reference", "paper", "chaos")]
@@ -224,11 +205,11 @@ dotted grey: the separation of two runs at the paper's settings whose initial
 states differ by 1e-6 a (rms): its slow growth shows that chaos does not
 separate runs on this time scale. Snapshots every 1.6e-6 s.
 """
-    save(fig, snakemake.output, caption)
+    save(fig, out, caption)
 
 
-def solvers(snakemake):
-    rows = [r for r in read_csv(snakemake.input.solvers) if r["status"] == "ok"]
+def solvers(inputs, prm, out):
+    rows = [r for r in numbers(read_csv(inputs["solvers"])) if r["status"] == "ok"]
     states = list(dict.fromkeys(r["state"] for r in rows))
     fig, axes = plt.subplots(2, len(states), figsize=(5.2 * len(states), 8), squeeze=False)
     families = {
@@ -271,13 +252,16 @@ evaluation on one thread, geometry and forces included (bottom). The star is
 the paper's 3 sweeps. rho(C_p T) is the spectral radius of the Jacobi
 iteration matrix of the state.
 """
-    save(fig, snakemake.output, caption)
+    save(fig, out, caption)
 
 
-def main(snakemake):
-    setup_log(snakemake)
-    {"pareto": pareto, "timeseries": timeseries, "trajectory": trajectory, "solvers": solvers}[snakemake.wildcards.accfig](snakemake)
+FIGURES = {"pareto": pareto, "timeseries": timeseries, "trajectory": trajectory, "solvers": solvers}
 
 
-if __name__ == "__main__":
-    main(snakemake)  # noqa: F821 - provided by Snakemake
+def figure(name, inputs, out, **params):
+    """Figure ``name`` of the study from ``inputs`` (the table, dataset or CSV it reads) -> ``out``.
+
+    ``params``: variants, cases, reference, seed_variants, chaos_variant,
+    figure_variants, spans (the study config's values).
+    """
+    FIGURES[name](inputs, SimpleNamespace(**params), out)

@@ -1,0 +1,373 @@
+"""The accuracy study: its runs, the runs collected (accuracy.nc), the timings
+(timing.csv) and the dipole solvers on fixed states (solvers.csv, solvers.md).
+
+See docs/accuracy.md. The table and the figures: :mod:`.accuracy_table`,
+:mod:`.accuracy_figures`.
+"""
+
+import statistics
+
+import numpy as np
+import xarray as xr
+
+import simcore
+from simcore.analysis import distances, spectral_radius
+from simcore.bench import StepTimer, machine_name, time_evaluations
+
+from .common import atomic_output, failure_error, run_point, write_csv, write_text
+
+
+# ---- one run -------------------------------------------------------------------
+
+def perturbed_initial(p, rms, seed=20111):
+    """(positions (N, 3) [m], pinned (N,)): simcore's initial state plus noise of ``rms`` [a].
+
+    x and z are wrapped, y is clamped to [a, h - a]; the noise is Gaussian per coordinate.
+    """
+    pos_m, pinned = simcore.random_state(p)
+    pos = pos_m / p.a + rms * np.random.default_rng(seed).standard_normal(pos_m.shape)
+    h = p.h / p.a
+    pos[:, 0] = np.mod(pos[:, 0], h)
+    pos[:, 2] = np.mod(pos[:, 2], h)
+    pos[:, 1] = np.clip(pos[:, 1], 1.0, h - 1.0)
+    return pos * p.a, pinned
+
+
+def run(config, perturb, keep_frames_until, threads, out_path, log):
+    """One run of the study -> ``out_path``: the run Dataset (or its failure record).
+
+    Keeps the snapshots up to ``keep_frames_until`` [s] (the short-time
+    trajectory window) and the last one. With ``perturb`` > 0 the run starts
+    from simcore's random initial state displaced by Gaussian noise of that
+    rms per coordinate [a].
+    """
+    p = simcore.make_params(config)
+    initial = perturbed_initial(p, perturb) if perturb else None
+    log.info("N=%d shear_rate=%g dt=%g t_end=%g (%d steps), %s", p.N, p.shear_rate, p.dt, p.t_end,
+             p.n_steps, {k: config[k] for k in ("dipole_model", "dipole_solver", "dipole_iterations",
+                                                  "dipole_tolerance", "moment_init", "cutoff", "precision")})
+    ds = run_point(p, threads, initial, log=log)
+    if not ds.attrs["failed"]:
+        keep = (ds["frame_time"].values <= keep_frames_until * (1 + 1e-9))
+        keep[-1] = True
+        ds = ds.isel(frame=np.flatnonzero(keep))
+        ds.attrs["perturb"] = float(perturb)
+    with atomic_output(out_path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
+
+
+# ---- all runs -> accuracy.nc -------------------------------------------------------
+
+SERIES = ("c_over_c0", "L_over_L0", "stress", "n_spanning")
+UNITS = {"c_over_c0": "1", "L_over_L0": "1", "stress": "Pa", "n_spanning": "1"}
+
+
+def grid_index(times, every):
+    """Indices of ``times`` [s] on the grid k * every."""
+    return np.rint(np.asarray(times) / every).astype(np.int64)
+
+
+PHYSICAL = ("N", "phi", "a", "mu_f", "mu_p", "H0", "eta", "shear_rate", "k_rep", "cutoff",
+            "repulsion_cutoff", "contact", "repulsion_Q", "seed")
+
+
+def physical_params(ds, **changes):
+    """simcore Params of run ``ds``'s physics (its attributes), with ``changes``."""
+    prm = {k: np.asarray(ds.attrs[k]).item() for k in PHYSICAL}  # netCDF gives numpy scalars
+    prm.update(changes)
+    return simcore.make_params(prm)
+
+
+def converged_moment_error(ds, converged):
+    """rms |m - m*| / rms |m*| at the last frame of run ``ds``."""
+    p = physical_params(ds, **converged, dipole_model="mutual", backend="cpu", precision="float64")
+    pos = ds["position"].isel(frame=-1).values
+    pinned = ds["pinned"].isel(frame=-1).values
+    m_star = simcore.evaluate(p, pos, pinned).moments / p.m0
+    m = ds["moment"].isel(frame=-1).values / p.m0
+    return float(np.sqrt(((m - m_star) ** 2).sum(axis=1).mean() / (m_star**2).sum(axis=1).mean()))
+
+
+def collect(run_paths, runs, cases, reference, cutoff_reference, chaos_variant, sample_every, trajectory_time,
+            steady_fraction, converged, out_path, log):
+    """All runs of the study -> accuracy.nc, on dims (case, variant, time | frame_time).
+
+    * Time series (``c_over_c0``, ``L_over_L0``, ``stress`` [Pa], ``n_spanning``)
+      on the common grid ``time`` = multiples of ``sample_every`` [s]; NaN where
+      a run has no sample (not run, failed, shorter span, or a coarser dt).
+    * ``trajectory_error`` (case, variant, frame_time): mean over particles of
+      |r_variant - r_reference| / a at the common snapshot times up to
+      ``trajectory_time`` (minimum image in x and z); ``trajectory_error_cutref``
+      the same against the cutoff reference. ``moment_difference``: mean
+      |m_variant - m_reference| / m0 at the same snapshots.
+    * ``moment_error_final`` (case, variant): rms |m - m*| / rms |m*| at the run's
+      final frame, m* the moments converged (``converged`` solver settings, the
+      run's own cutoff) at the same positions (:func:`simcore.evaluate`): the
+      dipole solver's error along its own trajectory (warm starts included).
+    * ``chaos_separation`` (case, frame_time): mean |r_chaos - r_paper| / a, the
+      paper's settings from a perturbed initial state against the unperturbed
+      run: how fast a small difference grows (chaos).
+    * ``failed``, ``error``, ``run_seconds_per_step`` [s] (the run's own wall time
+      per step, first-step compile included), ``dt`` [s], ``span`` [s].
+
+    ``runs``: one dict per run (case, variant, group, span, params), in the
+    order of ``run_paths``; ``cases``: {case: {N, shear_rate, span}}.
+    """
+    cases_cfg = cases
+    cases = list(cases_cfg)
+    variants = list(dict.fromkeys(r["variant"] for r in runs))
+    every = sample_every
+    t_traj = trajectory_time
+    ref_name = reference
+    cutref = cutoff_reference
+    n_time = int(round(max(r["params"]["t_end"] for r in runs) / every)) + 1
+    n_frame = int(round(t_traj / every)) + 1
+    shape2 = (len(cases), len(variants))
+    series = {m: np.full(shape2 + (n_time,), np.nan) for m in SERIES}
+    traj = np.full(shape2 + (n_frame,), np.nan)
+    traj_cut = np.full(shape2 + (n_frame,), np.nan)
+    mdiff = np.full(shape2 + (n_frame,), np.nan)
+    scalars = {k: np.full(shape2, np.nan) for k in ("moment_error_final", "run_seconds_per_step", "dt", "span", "failed")}
+    errors = np.full(shape2, "", dtype=object)
+    chaos = chaos_variant
+    separation = np.full((len(cases), n_frame), np.nan)
+    paths = dict(zip([(r["case"], r["variant"]) for r in runs], run_paths))
+
+    def early_frames(ds):
+        idx = grid_index(ds["frame_time"].values, every)
+        ok = idx < n_frame
+        return idx[ok], ds["position"].values[ok], ds["moment"].values[ok]
+
+    for ci, case in enumerate(cases):
+        ref = xr.open_dataset(paths[(case, ref_name)]).load()
+        ref_idx, ref_pos, ref_mom = early_frames(ref)
+        cut = xr.open_dataset(paths[(case, cutref)]).load() if (case, cutref) in paths else None
+        if cut is not None and cut.attrs["failed"]:
+            cut = None
+        cut_frames = early_frames(cut) if cut is not None else None
+        h, a, m0 = ref.attrs["h"], ref.attrs["a"], physical_params(ref).m0
+        frames = {}
+        for r in (r for r in runs if r["case"] == case):
+            vi = variants.index(r["variant"])
+            ds = ref if r["variant"] == ref_name else xr.open_dataset(paths[(case, r["variant"])]).load()
+            scalars["dt"][ci, vi] = r["params"]["dt"]
+            scalars["span"][ci, vi] = r["params"]["t_end"]
+            scalars["failed"][ci, vi] = ds.attrs["failed"]
+            if ds.attrs["failed"]:
+                errors[ci, vi] = str(failure_error(ds.attrs))
+                log.info("%s/%s failed: %s", case, r["variant"], ds.attrs["error"])
+                continue
+            scalars["run_seconds_per_step"][ci, vi] = ds.attrs["seconds_per_step"]
+            k = grid_index(ds["time"].values, every)
+            for m in SERIES:
+                series[m][ci, vi, k] = ds[m].values
+            idx, pos, mom = early_frames(ds)
+            frames[r["variant"]] = (idx, pos)
+            for against, out in (((ref_idx, ref_pos, ref_mom), traj), (cut_frames, traj_cut)):
+                if against is None:
+                    continue
+                common = {int(j): n for n, j in enumerate(against[0])}
+                for n, j in enumerate(idx):
+                    if int(j) in common:
+                        out[ci, vi, j] = distances(pos[n], against[1][common[int(j)]], h).mean() / a
+                        if out is traj:
+                            mdiff[ci, vi, j] = np.linalg.norm(mom[n] - against[2][common[int(j)]], axis=1).mean() / m0
+            scalars["moment_error_final"][ci, vi] = converged_moment_error(ds, dict(converged))
+            log.info("%s/%s: trajectory error at %g s = %.3g a, final moment error %.3g",
+                     case, r["variant"], t_traj, traj[ci, vi, n_frame - 1], scalars["moment_error_final"][ci, vi])
+        if chaos in frames and "paper" in frames:
+            (ic, pc), (ip, pp) = frames[chaos], frames["paper"]
+            common = {int(j): n for n, j in enumerate(ip)}
+            for n, j in enumerate(ic):
+                if int(j) in common:
+                    separation[ci, j] = distances(pc[n], pp[common[int(j)]], h).mean() / a
+
+    coords = {
+        "case": ("case", cases),
+        "variant": ("variant", variants),
+        "time": ("time", np.arange(n_time) * every, {"units": "s", "long_name": "simulated time"}),
+        "frame_time": ("frame_time", np.arange(n_frame) * every, {"units": "s", "long_name": "snapshot time"}),
+        "N": ("case", [cases_cfg[c]["N"] for c in cases], {"units": "1"}),
+        "shear_rate": ("case", [float(cases_cfg[c]["shear_rate"]) for c in cases], {"units": "1/s"}),
+        "group": ("variant", [next(r["group"] for r in runs if r["variant"] == v) for v in variants]),
+    }
+    data = {m: (("case", "variant", "time"), series[m], {"units": UNITS[m]}) for m in SERIES}
+    data["trajectory_error"] = (("case", "variant", "frame_time"), traj,
+                                {"units": "1", "long_name": f"mean |r - r_{ref_name}| / a"})
+    data["trajectory_error_cutref"] = (("case", "variant", "frame_time"), traj_cut,
+                                       {"units": "1", "long_name": f"mean |r - r_{cutref}| / a"})
+    data["moment_difference"] = (("case", "variant", "frame_time"), mdiff,
+                                 {"units": "1", "long_name": f"mean |m - m_{ref_name}| / m0"})
+    data["chaos_separation"] = (("case", "frame_time"), separation,
+                                {"units": "1", "long_name": f"mean |r_{chaos} - r_paper| / a"})
+    units = {"moment_error_final": "1", "run_seconds_per_step": "s", "dt": "s", "span": "s", "failed": "1"}
+    for k, v in scalars.items():
+        data[k] = (("case", "variant"), v, {"units": units[k]})
+    data["error"] = (("case", "variant"), errors.astype(str))
+    out = xr.Dataset(data, coords=coords)
+    out.attrs.update(reference=ref_name, cutoff_reference=cutref, chaos_variant=chaos, sample_every=every,
+                     trajectory_time=t_traj, steady_fraction=steady_fraction)
+    with atomic_output(out_path) as tmp:
+        out.to_netcdf(tmp, engine="netcdf4")
+
+
+# ---- timings -> timing.csv -----------------------------------------------------------
+
+def timing(state_paths, steps_per_case, jobs, warmup, repeats, paper_dt, out_path, log):
+    """Seconds per step of every variant -> timing.csv (:class:`simcore.bench.StepTimer`).
+
+    Each variant is timed at each N it runs at, on one thread, starting from a
+    chained state: the final frame of the paper's run of the case that
+    ``steps_per_case`` names for that N (its value: the steps per block).
+    After ``warmup`` untimed steps, ``repeats`` blocks are timed; the blocks of
+    all variants are interleaved (variant 1 block 1, variant 2 block 1, ...),
+    so that a change in the load of a shared machine falls on every variant
+    alike. A variant that fails is timed no further. Columns:
+    seconds_per_step (median) [s], min, max, products_per_evaluation (dipole
+    sweeps or CG products per force evaluation, mean over the timed blocks),
+    dt [s], seconds_per_paper_step = seconds_per_step * paper_dt / dt [s] (the
+    wall time per paper_dt of simulated time: the cost of a variant at equal
+    simulated time), machine.
+    """
+    import numba
+
+    numba.set_num_threads(1)
+    rows = []
+    for path, (case, steps) in zip(state_paths, steps_per_case.items()):
+        with xr.open_dataset(path) as ds:
+            initial = (ds["position"].isel(frame=-1).values, ds["pinned"].isel(frame=-1).values)
+        timed = []  # [job, timer, seconds per step of each block, products per evaluation of each block]
+        for j in (j for j in jobs if j["case"] == case):
+            try:
+                timed.append([j, StepTimer(dict(j["params"], backend="cpu"), initial, warmup), [], []])
+            except simcore.SimulationError as e:  # an unstable variant is timed no further
+                log.warning("%s/%s: not timed: %s", case, j["variant"], e)
+        log.info("%s: timing %d variants, %d x %d steps", case, len(timed), repeats, steps)
+        for _ in range(repeats):
+            for t in timed:
+                j, timer, per_step, products = t
+                if timer is None:
+                    continue
+                try:
+                    seconds, per_eval = timer.block(steps)
+                except simcore.SimulationError as e:
+                    log.warning("%s/%s: stopped: %s", case, j["variant"], e)
+                    t[1] = None
+                    per_step.clear()
+                    continue
+                per_step.append(seconds)
+                products.append(per_eval)
+        machine = machine_name("cpu")
+        for j, timer, per_step, products in timed:
+            if not per_step:
+                continue
+            p = simcore.make_params(j["params"])
+            med = statistics.median(per_step)
+            rows.append({
+                "case": case, "N": p.N, "variant": j["variant"], "dt": p.dt,
+                "seconds_per_step": med, "min": min(per_step), "max": max(per_step),
+                "seconds_per_paper_step": med * paper_dt / p.dt,
+                "products_per_evaluation": float(np.mean(products)),
+                "repeats": repeats, "steps": steps, "machine": machine,
+            })
+            log.info("%s/%s: %.3g ms/step, %.3g products/evaluation", case, j["variant"], med * 1e3,
+                     rows[-1]["products_per_evaluation"])
+    write_csv(out_path, rows)
+
+
+# ---- the dipole solvers on fixed states -> solvers.csv, solvers.md -------------------
+
+def state_positions(path, frame, p):
+    """(positions (N, 3) [m], pinned (N,)) of the state."""
+    if frame == "initial":
+        return simcore.random_state(p)
+    with xr.open_dataset(path) as ds:
+        return ds["position"].isel(frame=-1).values, ds["pinned"].isel(frame=-1).values
+
+
+def evaluate(prm, pos_m, pinned, repeats):
+    """(moments [A m^2], forces [N], products, seconds per evaluation) of one cold evaluation.
+
+    The time: :func:`simcore.bench.time_evaluations` over ``repeats`` evaluations (0: not timed).
+    """
+    prm = dict(prm, backend="cpu")  # CG and dipole_tolerance are CPU-only
+    ev = simcore.evaluate(prm, pos_m, pinned)
+    seconds = time_evaluations(prm, pos_m, pinned, repeats)[0] if repeats else float("nan")
+    return ev.moments, ev.forces, ev.sweeps, seconds
+
+
+def rms(a):
+    return float(np.sqrt((np.asarray(a) ** 2).sum(axis=1).mean()))
+
+
+def render_solvers(rows):
+    lines = [
+        "# Mutual-dipole solvers on fixed states",
+        "",
+        "One force evaluation from the cold start, against the moments converged by CG to 1e-12. "
+        "Errors: rms over particles, relative to the rms converged value. "
+        "Time: median of repeated evaluations on one thread (geometry, moments, forces).",
+    ]
+    for state in dict.fromkeys(r["state"] for r in rows):
+        sub = [r for r in rows if r["state"] == state]
+        lines += ["", f"## {state} (N = {sub[0]['N']}, rho(C_p T) = {sub[0]['spectral_radius']:.4f})", "",
+                  "| setting | products / evaluation | ms / evaluation | moment error (rms) | moment error (max) "
+                  "| force error (rms) | status |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: | --- |"]
+        for r in sub:
+            lines.append(f"| {r['setting']} | {r['products_per_evaluation']} | {1e3 * r['seconds_per_evaluation']:.3g} "
+                         f"| {r['moment_error_rms']:.3g} | {r['moment_error_max']:.3g} | {r['force_error_rms']:.3g} "
+                         f"| {r['status']} |")
+    return "\n".join(lines) + "\n"
+
+
+def solvers(state_paths, frames, settings_per_state, repeats, out, log):
+    """The mutual-dipole solvers on fixed states -> ``out["csv"]``, ``out["md"]``.
+
+    States: the random initial state of a case (``initial``) or the final frame
+    of the case's paper run (``final``, chains formed). For each solver setting
+    (the paper's Jacobi sweeps, Jacobi to a tolerance, conjugate gradients, the
+    fixed model) one force evaluation from the cold start C_p H0 y is compared
+    with the converged moments m* and forces F* at the same positions:
+
+    * moment_error_rms = rms |m - m*| / rms |m*|, moment_error_max = max_i |m_i - m*_i| / |m*_i|;
+    * force_error_rms = rms |F - F*| / rms |F*| (pair forces, all particles);
+    * products_per_evaluation: sweeps (Jacobi) or matrix-vector products (CG);
+    * seconds_per_evaluation [s]: median over ``repeats`` evaluations, one thread
+      (neighbour geometry, moments and forces: one of the two evaluations of a step).
+
+    spectral_radius is rho(C_p T) of the state (power iteration), which sets the
+    Jacobi convergence factor per sweep.
+    """
+    import numba
+
+    numba.set_num_threads(1)
+    rows = []
+    for path, (state, settings) in zip(state_paths, settings_per_state.items()):
+        conv = settings["converged"]
+        p = simcore.make_params(conv)
+        pos_m, pinned = state_positions(path, frames[state], p)
+        rho, _ = spectral_radius(p, pos_m)
+        m_star, f_star, n_star, _ = evaluate(conv, pos_m, pinned, 0)
+        log.info("%s: rho = %.4f, converged in %d products", state, rho, n_star)
+        for name, prm in settings.items():
+            if name == "converged":
+                continue
+            row = {"state": state, "N": p.N, "setting": name, "dipole_model": prm["dipole_model"],
+                   "dipole_solver": prm["dipole_solver"], "dipole_iterations": prm["dipole_iterations"],
+                   "dipole_tolerance": prm["dipole_tolerance"], "spectral_radius": rho}
+            try:
+                m, f, n, sec = evaluate(prm, pos_m, pinned, repeats)
+            except simcore.SimulationError as e:
+                row.update(products_per_evaluation="", seconds_per_evaluation=np.nan, moment_error_rms=np.nan,
+                           moment_error_max=np.nan, force_error_rms=np.nan, status=str(e))
+            else:
+                per = np.linalg.norm(m - m_star, axis=1) / np.linalg.norm(m_star, axis=1)
+                row.update(products_per_evaluation=n, seconds_per_evaluation=sec,
+                           moment_error_rms=rms(m - m_star) / rms(m_star), moment_error_max=float(per.max()),
+                           force_error_rms=rms(f - f_star) / rms(f_star), status="ok")
+            rows.append(row)
+            log.info("%s/%s: %s products, moment error %.3g, force error %.3g", state, name,
+                     row["products_per_evaluation"], row["moment_error_rms"], row["force_error_rms"])
+    write_csv(out["csv"], rows)
+    write_text(out["md"], render_solvers(rows))

@@ -1,0 +1,303 @@
+"""The paper's study: one run per sweep point -> timeseries.nc and summary.nc,
+Fig. 3's final state, Table 1 (the benchmark CSVs merged, and as Markdown).
+
+Datasets: both have the sweep's dimensions (in the sweep's order, then N and
+shear_rate when they are fixed); timeseries.nc adds ``time``.
+
+Time alignment: the runs are joined on their sample times (an outer join,
+nothing interpolated). Runs that share dt, metrics_every and t_end have the
+same grid; where they do not, a run holds NaN at the times it did not sample.
+Sample times are snapped to 1 ps first, so that step * dt computed with
+different dt meets on the same coordinate value.
+
+Steady values: the mean over the last ``steady_fraction`` of each run's time
+span, their spread the standard deviation (ddof = 0) over the same samples.
+"""
+
+import numpy as np
+import xarray as xr
+import yaml
+
+from simcore import METRICS
+
+from .chains import contact_pairs, label_chains
+from .common import atomic_output, read_csv, run_point, write_csv, write_text
+
+STEADY = ("stress", "stress_bottom", "c_over_c0", "L_over_L0", "n_chains", "n_spanning")
+TIME_QUANTUM = 1e-12  # s
+RUN_STRINGS = ("backend", "precision", "device")
+
+
+# ---- one run per sweep point ---------------------------------------------------
+
+def simulate(params, threads, out_run, out_params, log=None):
+    """Run one sweep point: its complete parameters to ``out_params`` (YAML), the run
+    Dataset (or its failure record, see :mod:`.common`) to ``out_run``."""
+    write_text(out_params, yaml.safe_dump(dict(params), sort_keys=False, default_flow_style=False))
+    ds = run_point(params, threads, log=log)
+    with atomic_output(out_run) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
+
+
+# ---- run files -> datasets --------------------------------------------------------
+
+def read_run(path, coords, log):
+    """The run's time series (time-snapped, ``step`` dropped) and its attributes."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        attrs = dict(ds.attrs)
+        if attrs.get("failed"):
+            raise ValueError(f"{path}: the run failed at step {attrs.get('error_step')} "
+                             f"(particle {attrs.get('error_particle')}): {attrs.get('error')}")
+        missing = [m for m in METRICS if m not in ds]
+        if missing:
+            raise ValueError(f"{path}: no variable {missing[0]!r}; not a simcore run file")
+        ts = ds[list(METRICS)].load()
+    for key, want in coords.items():
+        got = attrs.get(key)
+        same = got == want if isinstance(want, str) else np.isclose(float(got), float(want), rtol=1e-12, atol=0)
+        if not same:
+            raise ValueError(f"{path}: its {key} is {got!r}, but the sweep point says {want!r} (a stale run file?)")
+    ts = ts.drop_vars([v for v in ("step",) if v in ts.coords])
+    snapped = np.rint(ts["time"].values / TIME_QUANTUM).astype(np.int64) * TIME_QUANTUM
+    ts = ts.assign_coords(time=("time", snapped, ts["time"].attrs))
+    log.info("%s: %d samples, t = %g..%g s", path, ts.sizes["time"], snapped[0], snapped[-1])
+    return ts, attrs
+
+
+def run_summary(ts, attrs, steady_fraction):
+    """Scalars of one run: steady means and spreads, peak stress, provenance."""
+    t = ts["time"].values
+    t_start = t[-1] - steady_fraction * (t[-1] - t[0])
+    window = ts.sel(time=ts["time"] >= t_start - 0.5 * TIME_QUANTUM)
+    out = {}
+    for m in STEADY:
+        units = ts[m].attrs.get("units", "1")
+        name = ts[m].attrs.get("long_name", m)
+        out[f"{m}_steady"] = xr.DataArray(
+            float(window[m].mean()), attrs={"units": units, "long_name": f"steady mean of {name}"})
+        out[f"{m}_steady_std"] = xr.DataArray(
+            float(window[m].std()), attrs={"units": units, "long_name": f"standard deviation over the steady window of {name}"})
+    stress = ts["stress"]
+    i_peak = int(stress.argmax())
+    out["stress_peak"] = xr.DataArray(
+        float(stress[i_peak]), attrs={"units": "Pa", "long_name": "peak (largest) top-plate shear stress of the run"})
+    out["stress_peak_time"] = xr.DataArray(
+        float(t[i_peak]), attrs={"units": "s", "long_name": "time of the peak shear stress"})
+    out["steady_start"] = xr.DataArray(
+        float(t_start), attrs={"units": "s", "long_name": "start of the steady window"})
+    out["steady_samples"] = xr.DataArray(
+        int(window.sizes["time"]), attrs={"units": "1", "long_name": "samples in the steady window"})
+    out["seconds_per_step"] = xr.DataArray(
+        float(attrs["seconds_per_step"]), attrs={"units": "s", "long_name": "wall time per step of the run"})
+    for key, units, name in (("h", "m", "box side"), ("L0", "1", "L0 = h / (2a)"), ("c0", "1", "c0 = N (1 - 2a/h)")):
+        out[key] = xr.DataArray(float(attrs[key]), attrs={"units": units, "long_name": name})
+    for key in RUN_STRINGS:
+        out[key] = xr.DataArray(str(attrs.get(key, "")), attrs={"long_name": f"{key} of the run"})
+    return xr.Dataset(out)
+
+
+def combine(per_run, points, sweep, dims, coord_attrs):
+    """One Dataset from per-run Datasets, by the sweep's Cartesian product (combine_nested)."""
+    expanded = []
+    for ds, coords in zip(per_run, points):
+        ds = ds.copy()
+        ds.attrs = {}
+        expanded.append(ds.expand_dims({d: [coords[d]] for d in dims}))
+    sweep_dims = list(sweep)
+    if sweep_dims:
+        grid = np.empty(len(expanded), dtype=object)
+        for k, ds in enumerate(expanded):
+            grid[k] = ds
+        nested = grid.reshape([len(v) for v in sweep.values()]).tolist()
+        combined = xr.combine_nested(
+            nested, concat_dim=sweep_dims, join="outer", combine_attrs="override",
+            data_vars="all", coords="different", compat="no_conflicts",
+        )
+    else:
+        combined = expanded[0]
+    order = list(dims) + [d for d in combined.dims if d not in dims]
+    combined = combined.transpose(*order)
+    for d in dims:
+        combined[d].attrs.update(coord_attrs[d])
+    return combined
+
+
+def global_attrs(study, sweep, dims, fixed, steady_fraction, attrs_list, kind):
+    attrs = {
+        "title": f"MR-fluid study {study}: {kind}",
+        "study": study,
+        "sweep_dims": " ".join(sweep),
+        "dims": " ".join(dims),
+        "runs": len(attrs_list),
+        "steady_fraction": float(steady_fraction),
+        "time_alignment": "outer join on sample time (snapped to 1 ps); NaN where a run has no sample",
+    }
+    versions = sorted({str(a.get("simcore_version", "")) for a in attrs_list})
+    attrs["simcore_version"] = " ".join(versions)
+    for key, value in fixed.items():
+        attrs[key] = value
+    return attrs
+
+
+def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fraction, study, out, log):
+    """Run files -> ``out["timeseries"]`` and ``out["summary"]`` (see the module).
+
+    ``points``: the sweep coordinates of each run; ``sweep``: {dim: values};
+    ``dims``: the dataset dimensions; ``coord_attrs``: {dim: attributes};
+    ``fixed``: the parameters shared by every run (global attributes).
+    """
+    series, summaries, attrs_list, full_points = [], [], [], []
+    for path, coords in zip(run_paths, points):
+        ts, attrs = read_run(path, coords, log)
+        full = dict(coords)
+        for d in dims:  # N or shear_rate when they are fixed
+            full.setdefault(d, attrs[d])
+        full_points.append(full)
+        series.append(ts)
+        summaries.append(run_summary(ts, attrs, steady_fraction))
+        attrs_list.append(attrs)
+    timeseries = combine(series, full_points, sweep, dims, coord_attrs)
+    timeseries["time"].attrs.update(units="s", long_name="simulated time")
+    timeseries.attrs.update(global_attrs(study, sweep, dims, fixed, steady_fraction, attrs_list,
+                                         "time series of every run"))
+    summary = combine(summaries, full_points, sweep, dims, coord_attrs)
+    summary.attrs.update(global_attrs(study, sweep, dims, fixed, steady_fraction, attrs_list,
+                                      "steady values and peak stress of every run"))
+    for name, ds in (("timeseries", timeseries), ("summary", summary)):
+        for var in ds.variables:
+            if var not in ds.dims and "units" not in ds[var].attrs and ds[var].dtype.kind in "fiu":
+                raise ValueError(f"{name}: variable {var} has no units")
+        log.info("%s: dims %s", name, dict(ds.sizes))
+    for name, ds in (("timeseries", timeseries), ("summary", summary)):
+        with atomic_output(out[name]) as tmp:
+            ds.to_netcdf(tmp, engine="netcdf4")
+
+
+# ---- Fig. 3's state ------------------------------------------------------------
+
+def final_state(path, point, coords, out_path, log):
+    """The final frame of run ``path`` with its chains labelled (networkx) -> ``out_path``.
+
+    final_state.nc: position (particle, axis) [m] (float32, for rendering),
+    pinned, chain_label (the particle's chain, numbered by decreasing size;
+    -1 = in no chain), chain_size and chain_spanning (chain); attributes: the
+    run's parameters, the frame time, and the chain statistics next to the
+    core's own last sample.
+    """
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        if "position" not in ds or ds.sizes.get("frame", 0) == 0:
+            raise ValueError(f"{path}: no snapshot frames; the run needs snapshots (config key `snapshots`)")
+        frame = ds[["position", "pinned"]].isel(frame=-1).load()
+        last = ds[["c_over_c0", "n_chains", "n_spanning", "L_over_L0"]].isel(time=-1).load()
+        attrs = dict(ds.attrs)
+    pos = frame["position"].values.astype(np.float64)
+    pinned = frame["pinned"].values.astype(np.int8)
+    n, h, a = len(pos), float(attrs["h"]), float(attrs["a"])
+    r_contact = float(attrs["contact"]) * a
+    pairs = contact_pairs(pos, h, r_contact)
+    chain, size, spanning = label_chains(n, pairs, pinned)
+    n_chains = len(size)
+    L = float(size.mean()) if n_chains else 0.0
+    stats = {
+        "frame_time": float(frame["frame_time"]),
+        "frame_step": int(frame["frame_step"]),
+        "point": point,
+        "n_contacts": int(len(pairs)),
+        "c_over_c0": len(pairs) / float(attrs["c0"]),
+        "n_chains": n_chains,
+        "n_spanning": int(spanning.sum()),
+        "L_over_L0": L / float(attrs["L0"]),
+        "largest_chain": int(size.max()) if n_chains else 0,
+    }
+    if np.isclose(float(last["time"]), stats["frame_time"], rtol=0, atol=0.5e-12):
+        for key in ("c_over_c0", "n_chains", "n_spanning", "L_over_L0"):
+            core = float(last[key])
+            stats[f"core_{key}"] = core
+            if not np.isclose(core, stats[key], rtol=1e-9, atol=1e-12):
+                log.warning("%s: networkx gives %r, the core's last sample %r", key, stats[key], core)
+    log.info("final state of %s: %s", path, stats)
+    out = xr.Dataset(
+        {
+            "position": (("particle", "axis"), pos.astype(np.float32),
+                         {"units": "m", "long_name": "particle centre (float32, for rendering)"}),
+            "pinned": (("particle",), pinned,
+                       {"units": "1", "long_name": "wall pinning (-1 bottom, 0 free, +1 top)"}),
+            "chain_label": (("particle",), chain,
+                      {"units": "1", "long_name": "chain index, by decreasing chain size; -1: in no chain"}),
+            "chain_size": (("chain",), size, {"units": "1", "long_name": "particles in the chain"}),
+            "chain_spanning": (("chain",), spanning.astype(np.int8),
+                               {"units": "1", "long_name": "1 if the chain holds top- and bottom-pinned particles"}),
+        },
+        coords={"particle": np.arange(n), "axis": ["x", "y", "z"], "chain": np.arange(n_chains)},
+    )
+    out.attrs.update({k: v for k, v in attrs.items() if isinstance(v, (str, int, float, np.number))})
+    out.attrs.update(stats)
+    out.attrs["title"] = f"final frame of run {point}, chains labelled with networkx"
+    for key, value in coords.items():
+        out.attrs[f"sweep_{key}"] = value
+    with atomic_output(out_path) as tmp:
+        out.to_netcdf(tmp, engine="netcdf4")
+
+
+# ---- Table 1 --------------------------------------------------------------------
+
+COLUMNS = ("N", "h_mm", "seconds_per_step", "min", "max", "backend", "precision", "machine",
+           "paper_gtx480_s", "ratio_to_gtx480", "steps", "repeats", "pairs_per_second")
+
+
+def table1(bench_paths, steps, repeats, out_path, log):
+    """Benchmark CSVs (one per N, from `python -m simcore bench`) -> table1.csv.
+
+    Columns: N, h_mm [mm], seconds_per_step [s] (median of the repeats), min and
+    max [s], backend, precision, machine, paper_gtx480_s [s] (the paper's
+    Table 1), ratio_to_gtx480 (seconds_per_step / paper_gtx480_s: > 1 is slower
+    than the paper's GTX 480), steps and repeats of the timing, pairs_per_second.
+    """
+    rows = []
+    for path in bench_paths:
+        found = read_csv(path)
+        if not found:
+            raise ValueError(f"{path}: no benchmark row")
+        for row in found:
+            paper = float(row["paper_gtx480_s"]) if row.get("paper_gtx480_s") else None
+            seconds = float(row["seconds_per_step"])
+            rows.append({
+                "N": int(row["N"]), "h_mm": float(row["h_mm"]), "seconds_per_step": seconds,
+                "min": float(row["min"]), "max": float(row["max"]),
+                "backend": row["backend"], "precision": row["precision"], "machine": row["machine"],
+                "paper_gtx480_s": "" if paper is None else paper,
+                "ratio_to_gtx480": "" if paper is None else seconds / paper,
+                "steps": steps, "repeats": repeats,
+                "pairs_per_second": float(row["pairs_per_second"]),
+            })
+            log.info("N=%s: %.4g s/step on %s", row["N"], seconds, row["machine"])
+    rows.sort(key=lambda r: r["N"])
+    write_csv(out_path, rows, COLUMNS)
+
+
+def _g(value, fmt):
+    return format(float(value), fmt) if value not in ("", None) else "-"
+
+
+def table1_markdown(rows) -> str:
+    """table1.csv rows -> table1.md: Table 1 of the paper, next to this machine's timings."""
+    lines = [
+        "# Table 1: seconds per time step",
+        "",
+        "The paper's physics (mutual dipoles, 3 sweeps, R_c = 8a, k = 20, dt = 5e-8 s, "
+        "phi = 0.25, shear rate 500 1/s), timed by dedicated short benchmark jobs "
+        "(`python -m simcore bench`: the median of the timed repeats, after warm-up steps), "
+        "not by the study's long runs. The paper's column is its GTX 480 in float32.",
+        "",
+        "| N | h [mm] | s/step (this machine) | backend | precision | machine | GTX 480 s/step (paper) | this / GTX 480 |",
+        "| ---: | ---: | ---: | --- | --- | --- | ---: | ---: |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {int(r['N'])} | {_g(r['h_mm'], '.3f')} | {_g(r['seconds_per_step'], '.4g')} | {r['backend']} "
+            f"| {r['precision']} | {r['machine']} | {_g(r['paper_gtx480_s'], 'g')} | {_g(r['ratio_to_gtx480'], '.3g')} |"
+        )
+    if rows:
+        r = rows[0]
+        lines += ["", f"Timing: {r['repeats']} repeats of {r['steps']} steps per N."]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,174 @@
+"""Spectral radius of C_p T on chain states and close-packed clusters -> spectral.csv, .md, figure.
+
+Jacobi sweeps m <- C_p (H0 y + T m) converge only when rho(C_p T) < 1 (C_p T
+is symmetric; the error shrinks by rho per sweep). States:
+
+* the random initial state and the final frame of each short chain-forming
+  run (the paper's physics, float64, at a stable dt);
+* the quick study's final state (its final_state.nc, a declared input);
+* close-packed clusters of touching spheres (nearest centres 2a apart), in a
+  box wide enough for the minimum image (h >= 2 R_c): a straight chain along
+  the field, and the fcc, hcp, bct (the chain lattice of MR fluids) and
+  simple-cubic sites within a radius of a site.
+
+Per state: rho (power iteration, simcore.analysis.spectral_radius), the
+lowest and highest eigenvalue of C_p T (an independent sparse build, scipy
+eigsh), the
+guard check (Jacobi to a relative change of 1e-10 in at most ``sweeps``
+sweeps, and CG to a residual of 1e-10: sweeps/products used or simcore's
+error message), and the rms moment error of the paper's 3 sweeps against the
+CG moments.
+"""
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+import simcore  # noqa: E402
+from simcore.analysis import cluster_state, minimum_image, spectral_radius  # noqa: E402
+
+from .common import save_figure, write_csv, write_text  # noqa: E402
+
+PHYSICAL = ("phi", "a", "mu_f", "mu_p", "H0", "eta", "cutoff", "contact", "k_rep", "repulsion_Q", "seed")
+
+
+def run_params(attrs):
+    """simcore parameters of a run file from its attributes (SPEC keys only)."""
+    return {k: np.asarray(attrs[k]).item() for k in simcore.SPEC  # netCDF gives numpy scalars
+            if k in attrs and k not in ("snapshot_every", "checkpoint_every")}
+
+
+def guard(prm, pos_m, sweeps):
+    """(Jacobi result, CG result, 3-sweep moment error): counts or simcore's reasons (:func:`simcore.evaluate`)."""
+    pinned = np.zeros(simcore.make_params(prm).N, np.int8)
+    out = {}
+    m_cg = None
+    for name in ("jacobi", "cg"):
+        cfg = dict(prm, dipole_model="mutual", dipole_tolerance=1e-10, dipole_iterations=sweeps,
+                   backend="cpu", precision="float64", dipole_solver=name)
+        try:
+            ev = simcore.evaluate(cfg, pos_m, pinned)
+        except simcore.SimulationError as e:
+            out[name] = e.reason
+        else:
+            out[name] = f"converged in {ev.sweeps}"
+            if name == "cg":
+                m_cg = ev.moments
+    err3 = math.nan
+    if m_cg is not None:
+        m3 = simcore.evaluate(dict(prm, dipole_model="mutual", dipole_solver="jacobi", dipole_tolerance=0.0,
+                                   dipole_iterations=3, backend="cpu", precision="float64"), pos_m, pinned).moments
+        err3 = float(np.sqrt(((m3 - m_cg) ** 2).sum(axis=1).mean() / (m_cg**2).sum(axis=1).mean()))
+    return out["jacobi"], out["cg"], err3
+
+
+def extreme_eigenvalues(prm, pos_m):
+    """(lambda_min, lambda_max) of C_p T, an independent sparse build of the matrix.
+
+    In units of a: (beta T)_ij = beta (3 u u^T - I) / r^3 for 0 < r_ij < R_c
+    (minimum image in x and z), beta = chi_eff / 3; scipy's eigsh (Lanczos).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import eigsh
+    from scipy.spatial import cKDTree
+
+    p = simcore.make_params(prm)
+    pos = pos_m / p.a
+    h = p.h / p.a
+    pts = pos.copy()
+    pts[:, [0, 2]] = np.mod(pts[:, [0, 2]], h)
+    pts[:, [0, 2]] = np.where(pts[:, [0, 2]] >= h, 0.0, pts[:, [0, 2]])
+    pts[:, 1] = np.clip(pts[:, 1], 0.0, 4.0 * h * (1 - 1e-12))
+    pairs = cKDTree(pts, boxsize=[h, 4.0 * h, h]).query_pairs(p.cutoff, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = minimum_image(pts[i] - pts[j], h)
+    r = np.linalg.norm(d, axis=1)
+    u = d / r[:, None]
+    block = p.chi_eff / 3.0 * (3.0 * u[:, :, None] * u[:, None, :] - np.eye(3)) / r[:, None, None] ** 3
+    rows = (3 * i[:, None, None] + np.arange(3)[None, :, None]).repeat(3, axis=2)
+    cols = (3 * j[:, None, None] + np.arange(3)[None, None, :]).repeat(3, axis=1)
+    n = 3 * p.N
+    upper = coo_matrix((block.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n)).tocsr()
+    mat = upper + upper.T
+    lo = eigsh(mat, k=1, which="SA", return_eigenvectors=False, tol=1e-8)[0]
+    hi = eigsh(mat, k=1, which="LA", return_eigenvectors=False, tol=1e-8)[0]
+    return float(lo), float(hi)
+
+
+def measure(name, kind, prm, pos_m, sweeps, log):
+    rho, iters = spectral_radius(prm, pos_m, iterations=2000, tol=1e-7)
+    lam_min, lam_max = extreme_eigenvalues(prm, pos_m)
+    jac, cg, err3 = guard(prm, pos_m, sweeps)
+    log.info("%s: N=%d rho=%.4f (%d iterations), eigenvalues in [%.4f, %.4f]; jacobi: %s; cg: %s",
+             name, prm["N"], rho, iters, lam_min, lam_max, jac, cg)
+    return {"state": name, "kind": kind, "N": prm["N"], "spectral_radius": rho, "power_iterations": iters,
+            "lambda_min": lam_min, "lambda_max": lam_max,
+            "jacobi_to_1e-10": jac, "cg_to_1e-10": cg, "three_sweep_moment_error": err3}
+
+
+def render(rows, quick_path):
+    lines = [
+        "# Spectral radius of C_p T (the Jacobi iteration matrix of the mutual dipoles)",
+        "",
+        "Jacobi sweeps converge when rho < 1, by a factor rho per sweep; CG needs only I - C_p T "
+        "positive definite (lowest eigenvalue of I - C_p T = 1 - highest of C_p T > 0). rho: simcore's "
+        "power iteration; eigenvalues: an independent sparse build of C_p T, scipy eigsh. Guard check: Jacobi to a "
+        "relative change of 1e-10 and CG to a residual of 1e-10 from the cold start (sweeps / products "
+        "used, or simcore's error). 3-sweep error: rms |m_3 - m_CG| / rms |m_CG| of the paper's 3 sweeps.",
+        "",
+        "| state | kind | N | rho(C_p T) | lowest, highest eigenvalue | Jacobi to 1e-10 | CG to 1e-10 | 3-sweep moment error |",
+        "| --- | --- | ---: | ---: | ---: | --- | --- | ---: |",
+    ]
+    for r in rows:
+        lines.append(f"| {r['state']} | {r['kind']} | {r['N']} | {r['spectral_radius']:.4f} "
+                     f"| {r['lambda_min']:.4f}, {r['lambda_max']:.4f} | {r['jacobi_to_1e-10'][:110]} "
+                     f"| {r['cg_to_1e-10'][:110]} | {r['three_sweep_moment_error']:.3g} |")
+    lines += ["", f"Quick study final state ({quick_path}): included."]
+    return "\n".join(lines) + "\n"
+
+
+def spectral(chain_paths, chain_names, quick_final_state, clusters, base, sweeps, out, log):
+    """Every state of the module's list -> ``out`` csv, md and the figure (png, pdf, caption)."""
+    rows = []
+    for name, path in zip(chain_names, chain_paths):
+        with xr.open_dataset(path) as ds:
+            prm = run_params(ds.attrs)
+            for frame, label in ((0, "initial"), (-1, "final")):
+                t = float(ds["frame_time"][frame]) * 1e3
+                rows.append(measure(f"{name} t={t:g} ms", f"run {label}", prm,
+                                    ds["position"].isel(frame=frame).values, sweeps, log))
+    with xr.open_dataset(quick_final_state) as ds:
+        prm = run_params(ds.attrs)
+        rows.append(measure(f"quick final ({ds.attrs.get('point', '')}, t_end={ds.attrs['t_end']:g} s)",
+                            "quick study final", prm, ds["position"].values.astype(np.float64), sweeps, log))
+    for name, spec in clusters.items():
+        physics = {k: base[k] for k in PHYSICAL if k in base}
+        prm, pos = cluster_state(spec["lattice"], spec.get("radius", 0.0), spec.get("size", 0), physics)
+        rows.append(measure(name, f"cluster ({spec['lattice']})", prm, pos, sweeps, log))
+    write_csv(out["csv"], rows)
+    write_text(out["md"], render(rows, quick_final_state))
+    fig, ax = plt.subplots(figsize=(7, 0.32 * len(rows) + 1.5))
+    y = np.arange(len(rows))
+    colours = ["C3" if r["spectral_radius"] >= 1 else ("C0" if r["kind"].startswith("run") or r["kind"].startswith("quick")
+               else "C2") for r in rows]
+    ax.barh(y, [r["spectral_radius"] for r in rows], color=colours)
+    ax.axvline(1.0, color="k", ls="--", lw=1)
+    ax.set_yticks(y)
+    ax.set_yticklabels([f"{r['state']} (N={r['N']})" for r in rows], fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("rho(C_p T)")
+    for i, r in enumerate(rows):
+        ax.text(r["spectral_radius"], i, f" {r['spectral_radius']:.3f}", va="center", fontsize=7)
+    save_figure(fig, out, """Spectral radius of C_p T, the iteration matrix of the mutual-dipole Jacobi
+sweeps (Eq. 12), by power iteration. Blue: the random initial state and the
+final frame (0.2 ms) of short chain-forming runs (the paper's physics at dt =
+4e-7 s) and the quick study's final state; green: close-packed
+clusters of touching spheres (a straight chain along the field; fcc, hcp,
+bct and simple-cubic balls); red: rho >= 1, where Jacobi sweeps diverge.
+The dashed line is rho = 1. Numbers: spectral.md.
+""", bbox_inches="tight")

@@ -1,0 +1,261 @@
+"""The stability study: the largest stable time step per setting, by bisection
+on dt (trials.csv per setting, then the map: trials.csv, table.csv, table.md
+and figures/map), and the short chain-forming runs the spectral measurement
+reads (docs/stability.md). The spectral radius itself: :mod:`.spectral`.
+
+A trial runs the setting for ``t_end`` [s] at time step dt [s] from the
+random initial state (:func:`.common.run_point`). It is stable when simcore
+raises no SimulationError (r < a, non-finite forces or positions, diverging
+sweeps), every sample and every snapshot is finite, and the smallest pair
+distance (minimum image in x and z) over the checked snapshots stays >=
+``min_gap`` * 2a. Snapshots are checked every step, or at most ``frames``
+evenly spaced ones.
+
+Search: from ``dt_start`` double while stable (or halve while unstable) to a
+bracket [stable, unstable], then ``bisections`` geometric bisections. The
+largest stable trial below the smallest unstable one is the result; this
+assumes stability is monotone in dt, which the trials of the map support (no
+stable trial above an unstable one is seen, or the table says so).
+"""
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+from scipy.spatial import cKDTree  # noqa: E402
+
+import simcore  # noqa: E402
+
+from .common import atomic_output, failure_error, read_csv, run_point, save_figure, write_csv, write_text  # noqa: E402
+
+TRIAL_COLUMNS = ("dt", "stable", "reason", "min_gap", "fail_step", "steps", "c_over_c0_end", "L_over_L0_end",
+                 "wall_seconds")
+
+
+# ---- one setting: bisection on dt ---------------------------------------------------
+
+def min_gap(positions, h, a):
+    """min over frames of the smallest pair distance / 2a; positions (F, N, 3) [m]."""
+    best = math.inf
+    box = np.array([h, 4.0 * h, h])  # y is not periodic: a box 4h tall never wraps it
+    for pos in positions:
+        p = pos.copy()
+        p[:, 0] = np.mod(p[:, 0], h)
+        p[:, 2] = np.mod(p[:, 2], h)
+        p[:, [0, 2]] = np.where(p[:, [0, 2]] >= h, 0.0, p[:, [0, 2]])
+        p[:, 1] = np.clip(p[:, 1], 0.0, 4.0 * h * (1 - 1e-12))
+        d, _ = cKDTree(p, boxsize=box).query(p, k=2)
+        best = min(best, float(d[:, 1].min()))
+    return best / (2.0 * a)
+
+
+def trial(base, dt, search, threads, log):
+    """One trial of setting ``base`` at ``dt`` [s]: a row of trials.csv (see the module)."""
+    prm = dict(base, dt=dt, t_end=search["t_end"])
+    p = simcore.make_params(prm)
+    every = max(1, p.n_steps // search["frames"])
+    prm.update(snapshot_every=every, metrics_every=every)
+    row = {"dt": dt, "steps": p.n_steps, "fail_step": "", "min_gap": math.nan,
+           "c_over_c0_end": math.nan, "L_over_L0_end": math.nan}
+    ds = run_point(prm, threads)
+    if ds.attrs["failed"]:
+        row.update(stable=False, reason=str(failure_error(ds.attrs)), fail_step=int(ds.attrs["error_step"]))
+    else:
+        finite = all(np.isfinite(ds[v].values).all() for v in ("position", "moment", "stress", "c_over_c0"))
+        gap = min_gap(ds["position"].values, ds.attrs["h"], p.a) if finite else math.nan
+        row.update(min_gap=gap, c_over_c0_end=float(ds["c_over_c0"][-1]), L_over_L0_end=float(ds["L_over_L0"][-1]))
+        if not finite:
+            row.update(stable=False, reason="non-finite value in the run")
+        elif gap < search["min_gap"]:
+            row.update(stable=False, reason=f"contact overlap: min r / 2a = {gap:.3f} < {search['min_gap']}")
+        else:
+            row.update(stable=True, reason="")
+    row["wall_seconds"] = ds.attrs["wall_seconds"]
+    log.info("dt = %.4g s: %s %s (min r/2a %.4f, %.1f s)", dt, "stable" if row["stable"] else "UNSTABLE",
+             row["reason"], row["min_gap"], row["wall_seconds"])
+    return row
+
+
+def search_dt(is_stable, search):
+    """The dt [s] tried, in order, by the search of the module on ``is_stable(dt) -> bool``."""
+    tried = []
+
+    def run(dt):
+        tried.append(dt)
+        return is_stable(dt)
+
+    lo = hi = None
+    dt = search["dt_start"]
+    if run(dt):
+        lo = dt
+        while dt * 2 <= search["dt_max"]:
+            dt *= 2
+            if not run(dt):
+                hi = dt
+                break
+            lo = dt
+    else:
+        hi = dt
+        while dt / 2 >= search["dt_min"]:
+            dt /= 2
+            if run(dt):
+                lo = dt
+                break
+            hi = dt
+    if lo is not None and hi is not None:
+        for _ in range(search["bisections"]):
+            mid = math.sqrt(lo * hi)
+            if run(mid):
+                lo = mid
+            else:
+                hi = mid
+    return tried
+
+
+def search(base, point, search_cfg, threads, out_path, log):
+    """The trials of one setting -> ``out_path`` (trials.csv: the setting's axes, then TRIAL_COLUMNS)."""
+    rows = []
+
+    def is_stable(dt):
+        rows.append(trial(base, dt, search_cfg, threads, log))
+        return rows[-1]["stable"]
+
+    search_dt(is_stable, search_cfg)
+    setting = dict(point)
+    setting.update({k: base[k] for k in ("dipole_model", "dipole_iterations", "moment_init", "N") if k not in setting})
+    write_csv(out_path, [{**setting, **r} for r in rows], list(setting) + list(TRIAL_COLUMNS))
+
+
+# ---- all settings: the map ---------------------------------------------------------
+
+def read_trials(path):
+    rows = read_csv(path)
+    for r in rows:
+        r["dt"] = float(r["dt"])
+        r["stable"] = r["stable"] == "True"
+    return rows
+
+
+def summarise(rows, keys, paper_dt):
+    stable = [r for r in rows if r["stable"]]
+    unstable = [r for r in rows if not r["stable"]]
+    hi = min(unstable, key=lambda r: r["dt"]) if unstable else None
+    below = [r for r in stable if hi is None or r["dt"] < hi["dt"]]
+    lo = max(below, key=lambda r: r["dt"]) if below else None
+    out = {k: rows[0][k] for k in keys}
+    out.update(
+        dt_stable=lo["dt"] if lo else math.nan,
+        dt_unstable=hi["dt"] if hi else math.nan,
+        dt_stable_over_paper=(lo["dt"] / paper_dt) if lo else math.nan,
+        min_gap_at_dt_stable=float(lo["min_gap"]) if lo else math.nan,
+        c_over_c0_end_at_dt_stable=float(lo["c_over_c0_end"]) if lo else math.nan,
+        failure_at_dt_unstable=hi["reason"] if hi else "none up to dt_max",
+        trials=len(rows),
+        monotone=not any(s["dt"] > hi["dt"] for s in stable) if hi else True,
+    )
+    return out
+
+
+def render(table, keys, search):
+    lines = [
+        "# Stability map: the largest stable time step",
+        "",
+        f"N = {table[0].get('N', 1380)}, the paper's physics otherwise; each trial runs "
+        f"{search['t_end']:g} s from the random initial state (seed 0). Stable: no SimulationError "
+        f"(r < a, non-finite value, diverging sweeps), all values finite, min r_ij / 2a >= "
+        f"{search['min_gap']} in every checked snapshot. Bisection: the limit lies in "
+        "[dt_stable, dt_unstable]. Dipoles: fixed = the fixed model; mutual3 = the paper's 3 Jacobi sweeps "
+        "from the cold start; warm2 = 2 Jacobi sweeps from the previous evaluation's moments.",
+        "",
+        "| " + " | ".join(keys) + " | dt_stable [s] | dt_unstable [s] | dt_stable / 5e-8 s | min r/2a at dt_stable "
+        "| c/c0 at t_end | why dt_unstable failed |",
+        "| " + " | ".join("---" for _ in keys) + " | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for r in table:
+        lines.append("| " + " | ".join(str(r[k]) for k in keys)
+                     + f" | {r['dt_stable']:.3g} | {r['dt_unstable']:.3g} | {r['dt_stable_over_paper']:.1f} "
+                     f"| {r['min_gap_at_dt_stable']:.3f} | {r['c_over_c0_end_at_dt_stable']:.3f} "
+                     f"| {r['failure_at_dt_unstable'][:140]} |")
+    ok = [r["dt_stable"] for r in table if np.isfinite(r["dt_stable"])]
+    if ok:
+        worst = min(table, key=lambda r: r["dt_stable"])
+        lines += ["", f"Smallest dt_stable over the map: {min(ok):.3g} s ({min(ok) / 5e-8:.1f} x the paper's 5e-8 s), "
+                  f"at " + ", ".join(f"{k} = {worst[k]}" for k in keys) + "."]
+    if not all(r["monotone"] for r in table):
+        lines += ["", "Not monotone (a stable trial above an unstable one): "
+                  + ", ".join("/".join(str(r[k]) for k in keys) for r in table if not r["monotone"])]
+    return "\n".join(lines) + "\n"
+
+
+def figure(table, keys, out, paper_dt, search):
+    rows_keys = keys[:2]  # precision and dipoles: rows; k_rep and shear rate: columns
+    col_keys = [k for k in keys if k not in rows_keys]
+    row_vals = list(dict.fromkeys(tuple(r[k] for k in rows_keys) for r in table))
+    col_vals = list(dict.fromkeys(tuple(r[k] for k in col_keys) for r in table))
+    grid = np.full((len(row_vals), len(col_vals)), np.nan)
+    for r in table:
+        grid[row_vals.index(tuple(r[k] for k in rows_keys)), col_vals.index(tuple(r[k] for k in col_keys))] = r["dt_stable"]
+    fig, ax = plt.subplots(figsize=(1.5 * len(col_vals) + 2.5, 0.9 * len(row_vals) + 2))
+    im = ax.imshow(grid, cmap="viridis", norm=LogNorm(vmin=np.nanmin(grid), vmax=np.nanmax(grid)), aspect="auto")
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            if np.isfinite(grid[i, j]):
+                ax.text(j, i, f"{grid[i, j]:.2g} s\n({grid[i, j] / paper_dt:.0f}x)", ha="center", va="center",
+                        fontsize=7, color="w" if grid[i, j] < np.sqrt(np.nanmin(grid) * np.nanmax(grid)) else "k")
+    ax.set_xticks(range(len(col_vals)))
+    ax.set_xticklabels(["\n".join(f"{k}={v}" for k, v in zip(col_keys, c)) for c in col_vals], fontsize=7)
+    ax.set_yticks(range(len(row_vals)))
+    ax.set_yticklabels([", ".join(str(v) for v in r) for r in row_vals], fontsize=8)
+    fig.colorbar(im, ax=ax, label="largest stable dt [s]")
+    ax.set_title("largest stable time step (bisection), N = 1380", fontsize=10)
+    save_figure(fig, out, f"""Stability map: the largest stable time step of each setting (rows:
+precision and dipoles: fixed model, mutual3 = the paper's 3 cold Jacobi
+sweeps, warm2 = 2 warm-started sweeps, the accuracy study's cheapest setting
+within 1%; columns: k_rep and shear rate [1/s]), by bisection on dt (resolution
+2^(1/{2 ** search['bisections']})) at N = 1380, the paper's physics otherwise,
+runs of {search['t_end']:g} s from the random initial state (seed 0). Stable:
+no SimulationError (no pair closer than one radius, no non-finite value, no
+diverging sweeps), all values finite, and min r_ij / 2a >= {search['min_gap']}
+in every checked snapshot. In brackets: the ratio to the paper's 5e-8 s.
+Table: table.md; every trial: trials.csv.
+""", bbox_inches="tight")
+
+
+def stability_map(trial_paths, settings, search_cfg, paper_dt, out, log):
+    """The trials of every setting -> ``out`` trials, table, md and the map figure (png, pdf, caption).
+
+    Per setting: ``dt_stable`` [s], the largest stable trial below the smallest
+    unstable one; ``dt_unstable`` [s], that smallest unstable trial (the limit
+    lies between them); ``dt_stable_over_paper`` = dt_stable / paper_dt; the
+    smallest pair distance of the dt_stable trial (min r / 2a) and why the
+    dt_unstable trial failed. ``monotone`` is false when some stable trial lies
+    above an unstable one.
+    """
+    keys = list(settings)
+    all_rows, table = [], []
+    for path in trial_paths:
+        rows = read_trials(path)
+        all_rows += rows
+        table.append(summarise(rows, keys + ["N"], paper_dt))
+        log.info("%s: dt_stable %.3g s", path, table[-1]["dt_stable"])
+    write_csv(out["trials"], all_rows)
+    write_csv(out["table"], table)
+    write_text(out["md"], render(table, keys, search_cfg))
+    figure(table, keys, out, paper_dt, search_cfg)
+
+
+# ---- the chain-forming runs of the spectral measurement ---------------------------------
+
+def chain_run(config, threads, out_path, log):
+    """A short chain-forming run -> ``out_path`` (run file, first and last frame; positions [m])."""
+    ds = run_point(config, threads, log=log)
+    if ds.attrs["failed"]:
+        raise failure_error(ds.attrs)
+    log.info("N=%d shear_rate=%g: c/c0 = %.3f, L/L0 = %.3f at t = %g s", ds.attrs["N"], ds.attrs["shear_rate"],
+             float(ds["c_over_c0"][-1]), float(ds["L_over_L0"][-1]), float(ds["time"][-1]))
+    with atomic_output(out_path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
