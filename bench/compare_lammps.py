@@ -31,10 +31,8 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 
 import numba
-import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -110,8 +108,8 @@ def main():
     args = ap.parse_args()
 
     import simcore
+    from simcore import make_params
     from simcore.bench import bench_config, machine_name, time_evaluations, time_steps
-    from simcore.params import make_params
 
     lmp = ensure_lammps()
     machine = machine_name("cpu")

@@ -4,8 +4,8 @@ The simulator has to be switched on (NUMBA_ENABLE_CUDASIM=1) before
 numba.cuda is first imported, and it must not leak into the rest of the
 suite. So the cases live in tests/cuda_sim_cases.py and run once, in a
 child interpreter with the variable set; each case is reported here as its
-own test. Two children share the cases; about a minute and a half on two
-idle cores.
+own test. Two children share the cases. The default set runs the FAST
+cases (simcore.evaluate on cuda against cpu); the rest are marked slow.
 """
 
 import ast
@@ -73,8 +73,13 @@ def sim_results(request, tmp_path_factory):
     return results, "\n".join(logs)
 
 
+# the default set runs these cases (a few seconds each); the rest are slow
+FAST = ("test_rel_err_helper", "test_evaluate_matches_cpu")
+
+
 @pytest.mark.cudasim
-@pytest.mark.parametrize("case", case_names())
+@pytest.mark.parametrize("case", [name if name in FAST else pytest.param(name, marks=pytest.mark.slow)
+                                  for name in case_names()])
 def test_under_simulator(sim_results, case):
     results, log = sim_results
     if case not in results:

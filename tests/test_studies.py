@@ -166,9 +166,9 @@ def workdir(path):
     return path
 
 
-def snakemake(cwd, *args):
+def snakemake(cwd, *args, timeout=300):
     return subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=300)
+                          text=True, timeout=timeout)
 
 
 @pytest.mark.parametrize("target, rules", [
@@ -200,3 +200,98 @@ def test_bad_study_config_names_the_key(tmp_path, study, edit, names):
     assert out.returncode != 0
     for name in names:
         assert name in out.stdout + out.stderr, out.stdout + out.stderr
+
+
+# ---- the studies end to end, on tiny configs (slow) ------------------------------
+
+def tiny_accuracy(cfg):
+    """config/accuracy.yaml cut to N = 500 and 600, a few variants and spans of 8 and 4 samples."""
+    acc = cfg["accuracy"]
+    acc.update(study="acc_tiny", spans={"long": 1.28e-5, "short": 6.4e-6}, trajectory_time=6.4e-6,
+               cases={"n500_g0": {"N": 500, "shear_rate": 0, "span": "long"},  # N >= 478 for cutoff 10
+                      "n500_g500": {"N": 500, "shear_rate": 500, "span": "long"},
+                      "n600_g500": {"N": 600, "shear_rate": 500, "span": "short"}},
+               figure_variants=["dt_x16", "warm1"])
+    long3 = {"n500_g0": "long", "n500_g500": "long", "n600_g500": "short"}
+    long2 = {"n500_g0": "long", "n500_g500": "long"}
+    keep = {"reference": long3, "paper": long3, "seed1": long2, "seed2": long2, "perturbed": long2,
+            "dt_x16": long3, "warm1": long2, "cut10": {"n500_g0": "short", "n500_g500": "long"},
+            "float32": {"n500_g500": "long"}, "dt_x128": long2}
+    acc["variants"] = {name: dict(acc["variants"][name], runs=runs) for name, runs in keep.items()}
+    acc["variants"]["reference"]["set"]["dt"] = 2.5e-8  # half the steps of the study's reference
+    acc["timing"] = {"warmup": 1, "repeats": 2, "states": {"n500_g500": 2, "n600_g500": 1}}
+    acc["solvers"].update(repeats=1, settings={k: acc["solvers"]["settings"][k] for k in ("fixed", "jacobi3", "cg_1e-6")},
+                          states={"initial": {"case": "n500_g500", "frame": "initial"},
+                                  "final": {"case": "n500_g0", "frame": "final"}})
+    return cfg
+
+
+def tiny_stability(cfg):
+    st_ = cfg["stability"]
+    st_["study"] = "stab_tiny"
+    st_["base"]["N"] = 300
+    st_["settings"] = {"precision": ["float64"], "dipoles": {"mutual3": st_["settings"]["dipoles"]["mutual3"]},
+                       "shear_rate": [500]}
+    st_["search"].update(t_end=2.0e-5, dt_start=1.6e-6, bisections=1, frames=20)
+    sp = st_["spectral"]
+    sp.update(t_end=4e-6, sweeps=50, chain_states={"n300_g500": {"N": 300, "shear_rate": 500}},
+              quick_final_state="given/final_state.nc",  # a copy: no rule of the paper study makes it
+              clusters={"chain10": {"lattice": "chain", "size": 10}, "fcc13": {"lattice": "fcc", "radius": 2.0}})
+    return cfg
+
+
+def edit_config(wd, study, edit):
+    path = wd / "config" / f"{study}.yaml"
+    path.write_text(yaml.safe_dump(edit(yaml.safe_load(path.read_text())), sort_keys=False))
+
+
+@pytest.mark.slow
+def test_accuracy_study_end_to_end(tmp_path):
+    wd = workdir(tmp_path)
+    edit_config(wd, "accuracy", tiny_accuracy)
+    out = snakemake(wd, "accuracy", "--cores", "2", timeout=1200)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-6000:]
+    res = wd / "results" / "acc_tiny"
+    import xarray as xr
+
+    ds = xr.open_dataset(res / "accuracy.nc")
+    assert ds.sizes["case"] == 3 and "reference" in ds["variant"].values
+    assert np.isfinite(ds["moment_error_final"].sel(case="n500_g500", variant="paper")).item()
+    assert float(ds["moment_error_final"].sel(case="n500_g500", variant="reference")) < 1e-6
+    assert int(ds["failed"].sel(case="n500_g0", variant="dt_x128")) == 1  # 6.4e-6 s: unstable
+    assert str(ds["error"].sel(case="n500_g0", variant="dt_x128").values).startswith("step ")
+    table = simcore.read_csv(str(res / "table.csv"))
+    assert {r["variant"] for r in table} >= {"paper", "dt_x16", "warm1"}
+    timing = simcore.read_csv(str(res / "timing.csv"))
+    assert {r["case"] for r in timing} == {"n500_g500", "n600_g500"}
+    assert all(float(r["seconds_per_step"]) > 0 for r in timing)
+    paper3 = next(r for r in timing if r["variant"] == "paper" and r["case"] == "n500_g500")
+    assert float(paper3["products_per_evaluation"]) == 3.0
+    solvers = simcore.read_csv(str(res / "solvers.csv"))
+    assert {r["setting"] for r in solvers} == {"fixed", "jacobi3", "cg_1e-6"}
+    assert all(r["status"] == "ok" for r in solvers)
+    for fig in ("pareto", "timeseries", "trajectory", "solvers"):
+        assert (res / "figures" / f"{fig}.png").read_bytes()[:4] == b"\x89PNG"
+    assert "unstable" in (res / "table.md").read_text()
+
+
+@pytest.mark.slow
+def test_stability_study_end_to_end(tmp_path):
+    wd = workdir(tmp_path)
+    edit_config(wd, "stability", tiny_stability)
+    (wd / "given").mkdir()
+    shutil.copy(REPO / "results" / "quick" / "final_state.nc", wd / "given" / "final_state.nc")
+    out = snakemake(wd, "stability", "--cores", "2", timeout=1200)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-6000:]
+    res = wd / "results" / "stab_tiny"
+    trials = simcore.read_csv(str(res / "trials.csv"))
+    assert any(r["stable"] == "True" for r in trials) and any(r["stable"] == "False" for r in trials)
+    table = simcore.read_csv(str(res / "table.csv"))
+    assert len(table) == 1 and float(table[0]["dt_stable"]) < float(table[0]["dt_unstable"])
+    spectral = simcore.read_csv(str(res / "spectral.csv"))
+    kinds = {r["kind"] for r in spectral}
+    assert {"run initial", "run final", "quick study final", "cluster (chain)", "cluster (fcc)"} <= kinds
+    for r in spectral:  # power iteration approaches max |eigenvalue| of the independent build from below
+        top = max(abs(float(r["lambda_min"])), abs(float(r["lambda_max"])))
+        assert 0.99 * top <= float(r["spectral_radius"]) <= top * (1 + 1e-6), r["state"]
+    assert "included" in (res / "spectral.md").read_text()

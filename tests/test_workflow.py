@@ -197,22 +197,38 @@ def test_bad_config_names_the_key(tmp_path, config, names):
     assert not (wd / "results").exists()
 
 
+def _accepts(schema, value):
+    import jsonschema
+
+    return jsonschema.Draft202012Validator(schema).is_valid(value)
+
+
 def test_schema_documents_simcore_parameters():
-    """What the schema documents is simcore's: same names, same defaults."""
-    from simcore.params import SPEC
+    """The schema's parameter section and SPEC (simcore/params.py) declare the same parameters:
+    same names, kinds, choices, defaults, and the same range at every bound the schema states."""
+    import simcore
 
     schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
     documented = schema["$defs"]["param"]
-    settable = set(SPEC) - {"snapshot_every"}  # set by the workflow's `snapshots`
-    assert set(documented) <= settable
-    assert set(schema["properties"]["fixed"]["properties"]) == set(documented)
-    assert set(schema["properties"]["sweep"]["properties"]) == set(documented)
-    for key in documented:
-        want, got = SPEC[key][0], documented[key]["default"]
-        if isinstance(want, str):
-            assert got == want, key
-        else:
-            assert float(got) == pytest.approx(want), key
+    settable = set(simcore.SPEC) - {"snapshot_every"}  # set by the workflow's `snapshots`
+    assert set(documented) == settable
+    assert set(schema["properties"]["fixed"]["properties"]) == settable
+    assert set(schema["properties"]["sweep"]["properties"]) == settable
+    for key, doc in documented.items():
+        default, kind, check, _ = simcore.SPEC[key]
+        if isinstance(kind, tuple):
+            assert doc["enum"] == list(kind) and doc["default"] == default, key
+            continue
+        assert doc["type"] == {"int": "integer", "float": "number"}[kind], key
+        assert float(doc["default"]) == pytest.approx(default), key
+        for bound, inside in (("minimum", True), ("exclusiveMinimum", False),
+                              ("maximum", True), ("exclusiveMaximum", False)):
+            if bound in doc:
+                at = doc[bound]
+                assert _accepts(doc, at) == inside and check(at) == inside, (key, bound)
+                step = 1 if kind == "int" else 1e-9 * max(abs(at), 1.0)
+                beyond = at - step if "inimum" in bound else at + step
+                assert not _accepts(doc, beyond) and not check(beyond), (key, bound)
 
 
 @pytest.mark.parametrize("seed", range(8))

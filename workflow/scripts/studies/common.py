@@ -90,7 +90,7 @@ def run_point(config, threads, initial=None, log=None):
     import numba
 
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    p = simcore.make_params(config)
+    p = config if isinstance(config, simcore.Params) else simcore.make_params(config)
     t0 = time.perf_counter()
     try:
         ds = simcore.run(p, initial, progress=False)
