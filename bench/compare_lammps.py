@@ -24,7 +24,6 @@ Writes results/bench/lammps_comparison.csv and .md.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import re
 import statistics
@@ -152,11 +151,7 @@ def main():
         row["paper_gtx480_ms"] = PAPER.get(N, float("nan")) * 1e3
         row["machine"] = machine
         rows.append(row)
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out + ".csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    simcore.write_csv(args.out + ".csv", rows)
     lines = [f"Machine: {machine}. Medians of {args.repeats} alternating runs; "
              "LAMMPS 2025.7.22 lj/cut/dipole/cut (OPENMP), simcore fixed-dipole force evaluation.", "",
              "| N | neigh/atom LAMMPS | pairs in R_c/atom simcore | LAMMPS pair ms 1t | simcore ms 1t | ratio 1t "
@@ -169,8 +164,7 @@ def main():
             f"{r.get('speedup_1t', float('nan')):.2f} | {r.get('lammps_pair_ms_2t', float('nan')):.2f} | "
             f"{r.get('simcore_force_pass_ms_2t', float('nan')):.2f} | {r.get('speedup_2t', float('nan')):.2f} | "
             f"{r['simcore_full_step_ms_2t']:.1f} | {r['paper_gtx480_ms']:.0f} |")
-    with open(args.out + ".md", "w") as fh:
-        fh.write("\n".join(lines) + "\n")
+    simcore.write_text(args.out + ".md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 

@@ -150,6 +150,7 @@ def _start(cfg, out):
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
 
+@pytest.mark.slow
 def test_kill_then_resume_equals_uninterrupted_run(tmp_path):
     cfg = write_config(tmp_path / "c.yaml", {**TINY, "t_end": 240 * 5e-8, "checkpoint_every": 40,
                                              "moment_init": "warm"})

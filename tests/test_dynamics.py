@@ -35,6 +35,7 @@ def final_positions(pos_a, cfg, dt, t_end):
     return ds.position.isel(frame=-1).values / A
 
 
+@pytest.mark.slow
 def test_heun_is_second_order():
     # global error over a fixed interval T: e(dt) ~ C dt^2, so halving dt cuts it ~4x
     pos, cfg = small_cluster()
@@ -46,6 +47,7 @@ def test_heun_is_second_order():
     assert all(3.5 < r < 4.5 for r in ratios), (errs, ratios)
 
 
+@pytest.mark.slow
 def test_fixed_dipole_energy_never_rises_without_shear():
     # overdamped motion is a gradient flow, dU/dt = -|F|^2 / C_d <= 0
     p = make_params({"N": 300, "dipole_model": "fixed"})

@@ -86,12 +86,11 @@ def min_pair_distance(pos, h):
     return r.min()
 
 
-PROPERTY = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FEW = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+MANY = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-@PROPERTY
-@given(small_systems())
-def test_forces_are_finite_and_obey_newtons_third_law(system):
+def check_forces(system):
     p, pos = system
     ev = simcore.evaluate(p, pos * p.a, np.zeros(p.N, np.int8))
     m, f = ev.moments, ev.forces
@@ -100,9 +99,7 @@ def test_forces_are_finite_and_obey_newtons_third_law(system):
     assert np.abs(f.sum(axis=0)).max() <= tol * max(np.abs(f).sum(), 1e-300)
 
 
-@PROPERTY
-@given(small_systems())
-def test_no_overlap_after_one_step_at_the_documented_stable_dt(system):
+def check_one_step(system):
     p, pos = system
     dt = documented_dt(p)
     cfg = dict(p.as_dict(), dt=dt, t_end=dt, snapshot_every=1, metrics_every=1)
@@ -110,6 +107,32 @@ def test_no_overlap_after_one_step_at_the_documented_stable_dt(system):
     final = ds["position"].isel(frame=-1).values / p.a
     assert np.isfinite(final).all()
     assert min_pair_distance(final, p.h / p.a) >= 0.9 * 2.0
+
+
+@FEW
+@given(small_systems())
+def test_forces_are_finite_and_obey_newtons_third_law(system):
+    check_forces(system)
+
+
+@FEW
+@given(small_systems())
+def test_no_overlap_after_one_step_at_the_documented_stable_dt(system):
+    check_one_step(system)
+
+
+@pytest.mark.slow
+@MANY
+@given(small_systems())
+def test_forces_are_finite_and_obey_newtons_third_law_many(system):
+    check_forces(system)
+
+
+@pytest.mark.slow
+@MANY
+@given(small_systems())
+def test_no_overlap_after_one_step_at_the_documented_stable_dt_many(system):
+    check_one_step(system)
 
 
 # ---- run-time guards ------------------------------------------------------------
@@ -122,6 +145,7 @@ def cli(*args):
     return subprocess.run([sys.executable, "-m", "simcore", *args], capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_time_step_far_above_the_limit_stops_cleanly_and_keeps_the_checkpoint(tmp_path):
     config = tmp_path / "guard.yaml"
     config.write_text(yaml.safe_dump(GUARD))
@@ -171,6 +195,7 @@ def snakemake(cwd, *args, timeout=300):
                           text=True, timeout=timeout)
 
 
+@pytest.mark.slow  # every dry run parses both studies already (test_workflow.py)
 @pytest.mark.parametrize("target, rules", [
     ("accuracy", ("accuracy_reference", "accuracy_run", "accuracy_collect", "accuracy_timing",
                   "accuracy_solvers", "accuracy_table", "accuracy_figure")),
@@ -185,10 +210,10 @@ def test_study_target_lists_its_jobs(tmp_path, target, rules):
 
 @pytest.mark.parametrize("study, edit, names", [
     ("accuracy", lambda c: c["variants"]["dt_x2"]["set"].update(dtt=1e-7), ["variants.dt_x2.set.dtt", "did you mean dt"]),
-    ("accuracy", lambda c: c["variants"]["dt_x2"]["runs"].update(n999=1), ["variants.dt_x2.runs.n999"]),
-    ("accuracy", lambda c: c["variants"]["dt_x2"]["set"].update(dt=7e-8), ["dt_x2", "sample_every"]),
+    pytest.param("accuracy", lambda c: c["variants"]["dt_x2"]["runs"].update(n999=1), ["variants.dt_x2.runs.n999"], marks=pytest.mark.slow),
+    pytest.param("accuracy", lambda c: c["variants"]["dt_x2"]["set"].update(dt=7e-8), ["dt_x2", "sample_every"], marks=pytest.mark.slow),
     ("stability", lambda c: c["settings"].update(k_rp=[12]), ["settings.k_rp", "did you mean k_rep"]),
-    ("stability", lambda c: c["search"].update(min_gap=2), ["search.min_gap"]),
+    pytest.param("stability", lambda c: c["search"].update(min_gap=2), ["search.min_gap"], marks=pytest.mark.slow),
 ])
 def test_bad_study_config_names_the_key(tmp_path, study, edit, names):
     wd = workdir(tmp_path)

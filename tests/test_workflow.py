@@ -60,6 +60,7 @@ def tiny_study(tmp_path_factory):
     return wd / "results" / "tiny"
 
 
+@pytest.mark.slow
 def test_tiny_study_end_to_end(tiny_study):
     ts = xr.open_dataset(tiny_study / "timeseries.nc")
     summary = xr.open_dataset(tiny_study / "summary.nc")
@@ -103,6 +104,7 @@ def test_tiny_study_end_to_end(tiny_study):
     assert not list(tiny_study.rglob(".*.tmp*")), "temporary files left behind"
 
 
+@pytest.mark.slow
 def test_figures_from_datasets_without_simulating(tiny_study, tmp_path):
     wd = workdir(tmp_path / "copy", TINY)
     results = wd / "results" / "tiny"
@@ -118,6 +120,7 @@ def test_figures_from_datasets_without_simulating(tiny_study, tmp_path):
     assert (results / "table1.md").exists()
 
 
+@pytest.mark.slow
 def test_extra_sweep_dimensions(tmp_path):
     """seed adds error bars; H0 a line style; dipole_model a facet: no code change."""
     config = {
@@ -180,12 +183,12 @@ def test_quick_config(tmp_path):
 @pytest.mark.parametrize("config, names", [
     ({"sweep": {"N": [300], "shear_rat": [1, 2]}}, ["sweep.shear_rat", "did you mean shear_rate"]),
     ({"fixed": {"H0": -5.0}}, ["fixed.H0"]),
-    ({"fixed": {"N": 100}}, ["fixed.N", "N >= 245"]),
-    ({"fixed": {"dipole_model": "mutal"}}, ["fixed.dipole_model"]),
-    ({"sweep": {"seed": [0, 1]}, "fixed": {"seed": 2}}, ["fixed.seed", "also swept"]),
-    ({"fixed": {"snapshot_every": 5}}, ["fixed.snapshot_every", "snapshots"]),
-    ({"steady_fraction": 1.5}, ["steady_fraction"]),
-    ({"stduy": "x"}, ["stduy"]),
+    pytest.param({"fixed": {"N": 100}}, ["fixed.N", "N >= 245"], marks=pytest.mark.slow),
+    pytest.param({"fixed": {"dipole_model": "mutal"}}, ["fixed.dipole_model"], marks=pytest.mark.slow),
+    pytest.param({"sweep": {"seed": [0, 1]}, "fixed": {"seed": 2}}, ["fixed.seed", "also swept"], marks=pytest.mark.slow),
+    pytest.param({"fixed": {"snapshot_every": 5}}, ["fixed.snapshot_every", "snapshots"], marks=pytest.mark.slow),
+    pytest.param({"steady_fraction": 1.5}, ["steady_fraction"], marks=pytest.mark.slow),
+    pytest.param({"stduy": "x"}, ["stduy"], marks=pytest.mark.slow),
 ])
 def test_bad_config_names_the_key(tmp_path, config, names):
     wd = workdir(tmp_path, dict({"study": "bad"}, **config))
