@@ -32,14 +32,20 @@ def bench_config(N, backend="cpu", precision=None, **extra):
     return cfg
 
 
-def time_backend(p, steps, repeats, warmup=3, backend_name="cpu", sync=None):
-    """Median seconds per step of ``repeats`` blocks of ``steps`` steps, and the backend."""
+def time_backend(p, steps, repeats, warmup=3, backend_name="cpu", sync=None, pos=None):
+    """Median seconds per step of ``repeats`` blocks of ``steps`` steps, and the backend.
+
+    Starts from ``pos`` (N, 3) [a], nothing pinned, or from the random
+    initial state of ``p`` when None. Returns (median, per-block seconds per
+    step, the backend).
+    """
     from .initial import random_state
     from .runner import make_backend
     from .units import make_consts
 
     dtype = np.float32 if p.resolved_precision(backend_name) == "float32" else np.float64
-    pos = random_state(p, make_consts(p, np.float64))
+    if pos is None:
+        pos = random_state(p, make_consts(p, np.float64))
     be = make_backend(backend_name, p, dtype, pos, np.zeros(p.N, np.int8))
     sync = sync or (lambda: None)
     for _ in range(warmup):

@@ -2,6 +2,7 @@
 
     python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc] --out RUN.nc
     python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R]
+    python -m simcore gpu-check OUT_DIR [--sim] [--budget SECONDS]
 
 Exit status: 0 on success, 2 for bad input (nothing is computed or
 written), 1 when the simulation fails (nothing is written but the last
@@ -89,6 +90,13 @@ def cmd_bench(args) -> int:
     return bench_main(args)
 
 
+def cmd_gpu_check(args) -> int:
+    # its own parser: --sim must switch the simulator on before numba is imported
+    from .cuda.check import main as check_main
+
+    return check_main(args.rest)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m simcore", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -107,5 +115,9 @@ def main(argv=None) -> int:
     b.add_argument("--precision", default=None, choices=("float32", "float64"))
     b.add_argument("--out", default=None, help="also write the table as CSV here")
     b.set_defaults(func=cmd_bench)
+    g = sub.add_parser("gpu-check", add_help=False,
+                       help="verify and time the CUDA backend on a GPU (docs/cuda.md); --help for its options")
+    g.add_argument("rest", nargs=argparse.REMAINDER)
+    g.set_defaults(func=cmd_gpu_check)
     args = ap.parse_args(argv)
     return args.func(args)

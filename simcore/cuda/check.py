@@ -1,0 +1,565 @@
+"""The GPU check: verify and time the CUDA backend on a GPU machine in one command, in minutes.
+
+    python -m simcore gpu-check OUT_DIR [--sim] [--budget SECONDS]
+    bash bench/gpu_check.sh OUT_DIR          # the same, with the environment report and wheels
+
+Sections, each time-boxed (a share of ``--budget``), each saved to
+``OUT_DIR/gpu_check.json`` and ``gpu_check.md`` as soon as it has a result
+(:mod:`simcore.cuda.check_report`), so that a check stopped at any point
+still leaves everything it measured:
+
+1. **device**: name, driver, CUDA runtime, numba and numba-cuda versions,
+   memory. Without a usable GPU the check stops here with
+   :func:`simcore.cuda.available`'s reason (exit status 2).
+2. **agreement**: CUDA against the CPU backend in float64, both fed the same
+   state, at the paper's physics (mutual dipoles, 3 cold sweeps, dt = 5e-8 s,
+   500 1/s): a random state with pinned wall layers and a chained state
+   (:mod:`simcore.cuda.check_states`), N = 1380 and 10480, CUDA in float64
+   and float32. Per case the measured error, its tolerance (:data:`TOL`) and
+   ok. Exit status 1 when any case fails.
+3. **physics**: the quick study's point N = 10480, 500 1/s with
+   config/config.yaml's ``fixed`` settings and t_end on CUDA (float32, the
+   CUDA default, and float64); the steady c/c0, L/L0 and stress (mean over
+   the last ``steady_fraction`` of the run) beside the committed CPU result
+   in results/quick/summary.nc.
+4. **timings**: seconds per step (:func:`simcore.bench.time_backend`: the
+   median of repeats after warm-up, synchronised) of the paper's physics in
+   float32 and float64 at N = 1380, 10480, 103100, 10^6 and the largest N
+   that fits in 60 % of the free device memory (from
+   :func:`simcore.cuda.backend.bytes_per_particle`), beside the paper's
+   Table 1 (GTX 480).
+
+``--sim`` runs the same steps under numba's CUDA simulator at tiny sizes
+(:data:`SIZES`), as a rehearsal on a machine without a GPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# Largest error accepted per quantity, CUDA (float64 or float32) against the
+# CPU backend in float64 on the same state; docs/cuda.md "The GPU check"
+# gives the reasons. Errors: max |a - b| / max |b| (forces, moments); plate
+# forces over the sum of |F_x| of the pinned particles; positions after one
+# Heun step over the largest displacement; the others are counts.
+TOL = {
+    "float64": {"forces": 1e-10, "moments": 1e-10, "plate_forces": 1e-10, "heun_step": 1e-10,
+                "heun_pinning": 0, "contacts": 0, "chains": 0},
+    "float32": {"forces": 1e-4, "moments": 2e-5, "plate_forces": 1e-4, "heun_step": 1e-4,
+                "heun_pinning": 2, "contacts": 2, "chains": 0},
+}
+CONTACT_FLIPS_PER_PAIR = 1e-4  # float32: pairs within rounding of the contact distance may flip
+MEMORY_FRACTION = 0.6  # of the free device memory for the largest timed N
+SHARES = {"agreement": 0.40, "physics": 0.17}  # of the budget; the timings get the rest
+
+
+@dataclass
+class Sizes:
+    agree_n: tuple
+    time_n: tuple
+    physics_n: int = 10480
+    physics_rate: float = 500.0
+    physics_steps: int = 0  # 0: the config's full t_end
+    physics_precisions: tuple = ("float32", "float64")
+    largest: int = 0  # 0: from the free device memory
+    largest_min: int = 10**7
+    random_max: int = 10**6  # larger timed states: the jittered lattice
+    extra: dict = field(default_factory=dict)  # config overrides (the simulator's cheap cutoff)
+    budget: float = 450.0
+
+    def schedule(self, n):
+        """(steps per repeat, repeats, warm-up steps) at size n."""
+        if self.extra:  # simulator
+            return 1, 1, 0
+        if n <= 20000:
+            return 50, 5, 3
+        if n <= 200000:
+            return 20, 5, 3
+        if n <= 2 * 10**6:
+            return 5, 5, 2
+        return 2, 3, 1
+
+
+SIZES = {
+    "gpu": Sizes(agree_n=(1380, 10480), time_n=(1380, 10480, 103100, 10**6)),
+    # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles
+    "simulator": Sizes(agree_n=(100, 160), time_n=(100,), physics_n=100, physics_steps=2,
+                       physics_precisions=("float32",), largest=160, largest_min=0,
+                       extra={"cutoff": 4.0}, budget=270.0),
+}
+
+
+# ---- the one place that calls into the backends ------------------------------------
+# (switch to the public simcore.evaluate / Backend interface once it exists)
+
+def _evaluate_and_step(backend_name, p, precision, pos, pinned):
+    """Evaluate at (pos, pinned), then take one Heun step; everything as host numpy arrays.
+
+    ``pos`` (N, 3) [a], ``pinned`` (N,) int8. Returns a dict: ``forces`` and
+    ``moments`` (N, 3) of the first evaluation [F_u, m0]; ``plates`` (top,
+    bottom) sums of F_x over the pinned particles [F_u] (on the device for
+    CUDA); ``contacts`` (n, 2) pairs i < j in ascending order; ``chains``
+    (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom) (on
+    the device for CUDA, the union-find of simcore.measure on the CPU);
+    ``pos_next``, ``pinned_next`` after the step.
+    """
+    from ..runner import make_backend
+
+    be = make_backend(backend_name, p, np.dtype(precision), np.array(pos), np.array(pinned))
+    m, f = be.begin_step()
+    out = {}
+    if backend_name == "cuda":
+        out["moments"] = be.host_moments(m).astype(np.float64)
+        out["forces"] = np.ascontiguousarray(f.copy_to_host().T, np.float64)  # (3, N) on the device
+        out["plates"] = np.array(be.plate_forces(f), np.float64)
+        out["chains"] = tuple(int(v) for v in be.chain_statistics())
+        out["contacts"] = _sorted_pairs(be.contact_pairs())
+    else:
+        out["moments"] = np.array(m, np.float64)
+        out["forces"] = np.array(f, np.float64)
+        pin = be.state()[1]
+        out["plates"] = np.array([out["forces"][pin > 0, 0].sum(), out["forces"][pin < 0, 0].sum()])
+        out["contacts"] = _sorted_pairs(be.contact_pairs())
+        out["chains"] = _chains_of(out["contacts"], pin)
+    be.finish_step()
+    x, pin = be.state()
+    out["pos_next"], out["pinned_next"] = np.array(x, np.float64), np.array(pin, np.int8)
+    return out
+
+
+def _timed(p, pos, sizes):
+    """Seconds per step of the CUDA backend from ``pos``: a timing row (without N and precision)."""
+    from numba import cuda
+
+    from ..bench import time_backend
+
+    steps, repeats, warmup = sizes.schedule(p.N)
+    med, per_step, be = time_backend(p, steps, repeats, warmup, backend_name="cuda", sync=cuda.synchronize,
+                                     pos=pos)
+    passes = 2 * ((p.dipole_iterations if p.dipole_model == "mutual" else 0) + 1)
+    pairs = be.pair_count_within_cutoff()
+    row = {"seconds_per_step": med, "min": min(per_step), "max": max(per_step), "steps": steps,
+           "repeats": repeats, "warmup": warmup, "pairs_in_cutoff": pairs,
+           "pairs_per_second": pairs * passes / med, "device_MB": be.device_bytes() / 1e6,
+           "bytes_per_particle": be.device_bytes() / p.N, "neighbour_capacity": int(be.nl.cap),
+           "neighbour_rebuilds": int(be.nl.builds)}
+    del be
+    _free_device()
+    return row
+
+
+def _bytes_per_particle(p, precision):
+    """Device bytes per particle of a CUDA run of ``p`` (row capacity as the backend starts it)."""
+    from .backend import SKIN, bytes_per_particle
+    from .cells import DeviceNeighbourList
+
+    cap = DeviceNeighbourList.default_capacity(p.N, p.cutoff, p.h / p.a, SKIN)
+    return bytes_per_particle(precision, cap)
+
+
+# ---- helpers ----------------------------------------------------------------------
+
+def _sorted_pairs(pairs):
+    pairs = np.sort(np.asarray(pairs, np.int64).reshape(-1, 2), axis=1)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def _chains_of(pairs, pinned):
+    """(c, n_chains, members, n_spanning, n_top, n_bottom) of contact ``pairs`` by simcore.measure."""
+    from ..measure import chain_labels, chain_statistics
+
+    labels = chain_labels(pinned.shape[0], np.ascontiguousarray(pairs, np.int64))
+    n_chains, members, spanning = chain_statistics(labels, pinned)
+    return (int(pairs.shape[0]), int(n_chains), int(members), int(spanning), int((pinned > 0).sum()),
+            int((pinned < 0).sum()))
+
+
+def _free_device():
+    from numba import cuda
+
+    gc.collect()
+    try:
+        cuda.current_context().deallocations.clear()
+    except AttributeError:  # the simulator has no deferred deallocations
+        pass
+
+
+def _rel(a, b):
+    """max |a - b| / max |b| (max |a - b| when b vanishes)."""
+    d = float(np.abs(a - b).max()) if b.size else 0.0
+    s = float(np.abs(b).max()) if b.size else 0.0
+    return d / s if s > 0 else d
+
+
+def _folded(d, h):
+    d = np.array(d, np.float64)
+    d[:, [0, 2]] -= h * np.rint(d[:, [0, 2]] / h)
+    return d
+
+
+def compare(ref, got, pos, pinned, h, precision):
+    """The agreement cases of one (state, precision): list of (quantity, error, tolerance, note)."""
+    tol = TOL[precision]
+    fx = np.abs(ref["forces"][:, 0])
+    plate_scale = float(fx[pinned != 0].sum())
+    plate_err = float(np.abs(got["plates"] - ref["plates"]).max())
+    disp = float(np.abs(_folded(ref["pos_next"] - pos, h)).max())
+    step_err = float(np.abs(_folded(got["pos_next"] - ref["pos_next"], h)).max())
+    a, b = set(map(tuple, ref["contacts"].tolist())), set(map(tuple, got["contacts"].tolist()))
+    contact_tol = tol["contacts"] if precision == "float64" else max(tol["contacts"],
+                                                                        int(CONTACT_FLIPS_PER_PAIR * len(a)))
+    chains_ref = _chains_of(got["contacts"], pinned)
+    return [
+        ("forces", _rel(got["forces"], ref["forces"]), tol["forces"], ""),
+        ("moments", _rel(got["moments"], ref["moments"]), tol["moments"], ""),
+        ("plate_forces", plate_err / plate_scale if plate_scale > 0 else plate_err, tol["plate_forces"],
+         f"{int((pinned > 0).sum())} top, {int((pinned < 0).sum())} bottom pinned"),
+        ("heun_step", step_err / disp if disp > 0 else step_err, tol["heun_step"], f"max displacement {disp:.2e} a"),
+        ("heun_pinning", int((got["pinned_next"] != ref["pinned_next"]).sum()), tol["heun_pinning"],
+         f"{int((ref['pinned_next'] != 0).sum())} pinned after the step"),
+        ("contacts", len(a ^ b), contact_tol, f"{len(a)} pairs on the CPU"),
+        ("chains", sum(x != y for x, y in zip(got["chains"], chains_ref)), tol["chains"],
+         "device (c, chains, members, spanning, top, bottom) = " + str(got["chains"])),
+    ]
+
+
+class _TimeBox(Exception):
+    pass
+
+
+def _on_alarm(signum, frame):
+    raise _TimeBox()
+
+
+def _section(rep, name, seconds, fn):
+    """Run ``fn(deadline)`` with a time box of ``seconds``; record its status; never raises."""
+    t0 = time.monotonic()
+    rep.data["sections"][name] = {"status": "running", "budget_s": round(seconds, 1)}
+    rep.save()
+    print(f"gpu-check: {name} (time box {seconds:.0f} s)", file=sys.stderr, flush=True)
+    old = signal.signal(signal.SIGALRM, _on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, max(1.0, seconds + 5.0))  # the cooperative stop comes first
+    status, error = "done", ""
+    try:
+        status = fn(t0 + seconds) or "done"
+    except _TimeBox:
+        status, error = "stopped", f"time box of {seconds:.0f} s reached"
+    except Exception as e:  # noqa: BLE001 - one section's failure must not lose the others
+        status, error = "error", f"{type(e).__name__}: " + " ".join(str(e).split())[:300]
+        traceback.print_exc()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    rep.data["sections"][name] = {"status": status, "seconds": time.monotonic() - t0, "error": error,
+                                  "budget_s": round(seconds, 1)}
+    rep.save()
+    print(f"gpu-check: {name}: {status} in {time.monotonic() - t0:.1f} s {error}", file=sys.stderr, flush=True)
+
+
+def _late(deadline, needed=0.0):
+    return time.monotonic() + needed > deadline
+
+
+# ---- sections -------------------------------------------------------------------------
+
+def device_info(simulated):
+    """What the check runs on: (usable, dict)."""
+    import numba
+    import numba_cuda
+    from numba import cuda
+
+    from . import available, device_name
+
+    ok, reason = available()
+    info = {"name": device_name(), "usable": ok, "reason": reason, "simulator": simulated,
+            "python": sys.version.split()[0], "numpy": np.__version__, "numba": numba.__version__,
+            "numba_cuda": getattr(numba_cuda, "__version__", "unknown")}
+    probes = {
+        "cuda_runtime": lambda: ".".join(map(str, cuda.runtime.get_version())),
+        "cuda_driver_api": lambda: ".".join(map(str, __import__("numba.cuda.cudadrv.driver", fromlist=["driver"])
+                                                .driver.get_version())),
+        "compute_capability": lambda: ".".join(map(str, cuda.get_current_device().compute_capability)),
+        "memory_free_GB": lambda: cuda.current_context().get_memory_info()[0] / 1e9,
+        "memory_total_GB": lambda: cuda.current_context().get_memory_info()[1] / 1e9,
+    }
+    if ok:
+        for key, probe in probes.items():
+            try:
+                info[key] = probe()
+            except Exception as e:  # noqa: BLE001
+                info[key] = f"unknown ({type(e).__name__})"
+    smi = shutil.which("nvidia-smi")
+    if smi and not simulated:
+        try:
+            info["nvidia_smi"] = subprocess.run(
+                [smi, "--query-gpu=name,driver_version,memory.total,memory.used,clocks.sm,clocks.max.sm",
+                 "--format=csv,noheader"], capture_output=True, text=True, timeout=20).stdout.strip()
+        except Exception as e:  # noqa: BLE001
+            info["nvidia_smi"] = f"failed ({type(e).__name__})"
+    info["cpu_threads"] = numba.get_num_threads()
+    return ok, info
+
+
+def agreement(rep, sizes, deadline):
+    from ..bench import bench_config
+    from ..params import make_params
+    from .check_states import chained, random_pinned
+
+    for n in sizes.agree_n:
+        p = make_params(bench_config(n, "cuda", **sizes.extra))
+        h = p.h / p.a
+        for state, make in (("random", random_pinned), ("chained", chained)):
+            if _late(deadline):
+                return "stopped"
+            pos, pinned = make(p, seed=0)
+            ref = _evaluate_and_step("cpu", p, "float64", pos, pinned)
+            for precision in ("float64", "float32"):
+                if _late(deadline):
+                    return "stopped"
+                t0 = time.monotonic()
+                label = f"N={n} {state} {precision}"
+                try:
+                    got = _evaluate_and_step("cuda", p, precision, pos, pinned)
+                    cases = compare(ref, got, pos, pinned, h, precision)
+                except Exception as e:  # noqa: BLE001 - recorded as a failed case
+                    traceback.print_exc()
+                    cases = [("run", None, None, f"{type(e).__name__}: {' '.join(str(e).split())[:200]}")]
+                for q, err, tol, note in cases:
+                    ok = err is not None and err <= tol
+                    rep.data["agreement"].append({"name": f"{label} {q}", "error": err, "tolerance": tol,
+                                                  "ok": bool(ok), "note": note})
+                rep.save()
+                worst = [c for c in rep.data["agreement"][-len(cases):] if not c["ok"]]
+                print(f"gpu-check: {label}: {len(cases) - len(worst)}/{len(cases)} ok "
+                      f"({time.monotonic() - t0:.1f} s)" + "".join(f"; FAIL {c['name']} {c['error']}" for c in worst),
+                      file=sys.stderr, flush=True)
+    return "done"
+
+
+def read_cpu_summary(path, n, rate, metrics, reader=None):
+    """{metric: (steady, std)}, seconds per step and the reader's name, at point (n, rate) of a summary.nc.
+
+    ``reader``: "xarray" (through netCDF4: installed, or from the carried
+    wheels), "h5py" (the netCDF4 file read as the HDF5 file it is; the GPU
+    image has h5py, not netCDF4) or None: xarray when netCDF4 imports.
+    """
+    if reader is None:
+        try:
+            import netCDF4  # noqa: F401
+            reader = "xarray"
+        except ImportError:
+            reader = "h5py"
+    if reader == "h5py":
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            i = np.flatnonzero(f["N"][:] == n)
+            j = np.flatnonzero(np.isclose(f["shear_rate"][:], rate))
+            if i.size != 1 or j.size != 1:
+                raise ValueError(f"{path}: no point N = {n}, shear_rate = {rate}")
+            i, j = int(i[0]), int(j[0])
+            vals = {m: (float(f[f"{m}_steady"][i, j]), float(f[f"{m}_steady_std"][i, j])) for m in metrics}
+            return vals, float(f["seconds_per_step"][i, j]), f"h5py {h5py.__version__}"
+    import netCDF4
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        pt = ds.sel(N=n, shear_rate=rate)
+        vals = {m: (float(pt[f"{m}_steady"]), float(pt[f"{m}_steady_std"])) for m in metrics}
+        return vals, float(pt["seconds_per_step"]), f"xarray {xr.__version__} + netCDF4 {netCDF4.__version__}"
+
+
+def steady(t, x, fraction):
+    """(mean, std) of x over the last ``fraction`` of the sample times t (as the pipeline's summary)."""
+    t_start = t[-1] - fraction * (t[-1] - t[0])
+    w = x[t >= t_start - 0.5e-12]
+    return float(np.mean(w)), float(np.std(w))
+
+
+def physics(rep, sizes, deadline, config_path, summary_path):
+    import yaml
+
+    import simcore
+
+    with open(config_path) as fh:
+        cfg = yaml.safe_load(fh)
+    fixed, fraction = dict(cfg["fixed"]), float(cfg["steady_fraction"])
+    n, rate = sizes.physics_n, sizes.physics_rate
+    cpu_n = 10480 if sizes.extra else n
+    if cpu_n not in cfg["sweep"]["N"] or rate not in [float(r) for r in cfg["sweep"]["shear_rate"]]:
+        raise ValueError(f"{config_path}: the sweep has no point N = {cpu_n}, shear_rate = {rate}")
+    metrics = ("c_over_c0", "L_over_L0", "stress")
+    cpu, cpu_sps, reader = read_cpu_summary(summary_path, cpu_n, rate, metrics)
+    ph = rep.data["physics"]
+    ph.update(point=f"N = {n}, shear_rate = {rate:g} 1/s" + (f" (simulator; CPU point N = {cpu_n})" if sizes.extra
+                                                              else ""),
+              cpu_file=summary_path, reader=reader, steady_fraction=fraction, dt=fixed["dt"],
+              cpu_seconds_per_step=cpu_sps, rows=[], seconds_per_step={}, config=config_path)
+    rep.save()
+    for precision in sizes.physics_precisions:
+        run = {**fixed, **sizes.extra, "N": n, "shear_rate": rate, "backend": "cuda", "precision": precision}
+        if sizes.physics_steps:
+            run.update(t_end=sizes.physics_steps * float(fixed["dt"]), metrics_every=1)
+        p = simcore.make_params(run)
+        ph["steps"] = p.n_steps
+        if _late(deadline):
+            return "stopped"
+        t0 = time.monotonic()
+        ds = simcore.run(p, progress=True)
+        label = f"cuda {precision}"
+        ph["seconds_per_step"][label] = float(ds.attrs["seconds_per_step"])
+        t = ds["time"].values
+        for m in metrics:
+            s, sd = steady(t, ds[m].values.astype(np.float64), fraction)
+            c, csd = cpu[m]
+            ph["rows"].append({"metric": m, "run": label, "steady": s, "std": sd, "cpu_steady": c, "cpu_std": csd,
+                               "diff_over_cpu_std": (s - c) / csd if csd > 0 else None})
+        rep.save()
+        print(f"gpu-check: physics {label}: {p.n_steps} steps in {time.monotonic() - t0:.1f} s", file=sys.stderr,
+              flush=True)
+    return "done"
+
+
+def _largest_n(sizes):
+    """The largest timed N: fixed (simulator) or 60 % of the free device memory, in millions."""
+    from numba import cuda
+
+    from ..bench import bench_config
+    from ..params import make_params
+
+    if sizes.largest:
+        return sizes.largest, "fixed size (simulator)"
+    _free_device()
+    free = cuda.current_context().get_memory_info()[0]
+    bpp = _bytes_per_particle(make_params(bench_config(10**6, "cuda")), "float64")
+    n = int(MEMORY_FRACTION * free / bpp) // 10**6 * 10**6
+    return n, f"{MEMORY_FRACTION:.0%} of {free / 1e9:.1f} GB free at {bpp} bytes per particle (float64)"
+
+
+def timings(rep, sizes, deadline):
+    from ..bench import PAPER_GTX480, bench_config
+    from ..initial import random_state
+    from ..params import make_params
+    from ..units import make_consts
+    from .check_states import lattice
+
+    sizes_n = list(sizes.time_n) + ["largest"]
+    last = None  # (N, seconds per step) of the last row, to size what is left
+    for n in sizes_n:
+        note = ""
+        if n == "largest":
+            n, note = _largest_n(sizes)
+            if n < sizes.largest_min:
+                note += f"; below {sizes.largest_min:.0e}"
+        p = make_params(bench_config(n, "cuda", "float32", **sizes.extra))
+        steps, repeats, warmup = sizes.schedule(n)
+        if last and not sizes.extra:
+            need = last[1] * n / last[0] * (steps * repeats + warmup + 4) * 2
+            if _late(deadline, need):
+                rep.data["timings"].append({"N": n, "precision": "both", "state": "",
+                                            "error": f"skipped: about {need:.0f} s needed, time box ends sooner"})
+                rep.save()
+                continue
+        if _late(deadline):
+            return "stopped"
+        t0 = time.monotonic()
+        state = "random" if n <= sizes.random_max else "lattice"
+        pos = random_state(p, make_consts(p, np.float64)) if state == "random" else lattice(p)[0]
+        t_state = time.monotonic() - t0
+        for precision in ("float32", "float64"):
+            if _late(deadline):
+                return "stopped"
+            p = make_params(bench_config(n, "cuda", precision, **sizes.extra))
+            row = {"N": n, "precision": precision, "state": state, "h_mm": p.h * 1e3, "note": note,
+                   "state_seconds": t_state}
+            try:
+                row.update(_timed(p, pos, sizes))
+            except Exception as e:  # noqa: BLE001 - e.g. out of memory at the largest N
+                traceback.print_exc()
+                row["error"] = f"{type(e).__name__}: {' '.join(str(e).split())[:200]}"
+                _free_device()
+            paper = PAPER_GTX480.get(n)
+            row["paper_gtx480_s"] = paper
+            if paper and row.get("seconds_per_step"):
+                row["speedup_vs_gtx480"] = paper / row["seconds_per_step"]
+            rep.data["timings"].append(row)
+            rep.save()
+            if row.get("seconds_per_step"):
+                last = (n, row["seconds_per_step"])
+                print(f"gpu-check: N={n} {precision}: {row['seconds_per_step'] * 1e3:.3f} ms/step "
+                      f"({time.monotonic() - t0:.1f} s)", file=sys.stderr, flush=True)
+        del pos
+    return "done"
+
+
+# ---- the command --------------------------------------------------------------------
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m simcore gpu-check", description=__doc__.split("\n")[0])
+    ap.add_argument("out_dir", metavar="OUT_DIR")
+    ap.add_argument("--sim", action="store_true", help="rehearse under numba's CUDA simulator at tiny sizes")
+    ap.add_argument("--budget", type=float, default=None, help="seconds for all sections (default 450; 270 --sim)")
+    ap.add_argument("--config", default=os.path.join("config", "config.yaml"))
+    ap.add_argument("--summary", default=os.path.join("results", "quick", "summary.nc"))
+    args = ap.parse_args(argv)
+    return run_check(args.out_dir, args.sim, args.budget, args.config, args.summary)
+
+
+def run_check(out_dir, sim, budget=None, config=os.path.join("config", "config.yaml"),
+              summary=os.path.join("results", "quick", "summary.nc")) -> int:
+    if sim:
+        if "numba" in sys.modules and os.environ.get("NUMBA_ENABLE_CUDASIM") != "1":
+            print("gpu-check: --sim needs NUMBA_ENABLE_CUDASIM=1 before numba is imported", file=sys.stderr)
+            return 2
+        os.environ["NUMBA_ENABLE_CUDASIM"] = "1"
+    from numba.cuda.core import config as cuda_config
+
+    from .check_report import Report
+
+    simulated = bool(cuda_config.ENABLE_CUDASIM)
+    sizes = SIZES["simulator" if simulated else "gpu"]
+    budget = float(budget or sizes.budget)
+    for path in (config, summary):
+        if not os.path.exists(path):
+            print(f"gpu-check: no such file: {path} (run from the repository root)", file=sys.stderr)
+            return 2
+    os.makedirs(out_dir, exist_ok=True)
+    rep = Report(out_dir, "simulator" if simulated else "gpu")
+    t_end = time.monotonic() + budget
+
+    usable, info = device_info(simulated)
+    rep.data["device"] = info
+    rep.data["sections"]["device"] = {"status": "done" if usable else "no usable GPU", "error": info["reason"]}
+    rep.save()
+    print("gpu-check: device: " + ", ".join(f"{k} {v}" for k, v in info.items()), file=sys.stderr, flush=True)
+    if not usable:
+        print(f"gpu-check: no usable GPU: {info['reason']}", file=sys.stderr)
+        return 2
+
+    _section(rep, "agreement", SHARES["agreement"] * budget, lambda d: agreement(rep, sizes, d))
+    _section(rep, "physics", min(SHARES["physics"] * budget, t_end - time.monotonic()),
+             lambda d: physics(rep, sizes, d, config, summary))
+    _section(rep, "timings", max(1.0, t_end - time.monotonic()), lambda d: timings(rep, sizes, d))
+
+    failed = [c["name"] for c in rep.data["agreement"] if not c["ok"]]
+    print(f"gpu-check: wrote {os.path.join(out_dir, 'gpu_check.json')} and gpu_check.md", file=sys.stderr)
+    if failed or not rep.data["agreement"]:
+        print(f"gpu-check: {len(failed)} agreement case(s) failed: {', '.join(failed) or 'none ran'}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
