@@ -61,7 +61,6 @@ TOL = {
 }
 CONTACT_FLIPS_PER_PAIR = 1e-4  # float32: pairs within rounding of the contact distance may flip
 MEMORY_FRACTION = 0.6  # of the free device memory for the largest timed N
-SHARES = {"agreement": 0.40, "physics": 0.17}  # of the budget; the timings get the rest
 
 
 @dataclass
@@ -76,7 +75,8 @@ class Sizes:
     largest_min: int = 10**7
     random_max: int = 10**6  # larger timed states: the jittered lattice
     extra: dict = field(default_factory=dict)  # config overrides (the simulator's cheap cutoff)
-    budget: float = 450.0
+    budget: float = 430.0
+    shares: tuple = (0.40, 0.17)  # of the budget for the agreement and the physics; the timings get the rest
 
     def schedule(self, n):
         """(steps per repeat, repeats, warm-up steps) at size n."""
@@ -96,7 +96,7 @@ SIZES = {
     # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles
     "simulator": Sizes(agree_n=(100, 160), time_n=(100,), physics_n=100, physics_steps=2,
                        physics_precisions=("float32",), largest=160, largest_min=0,
-                       extra={"cutoff": 4.0}, budget=270.0),
+                       extra={"cutoff": 4.0}, budget=240.0, shares=(0.55, 0.12)),
 }
 
 
@@ -234,8 +234,47 @@ def compare(ref, got, pos, pinned, h, precision):
     ]
 
 
-class _TimeBox(Exception):
-    pass
+def warm_cpu():
+    """Compile the CPU kernels of the agreement into numba's disk cache (run in a child process,
+    while the parent compiles the CUDA kernels)."""
+    from ..bench import bench_config
+    from ..params import make_params
+    from .check_states import random_pinned
+
+    p = make_params(bench_config(300))
+    _evaluate_and_step("cpu", p, "float64", *random_pinned(p))
+
+
+def _start_cpu_warmup(log_dir):
+    """The child process of :func:`warm_cpu` (its output in ``log_dir``/cpu_warmup.log), or None."""
+    try:
+        log = open(os.path.join(log_dir, "cpu_warmup.log"), "w")
+        return subprocess.Popen([sys.executable, "-c", "from simcore.cuda.check import warm_cpu; warm_cpu()"],
+                                stdout=log, stderr=subprocess.STDOUT)
+    except OSError as e:
+        print(f"gpu-check: no CPU warm-up child ({e})", file=sys.stderr)
+        return None
+
+
+def _warm_cuda(rep, sizes):
+    """Compile the CUDA kernels (both precisions) on a lattice state of the first agreement N; seconds."""
+    from ..bench import bench_config
+    from ..params import make_params
+    from .check_states import lattice
+
+    p = make_params(bench_config(sizes.agree_n[0], "cuda", **sizes.extra))
+    pos, pinned = lattice(p)
+    for precision in ("float32", "float64"):
+        t0 = time.monotonic()
+        _evaluate_and_step("cuda", p, precision, pos, pinned)
+        rep.data["device"][f"compile_and_first_step_{precision}_s"] = time.monotonic() - t0
+        rep.save()
+        print(f"gpu-check: CUDA kernels ({precision}) compiled and run in {time.monotonic() - t0:.1f} s",
+              file=sys.stderr, flush=True)
+
+
+class _TimeBox(BaseException):
+    """A section's time box ran out (not an Exception: the per-case handlers must not swallow it)."""
 
 
 def _on_alarm(signum, frame):
@@ -261,6 +300,8 @@ def _section(rep, name, seconds, fn):
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+    if status == "stopped" and not error:
+        error = f"time box of {seconds:.0f} s reached: the rest skipped"
     rep.data["sections"][name] = {"status": status, "seconds": time.monotonic() - t0, "error": error,
                                   "budget_s": round(seconds, 1)}
     rep.save()
@@ -311,11 +352,18 @@ def device_info(simulated):
     return ok, info
 
 
-def agreement(rep, sizes, deadline):
+def agreement(rep, sizes, deadline, cpu_warmup=None):
     from ..bench import bench_config
     from ..params import make_params
     from .check_states import chained, random_pinned
 
+    _warm_cuda(rep, sizes)
+    if cpu_warmup is not None:
+        try:
+            rc = cpu_warmup.wait(timeout=max(1.0, deadline - time.monotonic()))
+            print(f"gpu-check: CPU kernels compiled (child exit status {rc})", file=sys.stderr, flush=True)
+        except subprocess.TimeoutExpired:
+            pass
     for n in sizes.agree_n:
         p = make_params(bench_config(n, "cuda", **sizes.extra))
         h = p.h / p.a
@@ -456,10 +504,13 @@ def timings(rep, sizes, deadline):
 
     sizes_n = list(sizes.time_n) + ["largest"]
     last = None  # (N, seconds per step) of the last row, to size what is left
-    for n in sizes_n:
-        note = ""
+    while sizes_n:
+        n, note = sizes_n.pop(0), ""
+        if n == "fallback":
+            n, note = sizes.largest_min, "the largest N failed: 10^7 instead"
         if n == "largest":
             n, note = _largest_n(sizes)
+            rep.data["largest_N"] = {"N": n, "how": note}
             if n < sizes.largest_min:
                 note += f"; below {sizes.largest_min:.0e}"
         p = make_params(bench_config(n, "cuda", "float32", **sizes.extra))
@@ -489,6 +540,8 @@ def timings(rep, sizes, deadline):
                 traceback.print_exc()
                 row["error"] = f"{type(e).__name__}: {' '.join(str(e).split())[:200]}"
                 _free_device()
+                if n > sizes.largest_min > 0 and n not in sizes.time_n and "fallback" not in sizes_n:
+                    sizes_n.append("fallback")
             paper = PAPER_GTX480.get(n)
             row["paper_gtx480_s"] = paper
             if paper and row.get("seconds_per_step"):
@@ -509,7 +562,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m simcore gpu-check", description=__doc__.split("\n")[0])
     ap.add_argument("out_dir", metavar="OUT_DIR")
     ap.add_argument("--sim", action="store_true", help="rehearse under numba's CUDA simulator at tiny sizes")
-    ap.add_argument("--budget", type=float, default=None, help="seconds for all sections (default 450; 270 --sim)")
+    ap.add_argument("--budget", type=float, default=None, help="seconds for all sections (default 430; 240 with --sim)")
     ap.add_argument("--config", default=os.path.join("config", "config.yaml"))
     ap.add_argument("--summary", default=os.path.join("results", "quick", "summary.nc"))
     args = ap.parse_args(argv)
@@ -523,20 +576,30 @@ def run_check(out_dir, sim, budget=None, config=os.path.join("config", "config.y
             print("gpu-check: --sim needs NUMBA_ENABLE_CUDASIM=1 before numba is imported", file=sys.stderr)
             return 2
         os.environ["NUMBA_ENABLE_CUDASIM"] = "1"
-    from numba.cuda.core import config as cuda_config
-
     from .check_report import Report
 
-    simulated = bool(cuda_config.ENABLE_CUDASIM)
-    sizes = SIZES["simulator" if simulated else "gpu"]
-    budget = float(budget or sizes.budget)
     for path in (config, summary):
         if not os.path.exists(path):
             print(f"gpu-check: no such file: {path} (run from the repository root)", file=sys.stderr)
             return 2
     os.makedirs(out_dir, exist_ok=True)
+    try:
+        from numba.cuda.core import config as cuda_config
+
+        simulated = bool(cuda_config.ENABLE_CUDASIM)
+    except Exception as e:  # noqa: BLE001 - numba-cuda missing or too old: reported as the device
+        rep = Report(out_dir, "gpu")
+        reason = f"numba-cuda unusable ({type(e).__name__}: {e})"
+        rep.data["device"] = {"usable": False, "reason": reason}
+        rep.data["sections"]["device"] = {"status": "no usable GPU", "error": reason}
+        rep.save()
+        print(f"gpu-check: no usable GPU: {reason}", file=sys.stderr)
+        return 2
+    sizes = SIZES["simulator" if simulated else "gpu"]
+    budget = float(budget or sizes.budget)
     rep = Report(out_dir, "simulator" if simulated else "gpu")
     t_end = time.monotonic() + budget
+    warm = _start_cpu_warmup(out_dir)
 
     usable, info = device_info(simulated)
     rep.data["device"] = info
@@ -545,18 +608,28 @@ def run_check(out_dir, sim, budget=None, config=os.path.join("config", "config.y
     print("gpu-check: device: " + ", ".join(f"{k} {v}" for k, v in info.items()), file=sys.stderr, flush=True)
     if not usable:
         print(f"gpu-check: no usable GPU: {info['reason']}", file=sys.stderr)
+        if warm is not None:
+            warm.kill()
+            warm.wait()
         return 2
 
-    _section(rep, "agreement", SHARES["agreement"] * budget, lambda d: agreement(rep, sizes, d))
-    _section(rep, "physics", min(SHARES["physics"] * budget, t_end - time.monotonic()),
+    share_agree, share_physics = sizes.shares
+    _section(rep, "agreement", share_agree * budget, lambda d: agreement(rep, sizes, d, warm))
+    if warm is not None and warm.poll() is None:
+        warm.kill()
+        warm.wait()
+    _section(rep, "physics", max(1.0, min(share_physics * budget, t_end - time.monotonic())),
              lambda d: physics(rep, sizes, d, config, summary))
     _section(rep, "timings", max(1.0, t_end - time.monotonic()), lambda d: timings(rep, sizes, d))
 
     failed = [c["name"] for c in rep.data["agreement"] if not c["ok"]]
+    complete = rep.data["sections"]["agreement"]["status"] == "done"
     print(f"gpu-check: wrote {os.path.join(out_dir, 'gpu_check.json')} and gpu_check.md", file=sys.stderr)
-    if failed or not rep.data["agreement"]:
-        print(f"gpu-check: {len(failed)} agreement case(s) failed: {', '.join(failed) or 'none ran'}",
-              file=sys.stderr)
+    if failed:
+        print(f"gpu-check: {len(failed)} agreement case(s) failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    if not complete or not rep.data["agreement"]:
+        print("gpu-check: the agreement section did not finish: no verdict", file=sys.stderr)
         return 1
     return 0
 

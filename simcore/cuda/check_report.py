@@ -3,7 +3,8 @@
 ``gpu_check.json`` keys: ``device`` (dict), ``agreement`` (list of
 {name, error, tolerance, ok, ...}), ``timings`` (list of rows), ``physics``
 (dict), ``sections`` (section -> {status, seconds, error}), ``mode``
-("gpu" or "simulator") and ``ok`` (every agreement case in tolerance).
+("gpu" or "simulator") and ``ok``: true when the agreement section finished
+with every case in tolerance, false when a case failed, null otherwise.
 Both files are replaced atomically, so a check killed at any point leaves
 the last complete version of each.
 """
@@ -47,7 +48,11 @@ class Report:
 
     def save(self):
         agree = self.data["agreement"]
-        self.data["ok"] = bool(agree) and all(c["ok"] for c in agree)
+        done = self.data["sections"].get("agreement", {}).get("status") == "done"
+        if not all(c["ok"] for c in agree):
+            self.data["ok"] = False
+        else:
+            self.data["ok"] = True if (done and agree) else None
         self._write("gpu_check.json", json.dumps(_clean(self.data), indent=1) + "\n")
         self._write("gpu_check.md", markdown(_clean(self.data)))
 
@@ -59,15 +64,15 @@ def _num(x, fmt=".3g"):
 def markdown(d):
     """The report as Markdown: device, agreement, timings, physics, sections."""
     out = [f"# GPU check ({d['mode']})", ""]
-    verdict = {True: "**all agreement cases in tolerance**", False: "**AGREEMENT FAILED**", None: "not run"}
+    verdict = {True: "**all agreement cases in tolerance**", False: "**AGREEMENT FAILED**",
+               None: "**incomplete** (the agreement section has not finished)"}
     out += [f"Verdict: {verdict[d['ok']]}.", "", "## Device", "", "| key | value |", "| --- | --- |"]
     out += [f"| {k} | {v} |" for k, v in d["device"].items()]
     out += ["", "## Agreement: CUDA against the CPU backend (float64) on the same state", "",
-            "| case | error | tolerance | ok |", "| --- | ---: | ---: | --- |"]
+            "| case | error | tolerance | ok | note |", "| --- | ---: | ---: | --- | --- |"]
     for c in d["agreement"]:
-        note = f" ({c['note']})" if c.get("note") else ""
-        out.append(f"| {c['name']}{note} | {_num(c['error'], '.2e')} | {_num(c['tolerance'], '.0e')} | "
-                   f"{'ok' if c['ok'] else '**FAIL**'} |")
+        out.append(f"| {c['name']} | {_num(c['error'], '.2e')} | {_num(c['tolerance'], '.0e')} | "
+                   f"{'ok' if c['ok'] else '**FAIL**'} | {c.get('note', '')} |")
     out += ["", "## Timings: the paper's physics (3 cold sweeps, dt = 5e-8 s, 500 1/s), seconds per step", "",
             "| N | precision | state | s/step (median) | min | max | steps x repeats | GTX 480 s/step | "
             "speed-up | device MB | pairs/s |",
@@ -82,6 +87,8 @@ def markdown(d):
             f"{_num(r['min'], '.4g')} | {_num(r['max'], '.4g')} | {r['steps']} x {r['repeats']} | "
             f"{_num(r.get('paper_gtx480_s'))} | {_num(r.get('speedup_vs_gtx480'), '.1f')} | "
             f"{_num(r['device_MB'], '.0f')} | {_num(r['pairs_per_second'])} |")
+    if d.get("largest_N"):
+        out.append(f"\nLargest N: {d['largest_N']['N']} ({d['largest_N']['how']}).")
     target = [r for r in d["timings"] if r.get("N") == 10**6 and r.get("seconds_per_step")]
     for r in target:
         meets = "meets" if r["seconds_per_step"] <= PAPER_TARGET_1E6 else "misses"
