@@ -105,7 +105,7 @@ if [ $BUDGET -lt 30 ]; then
 fi
 say "python -m simcore gpu-check $OUT ${SIM[*]:-} --budget $BUDGET (hard limit $LEFT s)"
 set -o pipefail
-timeout -k 10 "$LEFT" $PY -m simcore gpu-check "$OUT" "${SIM[@]}" --budget "$BUDGET" 2>&1 \
+timeout -k 10 "$LEFT" $PY -m simcore gpu-check "$OUT" ${SIM[@]+"${SIM[@]}"} --budget "$BUDGET" 2>&1 \
     | grep --line-buffered -v -E 'NumbaPerformanceWarning|^  warn\(NumbaPerformanceWarning|Grid size [0-9]+ will likely' \
     | tee -a "$LOG"
 RC=${PIPESTATUS[0]}

@@ -116,6 +116,15 @@ def test_tolerances_cover_every_case():
     assert all(check.TOL["float32"][q] >= check.TOL["float64"][q] for q in check.TOL["float64"])
 
 
+def test_largest_n_from_memory():
+    """docs/cuda.md: 1080 bytes per particle in float64 at phi = 0.25 (row capacity 200)."""
+    bpp = check._bytes_per_particle(make_params(bench_config(10**6)), "float64")
+    assert bpp == 1080
+    assert check.largest_n(80e9, bpp) == 44 * 10**6  # 0.6 * 80e9 / 1080 = 4.44e7
+    assert check.largest_n(80e9, bpp, fraction=1.0) == 74 * 10**6
+    assert check.largest_n(1e9, bpp) == 0
+
+
 def test_steady_is_the_mean_over_the_last_fraction():
     t = np.arange(11) * 4e-6  # 0 .. 40 us: the last half starts at 20 us (samples 5 .. 10)
     x = np.arange(11.0) ** 2

@@ -76,6 +76,7 @@ class Sizes:
     random_max: int = 10**6  # larger timed states: the jittered lattice
     extra: dict = field(default_factory=dict)  # config overrides (the simulator's cheap cutoff)
     budget: float = 430.0
+    skip_by_estimate: bool = True  # skip a size that the last one says cannot finish in time
     shares: tuple = (0.40, 0.17)  # of the budget for the agreement and the physics; the timings get the rest
 
     def schedule(self, n):
@@ -96,7 +97,7 @@ SIZES = {
     # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles
     "simulator": Sizes(agree_n=(100, 160), time_n=(100,), physics_n=100, physics_steps=2,
                        physics_precisions=("float32",), largest=160, largest_min=0,
-                       extra={"cutoff": 4.0}, budget=240.0, shares=(0.55, 0.12)),
+                       extra={"cutoff": 4.0}, budget=240.0, shares=(0.55, 0.12), skip_by_estimate=False),
 }
 
 
@@ -479,8 +480,13 @@ def physics(rep, sizes, deadline, config_path, summary_path):
     return "done"
 
 
+def largest_n(free_bytes, bytes_per_particle, fraction=MEMORY_FRACTION):
+    """The largest N, in whole millions, whose ``bytes_per_particle`` fit in ``fraction`` of ``free_bytes``."""
+    return int(fraction * free_bytes / bytes_per_particle) // 10**6 * 10**6
+
+
 def _largest_n(sizes):
-    """The largest timed N: fixed (simulator) or 60 % of the free device memory, in millions."""
+    """The largest timed N and how it was found: fixed (simulator) or from the free device memory."""
     from numba import cuda
 
     from ..bench import bench_config
@@ -491,8 +497,7 @@ def _largest_n(sizes):
     _free_device()
     free = cuda.current_context().get_memory_info()[0]
     bpp = _bytes_per_particle(make_params(bench_config(10**6, "cuda")), "float64")
-    n = int(MEMORY_FRACTION * free / bpp) // 10**6 * 10**6
-    return n, f"{MEMORY_FRACTION:.0%} of {free / 1e9:.1f} GB free at {bpp} bytes per particle (float64)"
+    return largest_n(free, bpp), f"{MEMORY_FRACTION:.0%} of {free / 1e9:.1f} GB free at {bpp} bytes per particle (float64)"
 
 
 def timings(rep, sizes, deadline):
@@ -515,7 +520,7 @@ def timings(rep, sizes, deadline):
                 note += f"; below {sizes.largest_min:.0e}"
         p = make_params(bench_config(n, "cuda", "float32", **sizes.extra))
         steps, repeats, warmup = sizes.schedule(n)
-        if last and not sizes.extra:
+        if last and sizes.skip_by_estimate:
             need = last[1] * n / last[0] * (steps * repeats + warmup + 4) * 2
             if _late(deadline, need):
                 rep.data["timings"].append({"N": n, "precision": "both", "state": "",
