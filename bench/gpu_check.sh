@@ -10,7 +10,7 @@
 # (the files then hold everything measured until then).
 #
 # Environment: PYTHON (default python3), SIMCORE_GPU_CHECK_LIMIT (seconds for the whole script;
-# default 470, 290 for the rehearsal), SIMCORE_GPU_CHECK_WHEELS=force (install the carried wheels
+# default 470, 295 for the rehearsal), SIMCORE_GPU_CHECK_WHEELS=force (install the carried wheels
 # even when netCDF4 imports).
 set -u
 if [ $# -ne 1 ]; then
@@ -29,7 +29,7 @@ SIM=()
 if [ "${SIMCORE_GPU_CHECK_SIM:-0}" = 1 ]; then
     export NUMBA_ENABLE_CUDASIM=1
     SIM=(--sim)
-    LIMIT=${SIMCORE_GPU_CHECK_LIMIT:-290}
+    LIMIT=${SIMCORE_GPU_CHECK_LIMIT:-295}
 else
     LIMIT=${SIMCORE_GPU_CHECK_LIMIT:-470}
 fi
@@ -73,8 +73,11 @@ install_wheels() {  # install_wheels PATTERN...: the carried wheels matching the
     say "installed $(basename -a "${files[@]}" | tr '\n' ' ')into $SITE"
 }
 if [ "${SIMCORE_GPU_CHECK_WHEELS:-}" = force ] || ! $PY -c "import netCDF4" 2>/dev/null; then
-    install_wheels 'netcdf4-*.whl' 'cftime-*.whl' \
-        || say "netCDF4 missing: summary.nc will be read with h5py"
+    NEED=('netcdf4-*.whl' 'cftime-*.whl')
+    for dep in certifi packaging; do  # what netCDF4 imports, only where the image lacks it
+        $PY -c "import $dep" 2>/dev/null || NEED+=("$dep-*.whl")
+    done
+    install_wheels "${NEED[@]}" || say "netCDF4 missing: summary.nc will be read with h5py"
 fi
 $PY -c "import netCDF4, cftime; print('netCDF4', netCDF4.__version__, 'cftime', cftime.__version__, 'from', netCDF4.__file__)" \
     >>"$LOG" 2>&1 || say "netCDF4 not importable"

@@ -77,7 +77,9 @@ class Sizes:
     extra: dict = field(default_factory=dict)  # config overrides (the simulator's cheap cutoff)
     budget: float = 430.0
     skip_by_estimate: bool = True  # skip a size that the last one says cannot finish in time
-    shares: tuple = (0.40, 0.17)  # of the budget for the agreement and the physics; the timings get the rest
+    # of the budget for the agreement (which includes compiling the CPU and the CUDA kernels: about
+    # 110 s with a cold numba cache on a loaded 2-core machine) and the physics; the timings get the rest
+    shares: tuple = (0.45, 0.12)
 
     def schedule(self, n):
         """(steps per repeat, repeats, warm-up steps) at size n."""
@@ -97,7 +99,7 @@ SIZES = {
     # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles
     "simulator": Sizes(agree_n=(100, 160), time_n=(100,), physics_n=100, physics_steps=2,
                        physics_precisions=("float32",), largest=160, largest_min=0,
-                       extra={"cutoff": 4.0}, budget=240.0, shares=(0.55, 0.12), skip_by_estimate=False),
+                       extra={"cutoff": 4.0}, budget=240.0, shares=(0.70, 0.08), skip_by_estimate=False),
 }
 
 

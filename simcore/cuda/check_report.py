@@ -67,7 +67,7 @@ def markdown(d):
     verdict = {True: "**all agreement cases in tolerance**", False: "**AGREEMENT FAILED**",
                None: "**incomplete** (the agreement section has not finished)"}
     out += [f"Verdict: {verdict[d['ok']]}.", "", "## Device", "", "| key | value |", "| --- | --- |"]
-    out += [f"| {k} | {v} |" for k, v in d["device"].items()]
+    out += [f"| {k} | {format(v, '.4g') if isinstance(v, float) else v} |" for k, v in d["device"].items()]
     out += ["", "## Agreement: CUDA against the CPU backend (float64) on the same state", "",
             "| case | error | tolerance | ok | note |", "| --- | ---: | ---: | --- | --- |"]
     for c in d["agreement"]:
