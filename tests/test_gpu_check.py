@@ -189,6 +189,7 @@ def test_stops_early_without_a_gpu(tmp_path):
     d = json.loads((tmp_path / "gpu_check.json").read_text())
     assert d["device"]["usable"] is False and d["device"]["reason"] == reason
     assert d["agreement"] == [] and d["timings"] == [] and d["ok"] is None
+    assert f"**no usable GPU**: {reason}" in (tmp_path / "gpu_check.md").read_text()
 
 
 def _rehearse(out, *args, budget=None):

@@ -66,7 +66,10 @@ def markdown(d):
     out = [f"# GPU check ({d['mode']})", ""]
     verdict = {True: "**all agreement cases in tolerance**", False: "**AGREEMENT FAILED**",
                None: "**incomplete** (the agreement section has not finished)"}
-    out += [f"Verdict: {verdict[d['ok']]}.", "", "## Device", "", "| key | value |", "| --- | --- |"]
+    said = verdict[d["ok"]]
+    if d["device"].get("usable") is False:
+        said = f"**no usable GPU**: {d['device'].get('reason')}"
+    out += [f"Verdict: {said}.", "", "## Device", "", "| key | value |", "| --- | --- |"]
     out += [f"| {k} | {format(v, '.4g') if isinstance(v, float) else v} |" for k, v in d["device"].items()]
     out += ["", "## Agreement: CUDA against the CPU backend (float64) on the same state", "",
             "| case | error | tolerance | ok | note |", "| --- | ---: | ---: | --- | --- |"]
