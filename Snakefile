@@ -25,6 +25,7 @@ rule all:
     input:
         figure_files(),
         table_files(),
+        [] if FROM_DATASETS else trajectory_files(),
 
 
 if not FROM_DATASETS:

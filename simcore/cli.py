@@ -2,6 +2,7 @@
 
     python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc] --out RUN.nc
     python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R]
+    python -m simcore export RUN.nc --out TRAJ.nc    (AMBER NetCDF, for OVITO and MDAnalysis)
 
 Exit status: 0 on success, 2 for bad input (nothing is computed or
 written), 1 when the simulation fails (nothing is written but the last
@@ -89,6 +90,22 @@ def cmd_bench(args) -> int:
     return bench_main(args)
 
 
+def cmd_export(args) -> int:
+    from .export import write_trajectory
+    from .params import ConfigError
+
+    try:
+        out = os.path.abspath(args.out)
+        if not os.path.isdir(os.path.dirname(out)):
+            raise ConfigError("--out", f"directory does not exist: {os.path.dirname(out)}")
+        n_frames = write_trajectory(args.run, out)
+    except ConfigError as e:
+        print(f"simcore: error: {e}", file=sys.stderr)
+        return 2
+    print(f"simcore: wrote {out} ({n_frames} frames)", file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m simcore", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -107,5 +124,9 @@ def main(argv=None) -> int:
     b.add_argument("--precision", default=None, choices=("float32", "float64"))
     b.add_argument("--out", default=None, help="also write the table as CSV here")
     b.set_defaults(func=cmd_bench)
+    e = sub.add_parser("export", help="write a run's frames as an AMBER NetCDF trajectory (OVITO, MDAnalysis)")
+    e.add_argument("run", metavar="RUN.nc")
+    e.add_argument("--out", required=True, metavar="TRAJ.nc")
+    e.set_defaults(func=cmd_export)
     args = ap.parse_args(argv)
     return args.func(args)

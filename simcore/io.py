@@ -111,6 +111,10 @@ def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
     key = "initial"
     if not os.path.exists(path):
         raise ConfigError(key, f"no such file: {path}")
+    from .export import is_trajectory
+
+    if is_trajectory(path):  # an AMBER trajectory (simcore export): its last frame
+        return _initial_from_trajectory(path, p)
     try:
         ds = xr.open_dataset(path, engine="netcdf4")
     except Exception as e:  # noqa: BLE001 - any unreadable file is bad input
@@ -129,6 +133,33 @@ def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
             if not np.isin(raw, (-1, 0, 1)).all():
                 raise ConfigError(key, "'pinned' may hold only -1, 0 and +1")
             pinned = raw.astype(np.int8)
+    return _checked_initial(pos, pinned, p)
+
+
+def _initial_from_trajectory(path: str, p) -> tuple[np.ndarray, np.ndarray]:
+    """The last frame of an AMBER trajectory, in SI, checked as any initial state."""
+    from .export import read_trajectory_frame
+
+    key = "initial"
+    pos, raw, h = read_trajectory_frame(path, -1)
+    if pos.shape != (p.N, 3):
+        raise ConfigError(key, f"'coordinates' has {pos.shape[0]} atoms, expected N = {p.N}")
+    if h is not None and not np.isclose(h, p.h, rtol=1e-6, atol=0):
+        raise ConfigError(key, f"{path}: cell length {h:.7g} m differs from this run's h = {p.h:.7g} m")
+    pinned = np.zeros(p.N, np.int8)
+    if raw is not None:
+        if not np.isin(raw, (-1, 0, 1)).all():
+            raise ConfigError(key, "'pinned' may hold only -1, 0 and +1")
+        pinned = raw.astype(np.int8)
+    # float32 angstroms move a particle by up to ~1e-7 h: one just outside a wall goes onto it
+    y, tol = pos[:, 1], 1e-6 * p.h
+    y[(y < 0) & (y > -tol)] = 0.0
+    y[(y > p.h) & (y < p.h + tol)] = p.h
+    return _checked_initial(pos, pinned, p)
+
+
+def _checked_initial(pos, pinned, p):
+    key = "initial"
     if not np.isfinite(pos).all():
         raise ConfigError(key, "'position' holds non-finite values")
     h = p.h

@@ -106,3 +106,29 @@ def metrics(p, force_x_si, pinned, pairs):
         "n_pinned_top": int(top.sum()),
         "n_pinned_bottom": int(bottom.sum()),
     }
+
+
+def contact_pairs(positions, h, r):
+    """Pairs i < j with |r_i - r_j| < r, periodic (minimum image) in x and z.
+
+    ``positions``: (N, 3) float [m], y in [0, h] between the walls; ``h`` [m]
+    the box side; ``r`` [m] the contact distance (``contact * a``), r < h / 2.
+    Returns (n_pairs, 2) int64, sorted. A k-d tree (scipy) over the box,
+    periodic in x and z; y's period is 4 h, so no pair meets across the walls.
+    """
+    from scipy.spatial import cKDTree
+
+    pos = np.array(positions, np.float64, copy=True)
+    for k in (0, 2):
+        pos[:, k] = np.mod(pos[:, k], h)
+        pos[pos[:, k] >= h, k] = 0.0  # np.mod rounds a tiny negative up to h
+    tree = cKDTree(pos, boxsize=(h, 4.0 * h, h))
+    pairs = tree.query_pairs(r, output_type="ndarray").astype(np.int64)
+    if len(pairs):
+        d = pos[pairs[:, 0]] - pos[pairs[:, 1]]
+        d[:, 0] -= h * np.round(d[:, 0] / h)
+        d[:, 2] -= h * np.round(d[:, 2] / h)
+        pairs = pairs[np.einsum("ij,ij->i", d, d) < r * r]  # query_pairs keeps r_ij == r
+        pairs = np.sort(pairs, axis=1)
+        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    return pairs.reshape(-1, 2)

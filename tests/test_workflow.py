@@ -106,6 +106,18 @@ def test_tiny_study_end_to_end(tiny_study):
     assert not list(tiny_study.rglob(".*.tmp*")), "temporary files left behind"
 
 
+def test_tiny_study_writes_a_trajectory_per_run(tiny_study):
+    import netCDF4
+
+    for shear_rate in (200, 500):
+        run = xr.open_dataset(tiny_study / "runs" / "N~300" / f"shear_rate~{shear_rate}" / "run.nc")
+        with netCDF4.Dataset(tiny_study / "runs" / "N~300" / f"shear_rate~{shear_rate}" / "trajectory.nc") as nc:
+            assert nc.Conventions == "AMBER"
+            coords = nc.variables["coordinates"][:]
+        assert coords.shape == (2, 300, 3)  # snapshots: first_last
+        np.testing.assert_allclose(coords, run.position.values * 1e10, rtol=0, atol=0.05)  # float32 angstrom
+
+
 def test_figures_from_datasets_without_simulating(tiny_study, tmp_path):
     wd = workdir(tmp_path / "copy", TINY)
     results = wd / "results" / "tiny"

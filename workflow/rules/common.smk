@@ -201,6 +201,15 @@ def run_file(point):
     return f"{RESULTS}/runs/{point}/run.nc"
 
 
+def trajectory_file(point):
+    return f"{RESULTS}/runs/{point}/trajectory.nc"
+
+
+def trajectory_files():
+    """One AMBER trajectory per run (every run keeps snapshots: `snapshots` is never 0)."""
+    return [trajectory_file(point) for point in POINTS]
+
+
 def figure_files():
     return [f"{RESULTS}/figures/{fig}.{ext}" for fig in FIGURES for ext in ("png", "pdf", "txt")]
 

@@ -24,6 +24,22 @@ rule simulate:
         "--out {output.run} > {log} 2>&1"
 
 
+# The run's frames for OVITO and MDAnalysis (AMBER NetCDF, `simcore export`).
+rule trajectory:
+    input:
+        run=f"{RESULTS}/runs/{{point}}/run.nc",
+    output:
+        f"{RESULTS}/runs/{{point}}/trajectory.nc",
+    log:
+        f"{RESULTS}/logs/trajectory/{{point}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/trajectory/{{point}}.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    shell:
+        "python -m simcore export {input.run} --out {output} > {log} 2>&1"
+
+
 rule bench:
     output:
         f"{RESULTS}/bench/N~{{N}}.csv",
