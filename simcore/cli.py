@@ -3,6 +3,9 @@
     python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc] --out RUN.nc
     python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R]
     python -m simcore export RUN.nc --out TRAJ.nc    (AMBER NetCDF, for OVITO and MDAnalysis)
+    python -m simcore params [--markdown]            (every config key: default, units, range, meaning)
+
+The console script ``simcore`` is the same command.
 
 Exit status: 0 on success, 2 for bad input (nothing is computed or
 written), 1 when the simulation fails (nothing is written but the last
@@ -106,10 +109,21 @@ def cmd_export(args) -> int:
     return 0
 
 
+def cmd_params(args) -> int:
+    from .paramtable import format_table
+
+    print(format_table(markdown=args.markdown))
+    return 0
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m simcore", description=__doc__.split("\n")[0])
+    from . import __version__
+
+    ap = argparse.ArgumentParser(prog="simcore", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=f"simcore {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run one simulation and write its netCDF run file")
+    r = sub.add_parser("run", help="run one simulation and write its netCDF run file",
+                       epilog="CONFIG.yaml is a flat mapping of config keys; `simcore params` lists them all.")
     r.add_argument("config", metavar="CONFIG.yaml")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a config key")
     r.add_argument("--initial", metavar="STATE.nc", help="initial positions (and pinning)")
@@ -128,5 +142,8 @@ def main(argv=None) -> int:
     e.add_argument("run", metavar="RUN.nc")
     e.add_argument("--out", required=True, metavar="TRAJ.nc")
     e.set_defaults(func=cmd_export)
+    k = sub.add_parser("params", help="list every config key with its default, units, range and meaning")
+    k.add_argument("--markdown", action="store_true", help="as a Markdown table")
+    k.set_defaults(func=cmd_params)
     args = ap.parse_args(argv)
     return args.func(args)
