@@ -16,7 +16,7 @@ and units: the run file's SI values are converted here and only here.
   (frame, cell_spatial) [angstrom] = (h, h, h); cell_angles (frame,
   cell_angular) [degree] = (90, 90, 90);
 * extra per-atom variables: moment (frame, atom, spatial) [A m2], pinned
-  (frame, atom) int8 (flag_values -1 0 1), chain (frame, atom) int32: the
+  (frame, atom) int8 (flag_values -1 0 1, as in the run file), chain (frame, atom) int32: the
   particle's chain in that frame, chains numbered by decreasing size (ties:
   smallest member first), -1 for a particle in no chain. Chains are the
   connected components (>= 2 particles) of the pairs closer than contact*a
@@ -33,6 +33,7 @@ import os
 import numpy as np
 
 from . import __version__
+from .io import PINNED_FLAGS
 from .measure import chain_labels, contact_pairs
 from .params import ConfigError
 
@@ -40,7 +41,6 @@ ANGSTROM = 1e-10  # m
 PICOSECOND = 1e-12  # s
 CONVENTIONS = "AMBER"
 CONVENTION_VERSION = "1.0"
-PINNED_FLAGS = {"flag_values": np.array([-1, 0, 1], np.int8), "flag_meanings": "bottom free top"}
 
 
 def chain_index(n: int, pairs: np.ndarray) -> np.ndarray:

@@ -29,6 +29,27 @@ METRIC_ATTRS = {
     "n_pinned_bottom": ("1", "particles pinned to the bottom plate"),
 }
 INT_METRICS = {"c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom"}
+CONVENTIONS = "CF-1.10"
+# CF flags of every `pinned` variable (run files, datasets, trajectories)
+PINNED_FLAGS = {"flag_values": np.array([-1, 0, 1], np.int8), "flag_meanings": "pinned_bottom free pinned_top"}
+
+
+def cf_ready(ds: xr.Dataset) -> xr.Dataset:
+    """Prepare ``ds`` (in place) for a CF-1.10 netCDF file and return it.
+
+    Sets the global ``Conventions``; coordinate variables get no _FillValue
+    (CF: a coordinate has no missing values); a ``coordinates`` encoding that
+    names variables ``ds`` no longer has (``step`` after it was dropped) is
+    removed, so no variable points at a coordinate the file lacks.
+    """
+    ds.attrs["Conventions"] = CONVENTIONS
+    for name in ds.coords:
+        ds[name].encoding["_FillValue"] = None
+    for name in ds.variables:
+        enc = ds[name].encoding
+        if "coordinates" in enc and any(c not in ds.variables for c in str(enc["coordinates"]).split()):
+            del enc["coordinates"]
+    return ds
 
 
 def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
@@ -55,7 +76,8 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
         ("frame", "particle", "axis"), mom, {"units": "A m2", "long_name": "magnetic moment used for the step's forces"}
     )
     data["pinned"] = xr.Variable(
-        ("frame", "particle"), pin, {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)"}
+        ("frame", "particle"), pin,
+        {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)", **PINNED_FLAGS},
     )
     coords = {
         "time": xr.Variable(("time",), steps * p.dt, {"units": "s", "long_name": "simulated time"}),
@@ -67,7 +89,7 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
     }
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(attrs)
-    return ds
+    return cf_ready(ds)
 
 
 def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
@@ -95,7 +117,7 @@ def write_atomic(ds: xr.Dataset, path: str) -> None:
     sees either no file or the complete one."""
     tmp = _tmp_name(path)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        cf_ready(ds).to_netcdf(tmp, engine="netcdf4")
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

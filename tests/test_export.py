@@ -65,7 +65,7 @@ def test_amber_convention(exported):
             assert v[name].dimensions == dims_ and v[name].units == units, name
         assert v["coordinates"].dtype == np.float32
         assert v["pinned"].dimensions == ("frame", "atom") and v["pinned"].dtype == np.int8
-        assert list(v["pinned"].flag_values) == [-1, 0, 1] and v["pinned"].flag_meanings == "bottom free top"
+        assert list(v["pinned"].flag_values) == [-1, 0, 1] and v["pinned"].flag_meanings == "pinned_bottom free pinned_top"
         assert v["chain"].dimensions == ("frame", "atom")
         np.testing.assert_allclose(v["time"][:], [0.0, 10 * DT * 1e12, 20 * DT * 1e12], rtol=1e-12)
         np.testing.assert_allclose(v["cell_lengths"][:], np.full((3, 3), h * 1e10), rtol=1e-15)

@@ -118,6 +118,17 @@ def test_tiny_study_writes_a_trajectory_per_run(tiny_study):
         np.testing.assert_allclose(coords, run.position.values * 1e10, rtol=0, atol=0.05)  # float32 angstrom
 
 
+def test_datasets_follow_cf(tiny_study):
+    from test_conventions import check_cf_file
+
+    for name in ("timeseries.nc", "summary.nc", "final_state.nc"):
+        check_cf_file(tiny_study / name)
+    import netCDF4
+
+    with netCDF4.Dataset(tiny_study / "timeseries.nc") as nc:
+        assert not [v for v in nc.variables.values() if "coordinates" in v.ncattrs()]
+
+
 def test_figures_from_datasets_without_simulating(tiny_study, tmp_path):
     wd = workdir(tmp_path / "copy", TINY)
     results = wd / "results" / "tiny"

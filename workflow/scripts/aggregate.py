@@ -17,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from io_helpers import atomic_output, setup_log
+from simcore.io import cf_ready
 
 METRICS = ("stress", "stress_bottom", "c", "c_over_c0", "L", "L_over_L0",
            "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom")
@@ -146,9 +147,9 @@ def main(snakemake):
                 raise ValueError(f"{name}: variable {var} has no units")
         log.info("%s: dims %s", name, dict(ds.sizes))
     with atomic_output(snakemake.output.timeseries) as tmp:
-        timeseries.to_netcdf(tmp, engine="netcdf4")
+        cf_ready(timeseries).to_netcdf(tmp, engine="netcdf4")
     with atomic_output(snakemake.output.summary) as tmp:
-        summary.to_netcdf(tmp, engine="netcdf4")
+        cf_ready(summary).to_netcdf(tmp, engine="netcdf4")
 
 
 if __name__ == "__main__":

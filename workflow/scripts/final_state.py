@@ -11,6 +11,7 @@ import xarray as xr
 
 from chains import contact_pairs, label_chains
 from io_helpers import atomic_output, setup_log
+from simcore.io import PINNED_FLAGS, cf_ready
 
 
 def main(snakemake):
@@ -53,7 +54,7 @@ def main(snakemake):
             "position": (("particle", "axis"), pos.astype(np.float32),
                          {"units": "m", "long_name": "particle centre (float32, for rendering)"}),
             "pinned": (("particle",), pinned,
-                       {"units": "1", "long_name": "wall pinning (-1 bottom, 0 free, +1 top)"}),
+                       {"units": "1", "long_name": "wall pinning (-1 bottom, 0 free, +1 top)", **PINNED_FLAGS}),
             "chain_label": (("particle",), chain,
                       {"units": "1", "long_name": "chain index, by decreasing chain size; -1: in no chain"}),
             "chain_size": (("chain",), size, {"units": "1", "long_name": "particles in the chain"}),
@@ -68,7 +69,7 @@ def main(snakemake):
     for key, value in snakemake.params.coords.items():
         out.attrs[f"sweep_{key}"] = value
     with atomic_output(snakemake.output[0]) as tmp:
-        out.to_netcdf(tmp, engine="netcdf4")
+        cf_ready(out).to_netcdf(tmp, engine="netcdf4")
 
 
 if __name__ == "__main__":
