@@ -19,6 +19,11 @@ if not workflow.overwrite_configfiles:
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/resources.smk"
+
+
+localrules:
+    all,
 
 
 rule all:

@@ -1,5 +1,10 @@
 # Per-run netCDF files -> one xarray Dataset per study; benchmark CSVs -> Table 1 data.
 
+# Small jobs: on a cluster they run on the submitting machine, not as SLURM jobs.
+localrules:
+    aggregate,
+    table1,
+
 
 rule aggregate:
     input:

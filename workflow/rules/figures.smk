@@ -1,5 +1,11 @@
 # Figures 3-9 and Table 1, from the aggregated datasets only.
 
+# Small jobs: on a cluster they run on the submitting machine, not as SLURM jobs.
+localrules:
+    figures,
+    figure,
+    table1_markdown,
+
 
 rule figures:
     input:

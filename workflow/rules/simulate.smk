@@ -12,6 +12,9 @@ rule simulate:
     params:
         # the complete simcore configuration, written next to the run file
         config=lambda wildcards: yaml_text(RUN_PARAMETERS[wildcards.point]),
+    resources:
+        mem_mb=simulate_mem_mb,
+        runtime=simulate_runtime,
     log:
         f"{RESULTS}/logs/simulate/{{point}}.log",
     benchmark:
