@@ -2,6 +2,7 @@
 # all): memory and time limits that a cluster needs (docs/pipeline.md "Resources").
 
 import math
+import os
 
 
 # Memory and time limits of a simulate job from N (docs/pipeline.md "Resources").
@@ -37,3 +38,16 @@ def simulate_runtime(wildcards):
     else:  # auto or cuda: the jobs that hold a GPU
         per_step, margin = GPU_STEP_PER_PARTICLE_S * prm["N"], TIME_MARGIN["gpu"]
     return int(math.ceil(margin * n_steps * per_step / 60.0)) + 10
+
+
+# GPUs: each job that holds `gpu` slots of the machine's `resources: gpu: D`
+# (profile gpu-local) runs through workflow/scripts/gpu_slot.py, which gives it
+# devices of its own through CUDA_VISIBLE_DEVICES (docs/pipeline.md "Profiles").
+# relative to the working directory, so that a moved checkout does not change the rules' params
+GPU_SLOT = os.path.relpath(os.path.normpath(os.path.join(workflow.current_basedir, "..", "scripts", "gpu_slot.py")))
+
+
+def machine_gpus(wildcards):
+    """D: the machine's gpu resource (`--resources gpu=D`); 0 when none is declared (SLURM jobs)."""
+    res = workflow.global_resources.get("gpu")
+    return int(getattr(res, "value", res) or 0)

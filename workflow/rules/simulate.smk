@@ -12,9 +12,12 @@ rule simulate:
     params:
         # the complete simcore configuration, written next to the run file
         config=lambda wildcards: yaml_text(RUN_PARAMETERS[wildcards.point]),
+        gpus=machine_gpus,
+        gpu_slot=GPU_SLOT,
     resources:
         mem_mb=simulate_mem_mb,
         runtime=simulate_runtime,
+        gpu=0,  # profiles give simulate jobs a GPU (set-resources)
     log:
         f"{RESULTS}/logs/simulate/{{point}}.log",
     benchmark:
@@ -23,8 +26,8 @@ rule simulate:
         "../envs/simcore.yaml"
     shell:
         "printf '%s' {params.config:q} > {output.params} && "
-        "NUMBA_NUM_THREADS={threads} python -m simcore run {output.params} "
-        "--out {output.run} > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} python {params.gpu_slot:q} --devices {params.gpus} --need {resources.gpu} -- "
+        "python -m simcore run {output.params} --out {output.run} > {log} 2>&1"
 
 
 # The run's frames for OVITO and MDAnalysis (AMBER NetCDF, `simcore export`).
@@ -48,6 +51,10 @@ rule bench:
         f"{RESULTS}/bench/N~{{N}}.csv",
     params:
         options=bench_options(),
+        gpus=machine_gpus,
+        gpu_slot=GPU_SLOT,
+    resources:
+        gpu=0,
     # A timing needs the machine to itself: by default a benchmark job takes
     # every core Snakemake was given, so that nothing runs beside it. This is
     # a property of the measurement, not a site setting; profiles override it
@@ -60,5 +67,6 @@ rule bench:
     conda:
         "../envs/simcore.yaml"
     shell:
-        "NUMBA_NUM_THREADS={threads} python -m simcore bench --N {wildcards.N} "
+        "NUMBA_NUM_THREADS={threads} python {params.gpu_slot:q} --devices {params.gpus} --need {resources.gpu} -- "
+        "python -m simcore bench --N {wildcards.N} "
         "{params.options} --out {output} > {log} 2>&1"

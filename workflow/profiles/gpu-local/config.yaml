@@ -1,8 +1,10 @@
-# One machine with one CUDA GPU:
+# One machine with CUDA GPUs:
 #   snakemake --configfile config/paper.yaml --profile workflow/profiles/gpu-local
-# Every simulate and bench job holds the GPU (`gpu: 1` of the `gpu: 1` the
-# machine has), so they run one at a time; aggregation and figures run on the
-# CPU beside them. With more GPUs, raise resources.gpu.
+# `resources: gpu` is the machine's GPU count (here 1; on a 4-GPU machine
+# give 4, or `--resources gpu=4`). Every simulate and bench job holds
+# `gpu: 1`, so at most that many run at once, and each runs on a device of
+# its own: workflow/scripts/gpu_slot.py takes a free device slot and sets
+# CUDA_VISIBLE_DEVICES for the job. Aggregation and figures use the CPU.
 cores: all
 resources:
   gpu: 1
