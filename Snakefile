@@ -22,6 +22,9 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/resources.smk"
 
 
+report: "workflow/report/workflow.rst"
+
+
 localrules:
     all,
 
@@ -30,6 +33,7 @@ rule all:
     input:
         figure_files(),
         table_files(),
+        f"{RESULTS}/config.yaml",
         [] if FROM_DATASETS else trajectory_files(),
 
 
@@ -40,6 +44,7 @@ if not FROM_DATASETS:
 
 
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/report.smk"
 
 
 

@@ -11,13 +11,19 @@ rule figures:
     input:
         figure_files(),
         table_files(),
+        f"{RESULTS}/config.yaml",
 
 
 rule figure:
     input:
         unpack(lambda wildcards: figure_inputs(wildcards.fig)),
     output:
-        png=f"{RESULTS}/figures/{{fig}}.png",
+        png=report(
+            f"{RESULTS}/figures/{{fig}}.png",
+            caption="../report/figure.rst",
+            category="Figures",
+            labels={"figure": "{fig}"},
+        ),
         pdf=f"{RESULTS}/figures/{{fig}}.pdf",
         caption=f"{RESULTS}/figures/{{fig}}.txt",
     params:
@@ -36,7 +42,7 @@ rule table1_markdown:
     input:
         f"{RESULTS}/table1.csv",
     output:
-        f"{RESULTS}/table1.md",
+        report(f"{RESULTS}/table1.md", caption="../report/table1.rst", category="Table 1"),
     log:
         f"{RESULTS}/logs/table1_markdown.log",
     benchmark:

@@ -1,0 +1,20 @@
+# The study's config as a report item (`snakemake --report report.html`,
+# docs/pipeline.md "Report"). Small: runs on the submitting machine.
+
+localrules:
+    study_config,
+
+
+rule study_config:
+    output:
+        report(f"{RESULTS}/config.yaml", caption="../report/config.rst", category="Study"),
+    params:
+        text=yaml_text({k: v for k, v in config.items() if k != "from_datasets"}),
+    log:
+        f"{RESULTS}/logs/study_config.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/study_config.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    shell:
+        "printf '%s\\n' {params.text:q} > {output} 2> {log}"
