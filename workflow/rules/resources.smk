@@ -24,7 +24,8 @@ def simulate_mem_mb(wildcards):
     """MB: MEM_MARGIN x (base + per particle + the frames beyond the 2 measured)."""
     prm = RUN_PARAMETERS[wildcards.point]
     n_steps = int(round(prm["t_end"] / prm["dt"]))
-    frames = n_steps // prm["snapshot_every"] + 2 if prm["snapshot_every"] else 0  # at most
+    k = prm["snapshot_every"]
+    frames = n_steps // k + 1 + (n_steps % k > 0) if k else 0  # steps 0, k, 2k, ... and the last
     extra = max(frames - 2, 0) * FRAME_BYTES_PER_PARTICLE * prm["N"] / 1e6
     return int(math.ceil(MEM_MARGIN * (MEM_BASE_MB + MEM_PER_PARTICLE_MB * prm["N"] + extra)))
 
