@@ -19,12 +19,22 @@ if not workflow.overwrite_configfiles:
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/resources.smk"
+
+
+report: "workflow/report/workflow.rst"
+
+
+localrules:
+    all,
 
 
 rule all:
     input:
         figure_files(),
         table_files(),
+        f"{RESULTS}/config.yaml",
+        [] if FROM_DATASETS else trajectory_files(),
 
 
 if not FROM_DATASETS:
@@ -34,6 +44,7 @@ if not FROM_DATASETS:
 
 
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/report.smk"
 
 
 

@@ -32,6 +32,27 @@ METRIC_ATTRS = {
     "n_pinned_bottom": ("1", "particles pinned to the bottom plate"),
 }
 INT_METRICS = {"c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom"}
+CONVENTIONS = "CF-1.10"
+# CF flags of every `pinned` variable (run files, datasets, trajectories)
+PINNED_FLAGS = {"flag_values": np.array([-1, 0, 1], np.int8), "flag_meanings": "pinned_bottom free pinned_top"}
+
+
+def cf_ready(ds: xr.Dataset) -> xr.Dataset:
+    """Prepare ``ds`` (in place) for a CF-1.10 netCDF file and return it.
+
+    Sets the global ``Conventions``; coordinate variables get no _FillValue
+    (CF: a coordinate has no missing values); a ``coordinates`` encoding that
+    names variables ``ds`` no longer has (``step`` after it was dropped) is
+    removed, so no variable points at a coordinate the file lacks.
+    """
+    ds.attrs["Conventions"] = CONVENTIONS
+    for name in ds.coords:
+        ds[name].encoding["_FillValue"] = None
+    for name in ds.variables:
+        enc = ds[name].encoding
+        if "coordinates" in enc and any(c not in ds.variables for c in str(enc["coordinates"]).split()):
+            del enc["coordinates"]
+    return ds
 
 
 def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
@@ -58,7 +79,8 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
         ("frame", "particle", "axis"), mom, {"units": "A m2", "long_name": "magnetic moment used for the step's forces"}
     )
     data["pinned"] = xr.Variable(
-        ("frame", "particle"), pin, {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)"}
+        ("frame", "particle"), pin,
+        {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)", **PINNED_FLAGS},
     )
     coords = {
         "time": xr.Variable(("time",), steps * p.dt, {"units": "s", "long_name": "simulated time"}),
@@ -70,7 +92,7 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
     }
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(attrs)
-    return ds
+    return cf_ready(ds)
 
 
 def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
@@ -117,9 +139,10 @@ def atomic_output(path: str):
 
 
 def write_atomic(ds: xr.Dataset, path: str) -> None:
-    """Write ``ds`` to ``path`` as netCDF4 through :func:`atomic_output`."""
+    """Write ``ds`` to ``path`` as CF-1.10 netCDF4 (:func:`cf_ready`) through
+    :func:`atomic_output`."""
     with atomic_output(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        cf_ready(ds).to_netcdf(tmp, engine="netcdf4")
 
 
 def write_text(path: str, text: str) -> None:
@@ -160,6 +183,10 @@ def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
     key = "initial"
     if not os.path.exists(path):
         raise ConfigError(key, f"no such file: {path}")
+    from .export import is_trajectory
+
+    if is_trajectory(path):  # an AMBER trajectory (simcore export): its last frame
+        return _initial_from_trajectory(path, p)
     try:
         ds = xr.open_dataset(path, engine="netcdf4")
     except Exception as e:  # noqa: BLE001 - any unreadable file is bad input
@@ -178,6 +205,33 @@ def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
             if not np.isin(raw, (-1, 0, 1)).all():
                 raise ConfigError(key, "'pinned' may hold only -1, 0 and +1")
             pinned = raw.astype(np.int8)
+    return _checked_initial(pos, pinned, p)
+
+
+def _initial_from_trajectory(path: str, p) -> tuple[np.ndarray, np.ndarray]:
+    """The last frame of an AMBER trajectory, in SI, checked as any initial state."""
+    from .export import read_trajectory_frame
+
+    key = "initial"
+    pos, raw, h = read_trajectory_frame(path, -1)
+    if pos.shape != (p.N, 3):
+        raise ConfigError(key, f"'coordinates' has {pos.shape[0]} atoms, expected N = {p.N}")
+    if h is not None and not np.isclose(h, p.h, rtol=1e-6, atol=0):
+        raise ConfigError(key, f"{path}: cell length {h:.7g} m differs from this run's h = {p.h:.7g} m")
+    pinned = np.zeros(p.N, np.int8)
+    if raw is not None:
+        if not np.isin(raw, (-1, 0, 1)).all():
+            raise ConfigError(key, "'pinned' may hold only -1, 0 and +1")
+        pinned = raw.astype(np.int8)
+    # float32 angstroms move a particle by up to ~1e-7 h: one just outside a wall goes onto it
+    y, tol = pos[:, 1], 1e-6 * p.h
+    y[(y < 0) & (y > -tol)] = 0.0
+    y[(y > p.h) & (y < p.h + tol)] = p.h
+    return _checked_initial(pos, pinned, p)
+
+
+def _checked_initial(pos, pinned, p):
+    key = "initial"
     if not np.isfinite(pos).all():
         raise ConfigError(key, "'position' holds non-finite values")
     h = p.h

@@ -105,6 +105,31 @@ def test_tiny_study_end_to_end(tiny_study):
 
 
 @pytest.mark.slow
+def test_tiny_study_writes_a_trajectory_per_run(tiny_study):
+    import netCDF4
+
+    for shear_rate in (200, 500):
+        run = xr.open_dataset(tiny_study / "runs" / "N~300" / f"shear_rate~{shear_rate}" / "run.nc")
+        with netCDF4.Dataset(tiny_study / "runs" / "N~300" / f"shear_rate~{shear_rate}" / "trajectory.nc") as nc:
+            assert nc.Conventions == "AMBER"
+            coords = nc.variables["coordinates"][:]
+        assert coords.shape == (2, 300, 3)  # snapshots: first_last
+        np.testing.assert_allclose(coords, run.position.values * 1e10, rtol=0, atol=0.05)  # float32 angstrom
+
+
+@pytest.mark.slow
+def test_datasets_follow_cf(tiny_study):
+    from test_conventions import check_cf_file
+
+    for name in ("timeseries.nc", "summary.nc", "final_state.nc"):
+        check_cf_file(tiny_study / name)
+    import netCDF4
+
+    with netCDF4.Dataset(tiny_study / "timeseries.nc") as nc:
+        assert not [v for v in nc.variables.values() if "coordinates" in v.ncattrs()]
+
+
+@pytest.mark.slow
 def test_figures_from_datasets_without_simulating(tiny_study, tmp_path):
     wd = workdir(tmp_path / "copy", TINY)
     results = wd / "results" / "tiny"

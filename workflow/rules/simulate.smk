@@ -4,7 +4,9 @@
 # without them runs on one core. A study point runs in-process
 # (workflow/scripts/studies/common.py, run_point) on exactly the threads
 # Snakemake gave the job; a run that fails leaves a run file with failed = 1
-# and the reason, which the aggregation refuses by name.
+# and the reason, which the aggregation refuses by name. A simulate job that
+# holds `gpu` slots takes its devices in-process (workflow/scripts/gpu_slot.py,
+# claim) before the run starts.
 
 
 rule simulate:
@@ -14,6 +16,11 @@ rule simulate:
     params:
         # the complete simcore configuration, also written next to the run file
         config=lambda wildcards: RUN_PARAMETERS[wildcards.point],
+        gpus=machine_gpus,
+    resources:
+        mem_mb=simulate_mem_mb,
+        runtime=simulate_runtime,
+        gpu=0,  # profiles give simulate jobs a GPU (set-resources)
     log:
         f"{RESULTS}/logs/simulate/{{point}}.log",
     benchmark:
@@ -24,11 +31,31 @@ rule simulate:
         "../scripts/simulate.py"
 
 
+# The run's frames for OVITO and MDAnalysis (AMBER NetCDF, `simcore export`).
+rule trajectory:
+    input:
+        run=f"{RESULTS}/runs/{{point}}/run.nc",
+    output:
+        f"{RESULTS}/runs/{{point}}/trajectory.nc",
+    log:
+        f"{RESULTS}/logs/trajectory/{{point}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/trajectory/{{point}}.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/trajectory.py"
+
+
 rule bench:
     output:
         f"{RESULTS}/bench/N~{{N}}.csv",
     params:
         options=bench_options(),
+        gpus=machine_gpus,
+        gpu_slot=GPU_SLOT,
+    resources:
+        gpu=0,
     # A timing needs the machine to itself: by default a benchmark job takes
     # every core Snakemake was given, so that nothing runs beside it. This is
     # a property of the measurement, not a site setting; profiles override it
@@ -41,5 +68,6 @@ rule bench:
     conda:
         "../envs/simcore.yaml"
     shell:
-        "NUMBA_NUM_THREADS={threads} python -m simcore bench --N {wildcards.N} "
+        "NUMBA_NUM_THREADS={threads} python {params.gpu_slot:q} --devices {params.gpus} --need {resources.gpu} -- "
+        "python -m simcore bench --N {wildcards.N} "
         "{params.options} --out {output} > {log} 2>&1"

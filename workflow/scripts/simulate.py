@@ -1,7 +1,16 @@
-"""Rule simulate: one simcore run per sweep point (studies.paper.simulate)."""
+"""Rule simulate: one simcore run per sweep point (studies.paper.simulate), on GPU
+devices of its own when the job holds gpu slots (gpu_slot.claim)."""
 
+import os
+
+from gpu_slot import claim
 from studies.common import rule_log
 from studies.paper import simulate
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
-simulate(sm.params.config, sm.threads, sm.output.run, sm.output.params, rule_log(sm))
+log = rule_log(sm)
+# before anything touches CUDA (simcore starts it lazily); held until this process ends
+slots = claim(sm.params.gpus, sm.resources.gpu)
+if slots:
+    log.info("gpu slots %s: CUDA_VISIBLE_DEVICES=%s", [s for s, _ in slots], os.environ["CUDA_VISIBLE_DEVICES"])
+simulate(sm.params.config, sm.threads, sm.output.run, sm.output.params, log)

@@ -19,6 +19,7 @@ import xarray as xr
 import yaml
 
 from simcore import METRICS
+from simcore.io import PINNED_FLAGS, cf_ready
 
 from .chains import contact_pairs, label_chains
 from .common import atomic_output, read_csv, run_point, write_csv, write_text
@@ -170,7 +171,7 @@ def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fractio
         log.info("%s: dims %s", name, dict(ds.sizes))
     for name, ds in (("timeseries", timeseries), ("summary", summary)):
         with atomic_output(out[name]) as tmp:
-            ds.to_netcdf(tmp, engine="netcdf4")
+            cf_ready(ds).to_netcdf(tmp, engine="netcdf4")
 
 
 # ---- Fig. 3's state ------------------------------------------------------------
@@ -221,7 +222,7 @@ def final_state(path, point, coords, out_path, log):
             "position": (("particle", "axis"), pos.astype(np.float32),
                          {"units": "m", "long_name": "particle centre (float32, for rendering)"}),
             "pinned": (("particle",), pinned,
-                       {"units": "1", "long_name": "wall pinning (-1 bottom, 0 free, +1 top)"}),
+                       {"units": "1", "long_name": "wall pinning (-1 bottom, 0 free, +1 top)", **PINNED_FLAGS}),
             "chain_label": (("particle",), chain,
                       {"units": "1", "long_name": "chain index, by decreasing chain size; -1: in no chain"}),
             "chain_size": (("chain",), size, {"units": "1", "long_name": "particles in the chain"}),
@@ -236,7 +237,7 @@ def final_state(path, point, coords, out_path, log):
     for key, value in coords.items():
         out.attrs[f"sweep_{key}"] = value
     with atomic_output(out_path) as tmp:
-        out.to_netcdf(tmp, engine="netcdf4")
+        cf_ready(out).to_netcdf(tmp, engine="netcdf4")
 
 
 # ---- Table 1 --------------------------------------------------------------------
