@@ -234,8 +234,11 @@ def test_rehearsal_under_the_simulator(tmp_path):
 @pytest.mark.cudasim
 def test_time_boxes_keep_partial_results(tmp_path):
     """A budget far too short: each section stops at its time box and the files hold what was done."""
+    # `import simcore` imports numba, so the simulator is switched on in the environment
+    # (as bench/gpu_check.sh does), not by --sim alone
     proc = subprocess.run([sys.executable, "-m", "simcore", "gpu-check", str(tmp_path), "--sim", "--budget", "20"],
-                          cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=300)
+                          cwd=ROOT, env=dict(_env(), NUMBA_ENABLE_CUDASIM="1"), capture_output=True, text=True,
+                          timeout=300)
     assert proc.returncode == 1, proc.stderr[-3000:]
     assert "did not finish: no verdict" in proc.stderr
     d = json.loads((tmp_path / "gpu_check.json").read_text())
