@@ -57,6 +57,12 @@ SPEC: dict = {
     "moment_init": ("cold", ("cold", "warm"), None,
                     "start of the dipole sweeps: cold (C_p H0) or warm (last moments)"),
     "backend": ("auto", ("auto", "cpu", "cuda"), None, "compute backend"),
+    "far_every": (1, "int", lambda v: v >= 1,
+                  "steps between evaluations of the far field (pairs beyond r_split), held in "
+                  "between; 1 = every pair at every evaluation (the paper's method)"),
+    "r_split": (4.0, "float", lambda v: v > 1.0,
+                "radius in radii beyond which a pair is far (used when far_every > 1), "
+                "in (1, cutoff)"),
     "metrics_every": (100, "int", lambda v: v >= 1, "steps between measurement samples, >= 1"),
     "snapshot_every": (0, "int", lambda v: v >= 0, "steps between snapshots, 0 = none"),
     "checkpoint_every": (0, "int", lambda v: v >= 0, "steps between checkpoints, 0 = none"),
@@ -209,6 +215,9 @@ def make_params(config: dict | None = None, **overrides) -> Params:
         raise ConfigError("t_end", f"t_end={p.t_end} is shorter than half a time step dt={p.dt}")
     if p.dipole_solver == "cg" and p.dipole_tolerance <= 0 and p.dipole_model == "mutual":
         raise ConfigError("dipole_tolerance", "dipole_solver: cg needs a dipole_tolerance > 0")
+    if p.far_every > 1 and p.r_split >= p.cutoff:
+        raise ConfigError("r_split", f"r_split={p.r_split} must be below cutoff={p.cutoff} "
+                          "when far_every > 1 (beyond R_c there is no far field)")
     if p.contact > p.cutoff:
         raise ConfigError("contact", f"contact={p.contact} must not exceed cutoff={p.cutoff}")
     rc = p.cutoff * p.a

@@ -14,13 +14,19 @@ def separations(pos, h):
     return minimum_image(pos[:, None, :] - pos[None, :, :], h)
 
 
-def moments(p, pos, sweeps, m_start=None):
-    """Jacobi sweeps of m_i = C_p (H0 y + sum_{r_ij < R_c} H(r_ij; m_j)) [A m^2]."""
+def moments(p, pos, sweeps, m_start=None, pairs=None, held_field=0.0):
+    """Jacobi sweeps of m_i = C_p (H0 y + held_i + sum_{r_ij < R_c} H(r_ij; m_j)) [A m^2].
+
+    ``pairs`` (N, N) bool, optional: only these pairs enter the sum (a
+    multirate near list); ``held_field`` (N, 3) [A/m]: a field added at each i.
+    """
     n = len(pos)
     d = separations(pos, p.h)
     r = np.linalg.norm(d, axis=-1)
     np.fill_diagonal(r, np.inf)
     inside = r < p.cutoff * p.a
+    if pairs is not None:
+        inside &= pairs
     u = d / r[..., None]
     m = np.tile([0.0, p.m0, 0.0], (n, 1)) if m_start is None else m_start.copy()
     if p.dipole_model == "fixed":
@@ -29,16 +35,40 @@ def moments(p, pos, sweeps, m_start=None):
         mu = np.einsum("ijk,jk->ij", u, m)
         field = (3 * mu[..., None] * u - m[None, :, :]) / (4 * np.pi * r[..., None] ** 3)
         field = np.where(inside[..., None], field, 0.0).sum(axis=1)
-        m = p.C_p * (np.array([0.0, p.H0, 0.0]) + field)
+        m = p.C_p * (np.array([0.0, p.H0, 0.0]) + held_field + field)
     return m
 
 
-def forces(p, pos, m):
-    """Pair forces F_i (N, 3) [N]: Eq. 6 plus the contact exponential, inside R_c."""
+def field(p, pos, m, pairs):
+    """sum_j H(r_ij; m_j) (N, 3) [A/m] over the pairs ``pairs`` (N, N) bool inside R_c."""
+    d = separations(pos, p.h)
+    r = np.linalg.norm(d, axis=-1)
+    np.fill_diagonal(r, np.inf)
+    inside = (r < p.cutoff * p.a) & pairs
+    u = d / r[..., None]
+    mu = np.einsum("ijk,jk->ij", u, m)
+    h = (3 * mu[..., None] * u - m[None, :, :]) / (4 * np.pi * r[..., None] ** 3)
+    return np.where(inside[..., None], h, 0.0).sum(axis=1)
+
+
+def distances(p, pos):
+    """|r_i - r_j| (N, N) [m], minimum image, inf on the diagonal."""
+    r = np.linalg.norm(separations(pos, p.h), axis=-1)
+    np.fill_diagonal(r, np.inf)
+    return r
+
+
+def forces(p, pos, m, pairs=None):
+    """Pair forces F_i (N, 3) [N]: Eq. 6 plus the contact exponential, inside R_c.
+
+    ``pairs`` (N, N) bool, optional: only these pairs are summed.
+    """
     d = separations(pos, p.h)
     r = np.linalg.norm(d, axis=-1)
     np.fill_diagonal(r, np.inf)
     inside = r < p.cutoff * p.a
+    if pairs is not None:
+        inside &= pairs
     u = d / r[..., None]
     mi = m[:, None, :]
     mj = m[None, :, :]

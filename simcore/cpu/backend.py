@@ -1,7 +1,20 @@
 """The CPU backend: one Heun step of the model with numba-parallel loops.
 
-State in kernel units (:mod:`simcore.units`): positions (N, 3) [a], moments
-(N, 3) [m0], pinned (N,) int8 (-1 bottom, 0 free, +1 top).
+State in kernel units (:mod:`simcore.units`): positions (N, 3) float64 [a],
+moments (N, 3) [m0] in the run's precision, pinned (N,) int8 (-1 bottom, 0
+free, +1 top). Positions, velocities and the Heun stages are float64 in
+every run, as on CUDA; only the pair arithmetic (geometry, sweeps, forces)
+is in float32 in a float32 run.
+
+Multirate far field (``far_every > 1``): every ``far_every`` steps, and at
+every step that re-sorts the particles, a *far evaluation* at x_n computes
+the full physics over the Verlet list and splits it at r_split: the pairs
+closer than r_split then form the *near list*, and the far pairs' field
+sum_far T m and force are stored. Every other evaluation (and the
+predictor stage of a far step) recomputes only the near list at the
+current positions and adds the held far field to the sweeps and the held
+far force to the forces. Each pair is thus counted once: fresh if it was
+near at the last far evaluation, held otherwise.
 
 Internally the particles are kept in cell order (re-sorted at neighbour-list
 rebuilds at the start of a step) so that neighbours are near in memory;
@@ -18,7 +31,7 @@ from ..geometry import minimum_image
 from ..measure import host_chain_counts
 from ..units import make_consts, repulsion_inv_range
 from . import dipoles, integrate, kernels
-from .neighbors import VerletList
+from .neighbors import VerletList, scatter_windows
 
 SKIN = 0.5  # Verlet skin [a]; shrunk to fit small boxes
 
@@ -35,19 +48,23 @@ class CPUBackend(Backend):
     def __init__(self, p, dtype, pos, pinned, moments=None):
         self.p = p
         self.dtype = np.dtype(dtype)
-        self.c = make_consts(p, self.dtype)
+        self.c = make_consts(p, self.dtype)  # pair arithmetic
+        self.c64 = make_consts(p, np.float64)  # positions and the Heun stages
         n = p.N
-        self.pos = np.ascontiguousarray(pos, dtype=self.dtype)
+        self.pos = np.ascontiguousarray(pos, dtype=np.float64)
         self.pinned = np.ascontiguousarray(pinned, dtype=np.int8)
         self.perm = np.arange(n, dtype=np.int64)
         self._m = None if moments is None else np.ascontiguousarray(moments, self.dtype)
-        self.nl = VerletList(p.cutoff, float(self.c.h), SKIN, n_chunks=kernels.N_CHUNKS)
+        self.nl = VerletList(p.cutoff, float(self.c64.h), SKIN, n_chunks=kernels.N_CHUNKS)
         self.cold = np.zeros((n, 3), self.dtype)
         self.cold[:, 1] = 1
         self.buf = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
         self.force = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
-        self.vel = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
-        self.x_pred = np.empty((n, 3), self.dtype)
+        self.vel = [np.empty((n, 3)), np.empty((n, 3))]
+        self.x_pred = np.empty((n, 3))
+        self.zeros = np.zeros((n, 3), self.dtype)  # the "extra" term of a plain evaluation
+        self.far = None  # multirate state, see _far_evaluation
+        self.geom_stale = False  # geom from an earlier far evaluation (multirate)
         self.bufs = None
         self.geom = None
         self.cg_work = None
@@ -63,6 +80,7 @@ class CPUBackend(Backend):
             "pos": self.pos.copy(), "pinned": self.pinned.copy(), "perm": self.perm.copy(),
             "moments": None if self._m is None else self._m.copy(),
             "ref": None if self.nl.ref is None else self.nl.ref.copy(),
+            "far": None if self.far is None else {k: np.copy(v) for k, v in self.far.items()},
         }
 
     @classmethod
@@ -70,8 +88,11 @@ class CPUBackend(Backend):
         be = cls(p, dtype, state["pos"], state["pinned"], state["moments"])
         be.perm = np.array(state["perm"], np.int64)
         if state["ref"] is not None:
-            be.nl.rebuild_in_place(np.ascontiguousarray(state["ref"], be.dtype), be.c)
+            be.nl.rebuild_in_place(np.ascontiguousarray(state["ref"], np.float64), be.c64)
             be._new_list()
+        if state.get("far") is not None:
+            be.far = dict(state["far"])
+            be._near_buffers()
         return be
 
     # ---- neighbour list -----------------------------------------------------------
@@ -92,12 +113,13 @@ class CPUBackend(Backend):
 
     def _update_list(self, at_step_start):
         pos = self.pos if at_step_start else self.x_pred
-        res = self.nl.update(pos, self.c, allow_sort=at_step_start)
+        res = self.nl.update(pos, self.c64, allow_sort=at_step_start)
         if res is None:
-            return
+            return False
         if at_step_start:
             self._reorder(res)
         self._new_list()
+        return at_step_start  # re-sorted
 
     # ---- one force evaluation -------------------------------------------------
     def evaluate(self, pos, slot):
@@ -106,17 +128,32 @@ class CPUBackend(Backend):
         Moments: C_p H0 y for the fixed model; otherwise ``dipole_iterations``
         Jacobi sweeps from C_p H0 y (cold, the first sweep fused into the
         geometry pass) or from the last evaluation's moments (warm). Forces
-        go to ``self.force[slot]`` [F_u].
+        go to ``self.force[slot]`` [F_u]. Over the whole Verlet list.
         """
-        p, c, nl = self.p, self.c, self.nl
-        win = (nl.lo, nl.hi, nl.offset)
+        nl = self.nl
+        m, f = self._evaluate_list(pos, slot, nl.start, nl.index, self.geom,
+                                   (nl.lo, nl.hi, nl.offset), self.zeros, self.zeros)
+        self.geom_stale = False
+        return m, f
+
+    def _evaluate_list(self, pos, slot, start, index, geom, win, h_extra, f_extra):
+        """One evaluation over the pair list (start, index), plus a held field and force."""
+        m = self._moments_list(pos, start, index, geom, win, h_extra)
+        f = self.force[slot]
+        kernels.pair_forces(start, index, geom, m, self.c, self.bufs, win, f, self.rep_inv_r, f_extra)
+        self._check(pos, f)
+        return m, f
+
+    def _moments_list(self, pos, start, index, geom, win, h_extra):
+        """Pair geometry of the list at ``pos`` and the moments from it (plus the held field)."""
+        p, c = self.p, self.c
         mutual = p.dipole_model == "mutual" and p.dipole_iterations > 0
         warm = p.moment_init == "warm" and self._m is not None
         fuse = self.buf[0] if mutual and p.dipole_solver == "jacobi" and not warm else None
-        self.rmin2 = kernels.pair_geometry(pos, nl.start, nl.index, c, self.geom, self.bufs, win, fuse)
+        self.rmin2 = kernels.pair_geometry(pos, start, index, c, self.c64, geom, self.bufs, win, h_extra, fuse)
 
         def sweep(src, dst):
-            kernels.dipole_sweep(nl.start, nl.index, self.geom, src, dst, c, self.bufs, win)
+            kernels.dipole_sweep(start, index, geom, src, dst, c, self.bufs, win, h_extra)
 
         try:
             m, done = self._solve_moments(p, sweep, mutual, warm, fuse)
@@ -129,10 +166,56 @@ class CPUBackend(Backend):
             self.buf[0][...] = m  # keep the moments out of the CG work arrays
             m = self.buf[0]
         self._m = m
+        return m
+
+    # ---- the multirate far field --------------------------------------------------
+    def _far_evaluation(self, pos, slot):
+        """Full evaluation at ``pos``, then split at r_split: new near list, held far field and force.
+
+        The moments are solved over the whole list, as in :meth:`evaluate`.
+        The far field sum_far T m [m0 units of T m] and the far force [F_u]
+        come from the pairs with r >= r_split; the forces returned are the
+        near list's, at ``pos``, plus the far force.
+        """
+        nl, c = self.nl, self.c
+        win = (nl.lo, nl.hi, nl.offset)
+        m = self._moments_list(pos, nl.start, nl.index, self.geom, win, self.zeros)
+        self.geom_stale = False
+        ir_split = 1.0 / self.p.r_split
+        start, index = kernels.near_rows(nl.start, nl.index, self.geom[3], self.dtype.type(ir_split))
+        h_far = np.empty_like(self.zeros)
+        f_far = np.empty_like(self.zeros)
+        kernels.far_field(nl.start, nl.index, self.geom, m, c, self.bufs, win, ir_split, h_far)
+        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, win, f_far,
+                            self.rep_inv_r, self.zeros, ir_split)
+        self.far = {"start": start, "index": index, "h_far": h_far, "f_far": f_far,
+                    "step": np.int64(self.step_index)}
+        self._near_buffers()
+        # the near forces at the same positions, so that this step's forces are near + held far
         f = self.force[slot]
-        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, win, f, self.rep_inv_r)
+        kernels.pair_geometry(pos, start, index, c, self.c64, self.near_geom, self.bufs,
+                              self.near_win, self.zeros)
+        kernels.pair_forces(start, index, self.near_geom, m, c, self.bufs, self.near_win, f,
+                            self.rep_inv_r, f_far)
         self._check(pos, f)
         return m, f
+
+    def _near_buffers(self):
+        far = self.far
+        n = self.p.N
+        self.near_geom = tuple(np.empty(far["index"].shape[0], self.dtype) for _ in range(4))
+        self.near_win = scatter_windows(far["start"], far["index"], n, kernels.N_CHUNKS)
+
+    def _near_evaluation(self, pos, slot):
+        """The near list at ``pos`` plus the held far field and far force."""
+        far = self.far
+        self.geom_stale = True
+        return self._evaluate_list(pos, slot, far["start"], far["index"], self.near_geom,
+                                   self.near_win, far["h_far"], far["f_far"])
+
+    def _far_due(self, resorted):
+        return (self.far is None or resorted
+                or self.step_index - int(self.far["step"]) >= self.p.far_every)
 
     def _solve_moments(self, p, sweep, mutual, warm, fuse):
         if not mutual:
@@ -173,17 +256,25 @@ class CPUBackend(Backend):
     # ---- the Heun step -------------------------------------------------------------
     def begin_step(self):
         """First evaluation at x_n (moments, forces into ``self.force[0]``)."""
-        self._update_list(at_step_start=True)
-        self.evaluate(self.pos, 0)
+        resorted = self._update_list(at_step_start=True)
+        if self.p.far_every == 1:
+            self.evaluate(self.pos, 0)
+        elif self._far_due(resorted):
+            self._far_evaluation(self.pos, 0)
+        else:
+            self._near_evaluation(self.pos, 0)
 
     def finish_step(self):
         """Predictor, second evaluation, corrector and pinning: x_n -> x_{n+1}."""
-        c = self.c
+        c = self.c64
         v1, v2 = self.vel
         kernels.velocities(self.pos, self.force[0], self.pinned, c, v1)
         integrate.predict(self.pos, v1, c, self.x_pred)
         self._update_list(at_step_start=False)
-        _, f2 = self.evaluate(self.x_pred, 1)
+        if self.p.far_every == 1:
+            _, f2 = self.evaluate(self.x_pred, 1)
+        else:
+            _, f2 = self._near_evaluation(self.x_pred, 1)
         kernels.velocities(self.x_pred, f2, self.pinned, c, v2)
         if integrate.correct_and_pin(self.pos, v1, v2, self.pinned, c):
             bad = ~np.isfinite(self.pos).all(axis=1)
@@ -198,7 +289,7 @@ class CPUBackend(Backend):
 
     def state(self):
         """(positions (N, 3) float64 [a], pinned (N,) int8) of the current step."""
-        return self._original(self.pos).astype(np.float64), self._original(self.pinned)
+        return self._original(self.pos), self._original(self.pinned)
 
     def moments(self):
         """Moments (N, 3) float64 [m0] of the last evaluation, or None before the first."""
@@ -216,7 +307,7 @@ class CPUBackend(Backend):
 
     def contact_pairs(self):
         """Connected pairs (n, 2) int64, i < j, rows ascending, original indices, at x_n."""
-        pairs = self.perm[kernels.contact_pairs(self.pos, self.nl.start, self.nl.index, self.c)]
+        pairs = self.perm[kernels.contact_pairs(self.pos, self.nl.start, self.nl.index, self.c64)]
         pairs = np.sort(pairs.reshape(-1, 2), axis=1)
         return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].astype(np.int64)
 
@@ -225,11 +316,15 @@ class CPUBackend(Backend):
         return host_chain_counts(self.contact_pairs(), self._original(self.pinned))
 
     def sweep(self, v):
-        """y + beta T v (N, 3) float64 [m0] at x_n (the geometry of the last begin_step())."""
+        """y + beta T v (N, 3) float64 [m0] at x_n (the full list, also in a multirate run)."""
         nl = self.nl
+        win = (nl.lo, nl.hi, nl.offset)
+        if self.geom_stale:  # the last evaluation was a near one: full geometry at x_n
+            kernels.pair_geometry(self.pos, nl.start, nl.index, self.c, self.c64, self.geom, self.bufs, win, self.zeros)
+            self.geom_stale = False
         src = np.ascontiguousarray(np.asarray(v, self.dtype)[self.perm])
         dst = np.empty_like(src)
-        kernels.dipole_sweep(nl.start, nl.index, self.geom, src, dst, self.c, self.bufs, (nl.lo, nl.hi, nl.offset))
+        kernels.dipole_sweep(nl.start, nl.index, self.geom, src, dst, self.c, self.bufs, win, self.zeros)
         return self._original(dst).astype(np.float64)
 
     def neighbour_list_rebuilds(self):

@@ -11,6 +11,15 @@ Work per force evaluation (kernel units, :mod:`simcore.units`):
 3. :func:`pair_forces` evaluates each pair force once and adds it to i and
    subtracts it from j (Newton's third law, exactly).
 
+Multirate far field (``far_every > 1``, :mod:`simcore.cpu.backend`): the
+sweep and force loops skip pairs with 1/r above ``ir_max`` (the far part
+alone, r >= r_split), and the reductions start from an ``extra`` per-particle
+term (the held far field or far force; zeros otherwise, which adds nothing).
+
+Precision: positions are float64 in every run; :func:`pair_geometry` takes
+the separation in float64 (``c64``) and rounds it once to the run's
+precision, in which all pair arithmetic is done.
+
 Determinism: the rows are split into ``N_CHUNKS`` fixed blocks (independent
 of the thread count). A block's rows run in order on one thread and scatter
 into the block's own buffer, which spans only the particles the block
@@ -28,6 +37,7 @@ from numba import prange
 
 from ..jit import cpu_func, cpu_kernel
 from ..pairs import dipole_field, pair_energy, pair_force, separation
+from .vmath import cast_like
 
 N_CHUNKS = 16
 
@@ -38,14 +48,14 @@ def _chunk_rows(n, ch):
 
 
 @cpu_kernel
-def _reduce_field(bufs, win, c, m_new):
-    """m_i = y + beta * sum over blocks of the block fields at i."""
+def _reduce_field(bufs, win, c, m_new, extra):
+    """m_i = y + beta * (extra_i + sum over blocks of the block fields at i)."""
     lo, hi, off = win
     n = m_new.shape[0]
     for i in prange(n):
-        hx = c.zero
-        hy = c.zero
-        hz = c.zero
+        hx = extra[i, 0]
+        hy = extra[i, 1]
+        hz = extra[i, 2]
         for ch in range(N_CHUNKS):
             if lo[ch] <= i < hi[ch]:
                 q = off[ch] - lo[ch] + i
@@ -58,13 +68,14 @@ def _reduce_field(bufs, win, c, m_new):
 
 
 @cpu_kernel
-def _reduce_sum(bufs, win, c, out):
+def _reduce_sum(bufs, win, c, out, extra):
+    """out_i = extra_i + sum over blocks of the block sums at i."""
     lo, hi, off = win
     n = out.shape[0]
     for i in prange(n):
-        sx = c.zero
-        sy = c.zero
-        sz = c.zero
+        sx = extra[i, 0]
+        sy = extra[i, 1]
+        sz = extra[i, 2]
         for ch in range(N_CHUNKS):
             if lo[ch] <= i < hi[ch]:
                 q = off[ch] - lo[ch] + i
@@ -77,7 +88,7 @@ def _reduce_sum(bufs, win, c, out):
 
 
 @cpu_kernel
-def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
+def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2):
     lo, hi, off = win
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(pos.shape[0], ch)
@@ -94,7 +105,10 @@ def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
             hz = c.zero
             for q in range(start[i], start[i + 1]):
                 j = index[q]
-                dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c)
+                sx, sy, sz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c64)
+                dx = cast_like(sx, c.one)
+                dy = cast_like(sy, c.one)
+                dz = cast_like(sz, c.one)
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 < c.rc2:
                     inv_r = c.one / math.sqrt(r2)
@@ -127,23 +141,25 @@ def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
         rmin2[ch] = best
 
 
-def pair_geometry(pos, start, index, c, geom, bufs, win, m_first=None):
+def pair_geometry(pos, start, index, c, c64, geom, bufs, win, extra, m_first=None):
     """Fill ``geom`` = (ux, uy, uz, 1/r) per half-list entry; zeros beyond R_c.
 
-    With ``m_first`` (N, 3), also write the first cold-start sweep into it.
+    ``pos`` (N, 3) float64 [a]; ``c64`` the float64 constants of ``c``.
+    With ``m_first`` (N, 3), also write the first cold-start sweep into it
+    (the field of the listed pairs plus ``extra`` (N, 3)).
     Returns the smallest pair distance squared [a^2].
     """
-    rmin2 = np.empty(N_CHUNKS, pos.dtype)
+    rmin2 = np.empty(N_CHUNKS, geom[0].dtype)
     ux, uy, uz, ir = geom
     fuse = m_first is not None
-    _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2)
+    _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2)
     if fuse:
-        _reduce_field(bufs, win, c, m_first)
+        _reduce_field(bufs, win, c, m_first, extra)
     return float(rmin2.min())
 
 
 @cpu_kernel
-def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
+def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win, ir_max):
     lo, hi, off = win
     n = m_old.shape[0]
     for ch in prange(N_CHUNKS):
@@ -163,6 +179,8 @@ def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
                 ay = uy[q]
                 az = uz[q]
                 inv_r = ir[q]
+                if inv_r > ir_max:  # a near pair, in a far-only sweep
+                    continue
                 fx, fy, fz = dipole_field(m_old[j, 0], m_old[j, 1], m_old[j, 2], ax, ay, az, inv_r, c)
                 hx += fx
                 hy += fy
@@ -176,15 +194,26 @@ def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
             bufs[base + i, 2] += hz
 
 
-def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win):
-    """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old), into ``m_new``."""
+def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win, extra, ir_max=np.inf):
+    """One Jacobi sweep of Eq. 12: m_i = y + beta (extra_i + sum_j H(r_ij; m_j^old)), into ``m_new``.
+
+    ``extra`` (N, 3): a field added at every particle (the held far field;
+    zeros for a plain sweep). Pairs with 1/r > ``ir_max`` are left out.
+    """
     ux, uy, uz, ir = geom
-    _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win)
-    _reduce_field(bufs, win, c, m_new)
+    _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win, m_old.dtype.type(ir_max))
+    _reduce_field(bufs, win, c, m_new, extra)
+
+
+def far_field(start, index, geom, m, c, bufs, win, ir_max, out):
+    """sum_j H(r_ij; m_j) over the pairs with 1/r <= ``ir_max`` (r >= r_split) into ``out`` (N, 3) [m0 / a^3 units of T m]."""
+    ux, uy, uz, ir = geom
+    _sweep(start, index, ux, uy, uz, ir, m, c, bufs, win, m.dtype.type(ir_max))
+    _reduce_sum(bufs, win, c, out, np.zeros_like(out))
 
 
 @cpu_kernel
-def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
+def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r, ir_max):
     lo, hi, off = win
     n = m.shape[0]
     for ch in prange(N_CHUNKS):
@@ -200,7 +229,7 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
             fz = c.zero
             for q in range(start[i], start[i + 1]):
                 inv_r = ir[q]
-                if inv_r == c.zero:  # beyond R_c
+                if inv_r == c.zero or inv_r > ir_max:  # beyond R_c; a near pair in a far-only pass
                     continue
                 j = index[q]
                 # beyond the repulsion range the exponential is dropped (r = inf)
@@ -219,15 +248,37 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
             bufs[base + i, 2] += fz
 
 
-def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r):
-    """Total pair force on each particle [F_u] into ``force`` (N, 3).
+def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r, extra, ir_max=np.inf):
+    """Total pair force on each particle [F_u] into ``force`` (N, 3): ``extra`` (N, 3) plus the listed pairs'.
 
     The contact exponential is evaluated where 1/r > ``rep_inv_r`` (0: everywhere
-    inside R_c).
+    inside R_c). Pairs with 1/r > ``ir_max`` are left out (a far-only pass).
     """
     ux, uy, uz, ir = geom
-    _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, force.dtype.type(rep_inv_r))
-    _reduce_sum(bufs, win, c, force)
+    t = force.dtype.type
+    _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, t(rep_inv_r), t(ir_max))
+    _reduce_sum(bufs, win, c, force, extra)
+
+
+@cpu_func
+def near_rows(start, index, ir, ir_min):
+    """The entries of a CSR pair list with 1/r > ``ir_min`` (r < r_split), as a CSR list (start, index)."""
+    n = start.shape[0] - 1
+    new_start = np.zeros(n + 1, np.int64)
+    count = 0
+    for i in range(n):
+        for q in range(start[i], start[i + 1]):
+            if ir[q] > ir_min:
+                count += 1
+        new_start[i + 1] = count
+    new_index = np.empty(count, index.dtype)
+    k = 0
+    for i in range(n):
+        for q in range(start[i], start[i + 1]):
+            if ir[q] > ir_min:
+                new_index[k] = index[q]
+                k += 1
+    return new_start, new_index
 
 
 @cpu_func

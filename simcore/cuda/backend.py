@@ -332,6 +332,9 @@ def bytes_per_particle(precision, capacity):
 
 def _refuse_unsupported(p):
     """ConfigError for options that the CPU backend has and this one does not."""
+    if p.far_every > 1:
+        raise ConfigError("far_every", f"far_every={p.far_every}: the multirate far field is "
+                                       "implemented on the cpu backend only; use far_every: 1 or backend: cpu")
     if p.dipole_model != "mutual" or p.dipole_iterations == 0:
         return
     if p.dipole_solver != "jacobi":

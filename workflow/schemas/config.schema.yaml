@@ -51,6 +51,8 @@ properties:
       seed: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/seed"}}
       moment_init: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/moment_init"}}
       backend: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/backend"}}
+      far_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/far_every"}}
+      r_split: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/r_split"}}
       metrics_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/metrics_every"}}
       checkpoint_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/checkpoint_every"}}
   fixed:
@@ -82,6 +84,8 @@ properties:
       seed: {$ref: "#/$defs/param/seed"}
       moment_init: {$ref: "#/$defs/param/moment_init"}
       backend: {$ref: "#/$defs/param/backend"}
+      far_every: {$ref: "#/$defs/param/far_every"}
+      r_split: {$ref: "#/$defs/param/r_split"}
       metrics_every: {$ref: "#/$defs/param/metrics_every"}
       checkpoint_every: {$ref: "#/$defs/param/checkpoint_every"}
   snapshots:
@@ -174,5 +178,7 @@ $defs:
     seed: {type: integer, minimum: 0, default: 0, description: "seed of the random initial state [1]"}
     moment_init: {enum: [cold, warm], default: cold, description: "start of the dipole sweeps: cold (C_p H0) or warm (last step's moments)"}
     backend: {enum: [auto, cpu, cuda], default: auto, description: "compute backend"}
+    far_every: {type: integer, minimum: 1, default: 1, description: "steps between evaluations of the far field (pairs beyond r_split) [1], held in between; 1 = every evaluation"}
+    r_split: {type: number, exclusiveMinimum: 1, default: 4.0, description: "radius beyond which a pair is far, in radii [1] (used when far_every > 1)"}
     metrics_every: {type: integer, minimum: 1, default: 100, description: "steps between measurement samples [1]"}
     checkpoint_every: {type: integer, minimum: 0, default: 0, description: "steps between checkpoints [1], 0 = none"}
