@@ -159,6 +159,30 @@ accuracy:
       group: combined
       set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm}
       runs: {n1380_g0: long, n1380_g500: long}
+    x8_warm1_f2_r3:       # the quick study's settings with the far field (r > 3a) held 2 steps
+      group: multirate
+      set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 2, r_split: 3.0}
+      runs: {n1380_g0: long, n1380_g500: long}
+    x8_warm1_f2_r4:       # the quick study's settings with the far field (r > 4a) held 2 steps
+      group: multirate
+      set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 2, r_split: 4.0}
+      runs: {n1380_g0: long, n1380_g500: long}
+    x8_warm1_f4_r3:       # the quick study's settings with the far field (r > 3a) held 4 steps
+      group: multirate
+      set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 4, r_split: 3.0}
+      runs: {n1380_g0: long, n1380_g500: long}
+    x8_warm1_f4_r4:       # the quick study's settings with the far field (r > 4a) held 4 steps
+      group: multirate
+      set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 4, r_split: 4.0}
+      runs: {n1380_g0: long, n1380_g500: long}
+    x8_warm1_f8_r3:       # the quick study's settings with the far field (r > 3a) held 8 steps
+      group: multirate
+      set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 3.0}
+      runs: {n1380_g0: long, n1380_g500: long}
+    x8_warm1_f8_r4:       # the quick study's settings with the far field (r > 4a) held 8 steps
+      group: multirate
+      set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0}
+      runs: {n1380_g0: long, n1380_g500: long}
     x16_warm1:
       group: combined
       set: {dt: 8.0e-7, dipole_iterations: 1, moment_init: warm}

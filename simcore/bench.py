@@ -110,15 +110,33 @@ def machine_name(backend):
     return f"{cpu_name()} ({numba.get_num_threads()} threads, {platform.machine()})"
 
 
+def peak_rss_mb():
+    """The process's peak resident memory so far [MB] (Linux ru_maxrss is in kB)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def main(args) -> int:
     from .backend import select
-    from .params import make_params
+    from .params import ConfigError, make_params, parse_assignment
 
     Ns = args.N or list(DEFAULT_N)
     rows = []
     name = None
+    try:
+        extra = dict(parse_assignment(item) for item in (getattr(args, "set", None) or []))
+        for key in ("N", "backend", "precision"):
+            if key in extra:
+                raise ConfigError(key, "set it with the bench option --" + key.lower())
+        make_params(bench_config(Ns[0], args.backend, args.precision, **extra))
+    except ConfigError as e:
+        print(f"bench: {e}", file=sys.stderr)
+        return 2
+    if extra:
+        print("settings: " + ", ".join(f"{k}={v}" for k, v in extra.items()), file=sys.stderr)
     for N in Ns:
-        p = make_params(bench_config(N, args.backend, args.precision))
+        p = make_params(bench_config(N, args.backend, args.precision, **extra))
         backend_name, reason = select(p)
         if backend_name != args.backend:
             print(f"bench: backend {args.backend} unavailable: {reason}", file=sys.stderr)
@@ -135,10 +153,12 @@ def main(args) -> int:
             "pairs_per_second": pairs * passes / med, "pairs_in_cutoff": pairs,
             "neighbour_list_rebuilds": be.neighbour_list_rebuilds(),
             "paper_gtx480_s": PAPER_GTX480.get(N, ""), "machine": name,
+            "peak_rss_mb": peak_rss_mb(), "settings": " ".join(f"{k}={v}" for k, v in extra.items()),
         })
         r = rows[-1]
         print(f"N={N:>8d}  {med * 1e3:9.2f} ms/step (median of {args.repeats}x{steps}; "
-              f"{r['min'] * 1e3:.2f}-{r['max'] * 1e3:.2f})  {r['pairs_per_second']:.3g} pairs/s",
+              f"{r['min'] * 1e3:.2f}-{r['max'] * 1e3:.2f})  {r['pairs_per_second']:.3g} pairs/s  "
+              f"peak RSS {r['peak_rss_mb']:.0f} MB",
               file=sys.stderr, flush=True)
     print(f"machine: {name}")
     print(f"{'N':>8} {'h [mm]':>7} {'s/step':>10} {'pairs/s':>10} {'GTX480 s/step':>14} {'ratio':>7}")

@@ -1,7 +1,7 @@
 """The command line, a thin layer over :func:`simcore.run`.
 
     python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc] --out RUN.nc
-    python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R]
+    python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R] [--set KEY=VALUE ...]
     python -m simcore gpu-check OUT_DIR [--sim] [--budget SECONDS]
     python -m simcore export RUN.nc --out TRAJ.nc    (AMBER NetCDF, for OVITO and MDAnalysis)
     python -m simcore params [--markdown]            (every config key: default, units, range, meaning)
@@ -146,6 +146,8 @@ def main(argv=None) -> int:
     b.add_argument("--repeats", type=int, default=5)
     b.add_argument("--precision", default=None, choices=("float32", "float64"))
     b.add_argument("--out", default=None, help="also write the table as CSV here")
+    b.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a setting of the paper's physics (e.g. far_every=4)")
     b.set_defaults(func=cmd_bench)
     g = sub.add_parser("gpu-check", add_help=False,
                        help="verify and time the CUDA backend on a GPU (docs/cuda.md); --help for its options")

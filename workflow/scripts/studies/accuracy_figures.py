@@ -25,7 +25,7 @@ from .common import numbers, read_csv, save_figure  # noqa: E402
 GROUP_COLOURS = {
     "paper": "k", "reference": "0.5", "seed": "0.6", "chaos": "0.6", "time step": "C0",
     "time step, converged dipoles": "C9", "dipoles": "C1", "dipole solver": "C4", "cutoff": "C2",
-    "precision": "C5", "skip work": "C6", "combined": "C3",
+    "precision": "C5", "skip work": "C6", "combined": "C3", "multirate": "C8",
 }
 LABELS = {"c_over_c0": "c/c0", "L_over_L0": "L/L0", "stress": "stress [Pa]"}
 
