@@ -60,9 +60,9 @@ SPEC: dict = {
     "far_every": (1, "int", lambda v: v >= 1,
                   "steps between evaluations of the far field (pairs beyond r_split), held in "
                   "between; 1 = every pair at every evaluation (the paper's method)"),
-    "r_split": (4.0, "float", lambda v: v > 1.0,
+    "r_split": (4.0, "float", lambda v: v > 2.0,
                 "radius in radii beyond which a pair is far (used when far_every > 1), "
-                "in (1, cutoff)"),
+                "in (2, cutoff): touching pairs stay near"),
     "metrics_every": (100, "int", lambda v: v >= 1, "steps between measurement samples, >= 1"),
     "snapshot_every": (0, "int", lambda v: v >= 0, "steps between snapshots, 0 = none"),
     "checkpoint_every": (0, "int", lambda v: v >= 0, "steps between checkpoints, 0 = none"),

@@ -64,6 +64,7 @@ class CPUBackend(Backend):
         self.x_pred = np.empty((n, 3))
         self.zeros = np.zeros((n, 3), self.dtype)  # the "extra" term of a plain evaluation
         self.far = None  # multirate state, see _far_evaluation
+        self.fbufs = None  # second block buffer of the far pass
         self.geom_stale = False  # geom from an earlier far evaluation (multirate)
         self.bufs = None
         self.geom = None
@@ -185,9 +186,10 @@ class CPUBackend(Backend):
         start, index = kernels.near_rows(nl.start, nl.index, self.geom[3], self.dtype.type(ir_split))
         h_far = np.empty_like(self.zeros)
         f_far = np.empty_like(self.zeros)
-        kernels.far_field(nl.start, nl.index, self.geom, m, c, self.bufs, win, ir_split, h_far)
-        kernels.pair_forces(nl.start, nl.index, self.geom, m, c, self.bufs, win, f_far,
-                            self.rep_inv_r, self.zeros, ir_split)
+        if self.fbufs is None or self.fbufs.shape != self.bufs.shape:
+            self.fbufs = np.zeros_like(self.bufs)
+        kernels.far_part(nl.start, nl.index, self.geom, m, c, self.bufs, self.fbufs, win,
+                         self.rep_inv_r, ir_split, h_far, f_far)
         self.far = {"start": start, "index": index, "h_far": h_far, "f_far": f_far,
                     "step": np.int64(self.step_index)}
         self._near_buffers()

@@ -11,10 +11,10 @@ Work per force evaluation (kernel units, :mod:`simcore.units`):
 3. :func:`pair_forces` evaluates each pair force once and adds it to i and
    subtracts it from j (Newton's third law, exactly).
 
-Multirate far field (``far_every > 1``, :mod:`simcore.cpu.backend`): the
-sweep and force loops skip pairs with 1/r above ``ir_max`` (the far part
-alone, r >= r_split), and the reductions start from an ``extra`` per-particle
-term (the held far field or far force; zeros otherwise, which adds nothing).
+Multirate far field (``far_every > 1``, :mod:`simcore.cpu.backend`):
+:func:`far_part` computes the far pairs' (r >= r_split) field and force in
+one pass; the reductions start from an ``extra`` per-particle term (the held
+far field or far force; zeros otherwise, which adds nothing).
 
 Precision: positions are float64 in every run; :func:`pair_geometry` takes
 the separation in float64 (``c64``) and rounds it once to the run's
@@ -159,7 +159,7 @@ def pair_geometry(pos, start, index, c, c64, geom, bufs, win, extra, m_first=Non
 
 
 @cpu_kernel
-def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win, ir_max):
+def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
     lo, hi, off = win
     n = m_old.shape[0]
     for ch in prange(N_CHUNKS):
@@ -179,8 +179,6 @@ def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win, ir_max):
                 ay = uy[q]
                 az = uz[q]
                 inv_r = ir[q]
-                if inv_r > ir_max:  # a near pair, in a far-only sweep
-                    continue
                 fx, fy, fz = dipole_field(m_old[j, 0], m_old[j, 1], m_old[j, 2], ax, ay, az, inv_r, c)
                 hx += fx
                 hy += fy
@@ -194,26 +192,19 @@ def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win, ir_max):
             bufs[base + i, 2] += hz
 
 
-def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win, extra, ir_max=np.inf):
+def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win, extra):
     """One Jacobi sweep of Eq. 12: m_i = y + beta (extra_i + sum_j H(r_ij; m_j^old)), into ``m_new``.
 
     ``extra`` (N, 3): a field added at every particle (the held far field;
-    zeros for a plain sweep). Pairs with 1/r > ``ir_max`` are left out.
+    zeros for a plain sweep).
     """
     ux, uy, uz, ir = geom
-    _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win, m_old.dtype.type(ir_max))
+    _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win)
     _reduce_field(bufs, win, c, m_new, extra)
 
 
-def far_field(start, index, geom, m, c, bufs, win, ir_max, out):
-    """sum_j H(r_ij; m_j) over the pairs with 1/r <= ``ir_max`` (r >= r_split) into ``out`` (N, 3) [m0 / a^3 units of T m]."""
-    ux, uy, uz, ir = geom
-    _sweep(start, index, ux, uy, uz, ir, m, c, bufs, win, m.dtype.type(ir_max))
-    _reduce_sum(bufs, win, c, out, np.zeros_like(out))
-
-
 @cpu_kernel
-def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r, ir_max):
+def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
     lo, hi, off = win
     n = m.shape[0]
     for ch in prange(N_CHUNKS):
@@ -229,7 +220,7 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r, ir_max):
             fz = c.zero
             for q in range(start[i], start[i + 1]):
                 inv_r = ir[q]
-                if inv_r == c.zero or inv_r > ir_max:  # beyond R_c; a near pair in a far-only pass
+                if inv_r == c.zero:  # beyond R_c
                     continue
                 j = index[q]
                 # beyond the repulsion range the exponential is dropped (r = inf)
@@ -248,16 +239,83 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r, ir_max):
             bufs[base + i, 2] += fz
 
 
-def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r, extra, ir_max=np.inf):
+def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r, extra):
     """Total pair force on each particle [F_u] into ``force`` (N, 3): ``extra`` (N, 3) plus the listed pairs'.
 
     The contact exponential is evaluated where 1/r > ``rep_inv_r`` (0: everywhere
-    inside R_c). Pairs with 1/r > ``ir_max`` are left out (a far-only pass).
+    inside R_c).
     """
     ux, uy, uz, ir = geom
-    t = force.dtype.type
-    _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, t(rep_inv_r), t(ir_max))
+    _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, force.dtype.type(rep_inv_r))
     _reduce_sum(bufs, win, c, force, extra)
+
+
+@cpu_kernel
+def _far(start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, rep_inv_r, ir_split):
+    lo, hi, off = win
+    n = m.shape[0]
+    for ch in prange(N_CHUNKS):
+        i0, i1 = _chunk_rows(n, ch)
+        bufs[off[ch]:off[ch + 1], :] = c.zero
+        fbufs[off[ch]:off[ch + 1], :] = c.zero
+        base = off[ch] - lo[ch]
+        for i in range(i0, i1):
+            mix = m[i, 0]
+            miy = m[i, 1]
+            miz = m[i, 2]
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            fx = c.zero
+            fy = c.zero
+            fz = c.zero
+            for q in range(start[i], start[i + 1]):
+                inv_r = ir[q]
+                if inv_r == c.zero or inv_r > ir_split:  # beyond R_c, or a near pair
+                    continue
+                j = index[q]
+                ax = ux[q]
+                ay = uy[q]
+                az = uz[q]
+                mjx = m[j, 0]
+                mjy = m[j, 1]
+                mjz = m[j, 2]
+                ex, ey, ez = dipole_field(mjx, mjy, mjz, ax, ay, az, inv_r, c)
+                hx += ex
+                hy += ey
+                hz += ez
+                ex, ey, ez = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                bufs[base + j, 0] += ex
+                bufs[base + j, 1] += ey
+                bufs[base + j, 2] += ez
+                r = c.one / inv_r if inv_r > rep_inv_r else c.inf
+                gx, gy, gz = pair_force(mix, miy, miz, mjx, mjy, mjz, ax, ay, az, r, inv_r, c)
+                fx += gx
+                fy += gy
+                fz += gz
+                fbufs[base + j, 0] -= gx
+                fbufs[base + j, 1] -= gy
+                fbufs[base + j, 2] -= gz
+            bufs[base + i, 0] += hx
+            bufs[base + i, 1] += hy
+            bufs[base + i, 2] += hz
+            fbufs[base + i, 0] += fx
+            fbufs[base + i, 1] += fy
+            fbufs[base + i, 2] += fz
+
+
+def far_part(start, index, geom, m, c, bufs, fbufs, win, rep_inv_r, ir_split, h_far, f_far):
+    """The far pairs' (1/r <= ``ir_split``: r >= r_split, inside R_c) field and force, in one pass.
+
+    h_far (N, 3) = sum_far H(r_ij; m_j) [kernel units of T m], f_far (N, 3) =
+    sum_far F_ij [F_u]. ``bufs``, ``fbufs``: two block buffers of the list.
+    """
+    ux, uy, uz, ir = geom
+    t = m.dtype.type
+    _far(start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, t(rep_inv_r), t(ir_split))
+    zeros = np.zeros_like(h_far)
+    _reduce_sum(bufs, win, c, h_far, zeros)
+    _reduce_sum(fbufs, win, c, f_far, zeros)
 
 
 @cpu_func

@@ -179,6 +179,6 @@ $defs:
     moment_init: {enum: [cold, warm], default: cold, description: "start of the dipole sweeps: cold (C_p H0) or warm (last step's moments)"}
     backend: {enum: [auto, cpu, cuda], default: auto, description: "compute backend"}
     far_every: {type: integer, minimum: 1, default: 1, description: "steps between evaluations of the far field (pairs beyond r_split) [1], held in between; 1 = every evaluation"}
-    r_split: {type: number, exclusiveMinimum: 1, default: 4.0, description: "radius beyond which a pair is far, in radii [1] (used when far_every > 1)"}
+    r_split: {type: number, exclusiveMinimum: 2, default: 4.0, description: "radius beyond which a pair is far, in radii [1] (used when far_every > 1)"}
     metrics_every: {type: integer, minimum: 1, default: 100, description: "steps between measurement samples [1]"}
     checkpoint_every: {type: integer, minimum: 0, default: 0, description: "steps between checkpoints [1], 0 = none"}
