@@ -19,6 +19,7 @@ UNITS = {
     "N": "1", "phi": "1", "a": "m", "mu_f": "H/m", "mu_p": "H/m", "H0": "A/m", "eta": "Pa s",
     "shear_rate": "1/s", "dt": "s", "t_end": "s", "k_rep": "1", "cutoff": "a", "repulsion_cutoff": "a",
     "contact": "a", "dipole_iterations": "1", "dipole_tolerance": "1", "seed": "1",
+    "far_every": "steps", "r_split": "a",
     "metrics_every": "steps", "snapshot_every": "steps", "checkpoint_every": "steps",
 }
 
@@ -41,6 +42,8 @@ RANGES = {
     "dipole_iterations": [(0, True, INF, False)],
     "dipole_tolerance": [(0.0, True, 1.0, False)],
     "seed": [(0, True, INF, False)],
+    "far_every": [(1, True, INF, False)],
+    "r_split": [(2.0, False, INF, False)],
     "metrics_every": [(1, True, INF, False)],
     "snapshot_every": [(0, True, INF, False)],
     "checkpoint_every": [(0, True, INF, False)],
