@@ -127,8 +127,8 @@ class CPUBackend(Backend):
         """Moments and pair forces at ``pos`` (internal order; list current).
 
         Moments: C_p H0 y for the fixed model; otherwise ``dipole_iterations``
-        Jacobi sweeps from C_p H0 y (cold, the first sweep fused into the
-        geometry pass) or from the last evaluation's moments (warm). Forces
+        Jacobi sweeps from C_p H0 y (cold) or from the last evaluation's
+        moments (warm), the first sweep fused into the geometry pass. Forces
         go to ``self.force[slot]`` [F_u]. Over the whole Verlet list.
         """
         nl = self.nl
@@ -150,8 +150,14 @@ class CPUBackend(Backend):
         p, c = self.p, self.c
         mutual = p.dipole_model == "mutual" and p.dipole_iterations > 0
         warm = p.moment_init == "warm" and self._m is not None
-        fuse = self.buf[0] if mutual and p.dipole_solver == "jacobi" and not warm else None
-        self.rmin2 = kernels.pair_geometry(pos, start, index, c, self.c64, geom, self.bufs, win, h_extra, fuse)
+        # the first Jacobi sweep is fused into the geometry pass, from y (cold) or from the
+        # last moments (warm), into the buffer that does not hold them
+        fuse, m_src = None, None
+        if mutual and p.dipole_solver == "jacobi":
+            m_src = self._m if warm else None
+            fuse = self.buf[1] if m_src is self.buf[0] else self.buf[0]
+        self.rmin2 = kernels.pair_geometry(pos, start, index, c, self.c64, geom, self.bufs, win, h_extra,
+                                           fuse, m_src)
 
         def sweep(src, dst):
             kernels.dipole_sweep(start, index, geom, src, dst, c, self.bufs, win, h_extra)
@@ -228,7 +234,7 @@ class CPUBackend(Backend):
             m, done = dipoles.cg(p, sweep, self._m if warm else self.cold, self.cold,
                                  self.cg_work, self.step_index)
         elif warm:
-            m, done = dipoles.jacobi(p, sweep, self._m, self.buf, self.step_index)
+            m, done = dipoles.jacobi(p, sweep, fuse, self.buf, self.step_index, start=self._m)
         else:
             m, done = dipoles.jacobi(p, sweep, fuse, self.buf, self.step_index, start=self.cold)
         return m, done

@@ -88,7 +88,7 @@ def _reduce_sum(bufs, win, c, out, extra):
 
 
 @cpu_kernel
-def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2):
+def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, m_src, bufs, win, rmin2):
     lo, hi, off = win
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(pos.shape[0], ch)
@@ -100,6 +100,9 @@ def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2)
             xi = pos[i, 0]
             yi = pos[i, 1]
             zi = pos[i, 2]
+            mix = m_src[i, 0]
+            miy = m_src[i, 1]
+            miz = m_src[i, 2]
             hx = c.zero
             hy = c.zero
             hz = c.zero
@@ -121,7 +124,7 @@ def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2)
                     ir[q] = inv_r
                     if r2 < best:
                         best = r2
-                    if fuse:  # first sweep from m = y: the same field at i and at j
+                    if fuse == 1:  # first sweep from m = y: the same field at i and at j
                         fx, fy, fz = dipole_field(c.zero, c.one, c.zero, ax, ay, az, inv_r, c)
                         hx += fx
                         hy += fy
@@ -129,6 +132,15 @@ def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2)
                         bufs[base + j, 0] += fx
                         bufs[base + j, 1] += fy
                         bufs[base + j, 2] += fz
+                    elif fuse == 2:  # first sweep from m_src (a warm start), as in _sweep
+                        fx, fy, fz = dipole_field(m_src[j, 0], m_src[j, 1], m_src[j, 2], ax, ay, az, inv_r, c)
+                        hx += fx
+                        hy += fy
+                        hz += fz
+                        gx, gy, gz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                        bufs[base + j, 0] += gx
+                        bufs[base + j, 1] += gy
+                        bufs[base + j, 2] += gz
                 else:
                     ux[q] = c.zero
                     uy[q] = c.zero
@@ -141,18 +153,21 @@ def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2)
         rmin2[ch] = best
 
 
-def pair_geometry(pos, start, index, c, c64, geom, bufs, win, extra, m_first=None):
+def pair_geometry(pos, start, index, c, c64, geom, bufs, win, extra, m_first=None, m_src=None):
     """Fill ``geom`` = (ux, uy, uz, 1/r) per half-list entry; zeros beyond R_c.
 
     ``pos`` (N, 3) float64 [a]; ``c64`` the float64 constants of ``c``.
-    With ``m_first`` (N, 3), also write the first cold-start sweep into it
-    (the field of the listed pairs plus ``extra`` (N, 3)).
+    With ``m_first`` (N, 3), also write into it the first Jacobi sweep
+    y + beta (extra + T m_src) of the listed pairs, from ``m_src`` (N, 3) or,
+    when that is None, from the cold start m = y. ``m_first`` may be
+    ``m_src`` itself (every read of m_src ends before the first write).
     Returns the smallest pair distance squared [a^2].
     """
     rmin2 = np.empty(N_CHUNKS, geom[0].dtype)
     ux, uy, uz, ir = geom
-    fuse = m_first is not None
-    _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, bufs, win, rmin2)
+    fuse = 0 if m_first is None else (1 if m_src is None else 2)
+    src = extra if m_src is None else m_src  # unread unless fuse == 2
+    _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, src, bufs, win, rmin2)
     if fuse:
         _reduce_field(bufs, win, c, m_first, extra)
     return float(rmin2.min())
