@@ -1,5 +1,5 @@
 # The quick study: N = 1380 and 10480 at four shear rates, the paper's model
-# with the time step and dipole sweeps the accuracy study chose, over 1 ms.
+# with the time step and dipole sweeps the accuracy study chose, over the paper's 2 ms.
 # `snakemake --cores 2` runs it (docs/pipeline.md).
 study: quick
 
@@ -30,9 +30,15 @@ fixed:
   dt: 4.0e-7                # [s]
   moment_init: warm
   dipole_iterations: 1
-  # Departure: 1 ms instead of the paper's 2 ms, for a 2-core laptop; long
-  # enough for chain formation (~0.2 ms at 100 kA/m) and a strain of 0.1-1.
-  t_end: 1.0e-3             # [s]
+  # Departure: the multirate far field (docs/MODEL.md), variant x8_warm1_f8_r4 of
+  # results/accuracy/multirate.md: pairs beyond 4a held for 8 steps. Within
+  # 0.80 % of the reference on every steady metric (x8_warm1 alone: 0.31 %),
+  # time-series error 2.3 % (4.4 %), 1.9x cheaper at N = 10480 (loaded machine).
+  far_every: 8
+  r_split: 4.0              # in radii
+  # The paper's span, 2 ms: chain formation (~0.2 ms at 100 kA/m) and a strain
+  # of 0.2-2.
+  t_end: 2.0e-3             # [s]
   seed: 0
   backend: cpu
   precision: auto           # float64 on cpu
