@@ -80,16 +80,24 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results/accuracy/multirate")
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--reference-cache", default=None,
+                    help="an .npz file keeping the reference's positions at the trajectory time "
+                         "(read when it exists, else written): reruns skip the reference runs")
     args = ap.parse_args(argv)
     acc = yaml.safe_load(open("config/accuracy.yaml"))["accuracy"]
     committed = xr.open_dataset("results/accuracy/accuracy.nc")
     variants = [BASE] + [v for v in acc["variants"] if v.startswith(BASE + "_f")]
     t_traj, frac, long = acc["trajectory_time"], acc["steady_fraction"], acc["spans"]["long"]
     rows = []
+    cache = dict(np.load(args.reference_cache)) if args.reference_cache and os.path.exists(args.reference_cache) else {}
     for case in CASES:
-        ref = simcore.run(run_config(acc, case, acc["reference_variant"], acc["spans"]["short"]), progress=False)
+        if case not in cache:
+            ref = simcore.run(run_config(acc, case, acc["reference_variant"], acc["spans"]["short"]), progress=False)
+            cache[case] = frame_at(ref, t_traj)
+            if args.reference_cache:
+                np.savez(args.reference_cache, **cache)
         p = simcore.make_params(run_config(acc, case, BASE, long))
-        ref_pos = frame_at(ref, t_traj)
+        ref_pos = cache[case]
         cref = committed.sel(case=case, variant=acc["reference_variant"])
         t = committed["time"].values
         for v in variants:

@@ -6,15 +6,19 @@ free, +1 top). Positions, velocities and the Heun stages are float64 in
 every run, as on CUDA; only the pair arithmetic (geometry, sweeps, forces)
 is in float32 in a float32 run.
 
-Multirate far field (``far_every > 1``): every ``far_every`` steps, and at
-every step that re-sorts the particles, a *far evaluation* at x_n computes
+Multirate far field (``far_every > 1``): every ``far_every`` steps a *far
+evaluation* at x_n updates the Verlet list (re-sorting the particles when it
+is rebuilt) and computes
 the full physics over the Verlet list and splits it at r_split: the pairs
 closer than r_split then form the *near list*, and the far pairs' field
 sum_far T m and force are stored. Every other evaluation (and the
 predictor stage of a far step) recomputes only the near list at the
 current positions and adds the held far field to the sweeps and the held
 far force to the forces. Each pair is thus counted once: fresh if it was
-near at the last far evaluation, held otherwise.
+near at the last far evaluation, held otherwise. Between far evaluations the
+Verlet list is not needed and not updated; it must still hold every pair
+closer than contact·a (measurements), so a far evaluation also comes early
+if a particle has moved (R_c + skin - contact) / 2 since the list was built.
 
 Internally the particles are kept in cell order (re-sorted at neighbour-list
 rebuilds at the start of a step) so that neighbours are near in memory;
@@ -31,7 +35,7 @@ from ..geometry import minimum_image
 from ..measure import host_chain_counts
 from ..units import make_consts, repulsion_inv_range
 from . import dipoles, integrate, kernels
-from .neighbors import VerletList, scatter_windows
+from .neighbors import VerletList, max_displacement2, scatter_windows
 
 SKIN = 0.5  # Verlet skin [a]; shrunk to fit small boxes
 
@@ -221,9 +225,13 @@ class CPUBackend(Backend):
         return self._evaluate_list(pos, slot, far["start"], far["index"], self.near_geom,
                                    self.near_win, far["h_far"], far["f_far"])
 
-    def _far_due(self, resorted):
-        return (self.far is None or resorted
-                or self.step_index - int(self.far["step"]) >= self.p.far_every)
+    def _far_due(self):
+        if self.far is None or self.step_index - int(self.far["step"]) >= self.p.far_every:
+            return True
+        # sooner if the un-updated list might miss a pair closer than contact·a (never at
+        # sane settings: it takes a displacement of (R_c + skin - contact) / 2, about 3a)
+        lim = 0.5 * (self.nl.r_list - self.p.contact)
+        return float(max_displacement2(self.pos, self.nl.ref, self.c64)) > lim * lim
 
     def _solve_moments(self, p, sweep, mutual, warm, fuse):
         if not mutual:
@@ -264,10 +272,12 @@ class CPUBackend(Backend):
     # ---- the Heun step -------------------------------------------------------------
     def begin_step(self):
         """First evaluation at x_n (moments, forces into ``self.force[0]``)."""
-        resorted = self._update_list(at_step_start=True)
         if self.p.far_every == 1:
+            self._update_list(at_step_start=True)
             self.evaluate(self.pos, 0)
-        elif self._far_due(resorted):
+        elif self._far_due():
+            # the Verlet list is needed (and updated, re-sorting the particles) only here
+            self._update_list(at_step_start=True)
             self._far_evaluation(self.pos, 0)
         else:
             self._near_evaluation(self.pos, 0)
@@ -278,8 +288,8 @@ class CPUBackend(Backend):
         v1, v2 = self.vel
         kernels.velocities(self.pos, self.force[0], self.pinned, c, v1)
         integrate.predict(self.pos, v1, c, self.x_pred)
-        self._update_list(at_step_start=False)
         if self.p.far_every == 1:
+            self._update_list(at_step_start=False)
             _, f2 = self.evaluate(self.x_pred, 1)
         else:
             _, f2 = self._near_evaluation(self.x_pred, 1)

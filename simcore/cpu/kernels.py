@@ -333,24 +333,36 @@ def far_part(start, index, geom, m, c, bufs, fbufs, win, rep_inv_r, ir_split, h_
     _reduce_sum(fbufs, win, c, f_far, zeros)
 
 
-@cpu_func
-def near_rows(start, index, ir, ir_min):
-    """The entries of a CSR pair list with 1/r > ``ir_min`` (r < r_split), as a CSR list (start, index)."""
-    n = start.shape[0] - 1
-    new_start = np.zeros(n + 1, np.int64)
-    count = 0
-    for i in range(n):
+@cpu_kernel
+def _count_near(start, ir, ir_min, counts):
+    for i in prange(start.shape[0] - 1):
+        k = 0
         for q in range(start[i], start[i + 1]):
             if ir[q] > ir_min:
-                count += 1
-        new_start[i + 1] = count
-    new_index = np.empty(count, index.dtype)
-    k = 0
-    for i in range(n):
+                k += 1
+        counts[i + 1] = k
+
+
+@cpu_kernel
+def _fill_near(start, index, ir, ir_min, new_start, new_index):
+    for i in prange(start.shape[0] - 1):
+        k = new_start[i]
         for q in range(start[i], start[i + 1]):
             if ir[q] > ir_min:
                 new_index[k] = index[q]
                 k += 1
+
+
+def near_rows(start, index, ir, ir_min):
+    """The entries of a CSR pair list with 1/r > ``ir_min`` (r < r_split), as a CSR list (start, index).
+
+    Rows keep their order (ascending j), so sums over the near list have a fixed order.
+    """
+    counts = np.zeros(start.shape[0], np.int64)
+    _count_near(start, ir, ir_min, counts)
+    new_start = np.cumsum(counts)
+    new_index = np.empty(int(new_start[-1]), index.dtype)
+    _fill_near(start, index, ir, ir_min, new_start, new_index)
     return new_start, new_index
 
 
