@@ -29,6 +29,12 @@ localrules:
     all,
 
 
+# A run that stopped with a model error does not stop the study (docs/pipeline.md,
+# "When something fails"); the end of the output names every such point.
+onsuccess:
+    warn_failed_points()
+
+
 rule all:
     input:
         figure_files(),

@@ -7,6 +7,7 @@
 # they never mix with the paper study's config.
 accuracy:
   study: accuracy
+  checkpoint_every: 2000      # steps; a killed run resumes from its last checkpoint
 
   # The paper's settings (MODEL.md defaults, spelled out); every run starts here.
   paper:

@@ -37,6 +37,7 @@ fixed:
   backend: cpu
   precision: auto           # float64 on cpu
   metrics_every: 10         # one sample every 4 us
+  checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
 
 snapshots: first_last       # frames at step 0 and the last step (Fig. 3)
 steady_fraction: 0.5        # steady values: mean over the last half of each run

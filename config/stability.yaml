@@ -7,6 +7,7 @@
 # they never mix with the paper study's config.
 stability:
   study: stability
+  checkpoint_every: 200       # steps of the chain-forming runs; a killed run resumes from here
 
   # The paper's physics; every run starts here (N = 1380, the paper's smallest system).
   base:

@@ -9,8 +9,11 @@
 The console script ``simcore`` is the same command.
 
 Exit status: 0 on success, 2 for bad input (nothing is computed or
-written), 1 when the simulation fails (nothing is written but the last
-checkpoint).
+written; a run needing more memory than the machine or GPU has is bad
+input), 1 when the simulation fails or a file cannot be written (nothing is
+written but the last checkpoint), 130 after SIGINT or SIGTERM (the run stops
+between two steps and writes a checkpoint there when it has one: rerunning the
+same command resumes).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ def _load_config(path):
 
 
 def cmd_run(args) -> int:
-    from .errors import SimulationError
+    from .errors import Interrupted, SimulationError
     from .params import ConfigError, make_params, parse_assignment
 
     try:
@@ -72,13 +75,22 @@ def cmd_run(args) -> int:
     ckpt = out + ".ckpt" if p.checkpoint_every else None
     try:
         ds = run(p, initial, checkpoint=ckpt, progress=not args.quiet)
+        write_atomic(ds, out)
     except ConfigError as e:
         print(f"simcore: error: {e}", file=sys.stderr)
         return 2
     except SimulationError as e:
         print(f"simcore: simulation failed: {e}", file=sys.stderr)
         return 1
-    write_atomic(ds, out)
+    except Interrupted as e:
+        print(f"simcore: {e}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:  # a second signal, or one before the run took over SIGINT
+        print("simcore: interrupted; no run file written", file=sys.stderr)
+        return 130
+    except OSError as e:  # simcore.io.OutputError: a full disk, while writing the run file or a checkpoint
+        print(f"simcore: error: {e}", file=sys.stderr)
+        return 1
     if ckpt and os.path.exists(ckpt):
         os.remove(ckpt)
     print(f"simcore: wrote {out}", file=sys.stderr)

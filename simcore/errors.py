@@ -19,3 +19,22 @@ class SimulationError(RuntimeError):
 
     def __reduce__(self):  # picklable with its fields (multiprocessing, checkpoints)
         return (type(self), (self.step, self.particle, self.reason))
+
+
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by SIGINT or SIGTERM between two steps.
+
+    Fields: ``step``, the step the run would have started next; ``checkpoint``,
+    the checkpoint written there (its path), or None when the run has none.
+    A KeyboardInterrupt, so that no ``except Exception`` swallows it.
+    """
+
+    def __init__(self, step, checkpoint):
+        self.step = step
+        self.checkpoint = checkpoint
+        kept = f"; checkpoint {checkpoint} written, rerun the same command to resume" if checkpoint else \
+            "; no checkpoint (checkpoint_every = 0), a rerun starts afresh"
+        super().__init__(f"interrupted before step {step}{kept}")
+
+    def __reduce__(self):
+        return (type(self), (self.step, self.checkpoint))

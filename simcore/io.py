@@ -110,6 +110,22 @@ def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
     return attrs
 
 
+class OutputError(OSError):
+    """A file could not be written; ``path`` kept its previous content (or stays absent).
+
+    ``str(e)``: "cannot write PATH: reason (the previous file, if any, is unchanged)".
+    """
+
+    def __init__(self, path, cause):
+        self.path = path
+        reason = cause.strerror or str(cause) if isinstance(cause, OSError) else str(cause)
+        super().__init__(getattr(cause, "errno", None),
+                         f"cannot write {path}: {reason} (the previous file, if any, is unchanged)")
+
+    def __str__(self):
+        return self.strerror
+
+
 @contextlib.contextmanager
 def atomic_output(path: str):
     """Yield a temporary path beside ``path`` (same suffix) to write to; on success
@@ -119,7 +135,8 @@ def atomic_output(path: str):
     sees the old file or the complete new one, never a half-written one (also
     after a crash: the data is fsync'ed before the rename); the file gets the
     permissions of a newly created one (umask applied); on failure the
-    temporary file is removed and ``path`` is untouched.
+    temporary file is removed and ``path`` is untouched. An OSError while
+    writing (a full disk) comes out as :class:`OutputError`, naming ``path``.
     """
     folder, base = os.path.split(os.path.abspath(path))
     root, ext = os.path.splitext(base)
@@ -128,11 +145,16 @@ def atomic_output(path: str):
     umask = os.umask(0)
     os.umask(umask)
     try:
-        yield tmp
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; the result is not
-        os.replace(tmp, path)
+        try:
+            yield tmp
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; the result is not
+            os.replace(tmp, path)
+        except OutputError:
+            raise
+        except OSError as e:  # a full disk, a quota, an I/O error: say which file was not written
+            raise OutputError(path, e) from e
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
@@ -242,6 +264,9 @@ def _checked_initial(pos, pinned, p):
     return pos, pinned
 
 
+CHECKPOINT_KEYS = ("key", "step", "backend", "samples", "frames")
+
+
 def save_checkpoint(path: str, state: dict) -> None:
     """Pickle ``state`` to ``path`` through :func:`atomic_output`."""
     with atomic_output(path) as tmp:
@@ -250,11 +275,19 @@ def save_checkpoint(path: str, state: dict) -> None:
 
 
 def load_checkpoint(path: str):
-    """The checkpoint dict at ``path``, or None when there is none or it is unreadable."""
+    """(state, why not): the checkpoint dict at ``path`` and "", or None and the
+    reason it cannot be used ("" when there is no file).
+
+    A file that does not unpickle (truncated, overwritten, not a checkpoint) or
+    unpickles to something without the keys :data:`CHECKPOINT_KEYS` is not used.
+    """
     if not os.path.exists(path):
-        return None
+        return None, ""
     try:
         with open(path, "rb") as fh:
-            return pickle.load(fh)
-    except Exception:  # noqa: BLE001 - a damaged checkpoint means start afresh
-        return None
+            state = pickle.load(fh)
+    except Exception as e:  # noqa: BLE001 - any unreadable checkpoint means starting afresh
+        return None, f"it cannot be read ({type(e).__name__}: {e})"
+    if not isinstance(state, dict) or any(k not in state for k in CHECKPOINT_KEYS):
+        return None, "it is not a simcore checkpoint (keys missing)"
+    return state, ""

@@ -9,25 +9,37 @@ Recording schedule (N steps = round(t_end / dt)):
 * checkpoints, when checkpoint_every > 0 and a checkpoint path is given, at
   the start of every step that is a multiple of checkpoint_every.
 
+Faults: the memory the run needs (:mod:`simcore.resources`) is checked before
+any work (ConfigError naming N). A checkpoint that cannot be used (unreadable,
+not a checkpoint, another run's) is reported on stderr with its reason and the
+run starts afresh. SIGINT or SIGTERM stops the run between two steps: it
+writes a checkpoint of that step (when the run has a checkpoint path) and
+raises :class:`simcore.errors.Interrupted`; a second signal interrupts at once.
+
 A sample at step n uses x_n and the first Heun evaluation of that step, so
 what a run does not record it does not compute.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import signal
 import sys
+import threading
 import time
 
 import numpy as np
 
 from . import __version__
 from . import backend as backends
+from .errors import Interrupted
 from .initial import random_state
 from .io import load_checkpoint, make_dataset, read_initial, run_attrs, save_checkpoint
 from .measure import sample
 from .params import ConfigError, Params, make_params
+from .resources import check_memory
 from .units import Scales, make_consts
 
 
@@ -58,6 +70,29 @@ class Progress:
         )
 
 
+@contextlib.contextmanager
+def _stop_requests():
+    """Turn SIGINT and SIGTERM into a request (``flag["signal"]``) that the time
+    loop answers between steps; a second signal raises KeyboardInterrupt at once.
+    Outside the main thread (no signal handlers there) nothing changes."""
+    flag = {"signal": None}
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag["signal"] is not None:
+            raise KeyboardInterrupt
+        flag["signal"] = signal.Signals(signum).name
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
 def run(config, initial=None, *, checkpoint=None, progress=True):
     """Run the model and return the run Dataset (schema: README "Run file").
 
@@ -66,10 +101,18 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
     a path to a netCDF state, or a ``(positions (N, 3) [m], pinned (N,))``
     pair. ``checkpoint``: path of a checkpoint file to write every
     ``checkpoint_every`` steps and to resume from when it matches this run.
+    Attribute ``resumed_from_step`` of the result: the step it resumed at (0
+    for a fresh run).
     """
     p = config if isinstance(config, Params) else make_params(config)
     backend_name, cuda_reason = backends.select(p)
     precision = p.resolved_precision(backend_name)
+    check_memory(p, backend_name, precision)
+    with _stop_requests() as stop:
+        return _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, stop)
+
+
+def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, stop):
     s = Scales(p)
 
     if initial is None:
@@ -85,10 +128,11 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
         digest = hashlib.sha256(pos0_si.tobytes() + pinned0.tobytes()).hexdigest()
     key = _config_key(p, digest)
 
-    state = load_checkpoint(checkpoint) if checkpoint else None
-    if state is not None and state.get("key") != key:
-        print(f"simcore: checkpoint {checkpoint} belongs to another run; starting afresh", file=sys.stderr)
-        state = None
+    state, why = load_checkpoint(checkpoint) if checkpoint else (None, "")
+    if state is not None and state["key"] != key:
+        state, why = None, "it belongs to another run (another config, initial state or simcore version)"
+    if why:
+        print(f"simcore: checkpoint {checkpoint} not used: {why}; starting afresh", file=sys.stderr)
     if state is not None:
         start_step = state["step"]
         samples, frames = state["samples"], state["frames"]
@@ -106,8 +150,27 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
 
     n_steps = p.n_steps
     bar = Progress(n_steps, start_step, progress)
-    t_loop = time.perf_counter()
+    _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop)
+    elapsed = time.perf_counter() - bar.t_loop
+    steps_done = max(n_steps - start_step - 1, 1)
+    bar.update(n_steps, force=True)
+    extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
+    extra.update(backend.provenance())
+    extra["resumed_from_step"] = start_step
+    attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
+    return make_dataset(p, samples, frames, attrs)
+
+
+def _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop):
+    """Steps start_step ... n_steps (samples and frames appended in place)."""
+    n_steps = p.n_steps
+    bar.t_loop = time.perf_counter()
     for n in range(start_step, n_steps + 1):
+        if stop["signal"] is not None:
+            if checkpoint:
+                save_checkpoint(checkpoint, _checkpoint_state(backend, key, n, samples, frames))
+            print(f"simcore: {stop['signal']} at step {n}", file=sys.stderr, flush=True)
+            raise Interrupted(n, checkpoint)
         if checkpoint and p.checkpoint_every and n % p.checkpoint_every == 0 and n > start_step:
             save_checkpoint(checkpoint, _checkpoint_state(backend, key, n, samples, frames))
         want_metrics = n % p.metrics_every == 0 or n == n_steps
@@ -122,15 +185,8 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
             break
         backend.finish_step()
         if n == start_step:  # the first step pays the compile (or cache load): not timed
-            t_loop = time.perf_counter()
+            bar.t_loop = time.perf_counter()
         bar.update(n + 1)
-    elapsed = time.perf_counter() - t_loop
-    steps_done = max(n_steps - start_step - 1, 1)
-    bar.update(n_steps, force=True)
-    extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
-    extra.update(backend.provenance())
-    attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
-    return make_dataset(p, samples, frames, attrs)
 
 
 def _checkpoint_state(backend, key, step, samples, frames):

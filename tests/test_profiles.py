@@ -44,8 +44,8 @@ def test_make_site_writes_the_per_user_profile(tmp_path):
 
 
 def expected(N, n_steps, cpu):
-    """docs/pipeline.md "Resources", with first_last frames (2: no extra)."""
-    mem = math.ceil(1.5 * (209.0 + 3.32e-3 * N))
+    """docs/pipeline.md "Resources" (simcore.resources), with first_last frames (2: no extra)."""
+    mem = math.ceil(1.5 * (362.0 + 3.37e-3 * N))
     per_step = 4.6e-3 + 3.41e-6 * N if cpu else 1.74e-6 * N
     return mem, math.ceil((3.0 if cpu else 1.5) * n_steps * per_step / 60) + 10
 
@@ -70,7 +70,7 @@ def test_simulate_jobs_ask_memory_and_time_from_N():
     assert sorted(paper) == [1380, 10480, 103100, 1000000]
     for n, got in paper.items():  # paper.yaml: backend cuda, 40000 steps
         assert got == expected(n, 40000, cpu=False), n
-    assert paper[1000000] == (5294, 1750)
+    assert paper[1000000] == (5598, 1750)
     quick = simulate_resources()  # config/config.yaml: backend cpu, 1 ms at dt = 4e-7 s
     assert sorted(quick) == [1380, 10480]
     for n, got in quick.items():

@@ -158,7 +158,7 @@ def test_time_step_far_above_the_limit_stops_cleanly_and_keeps_the_checkpoint(tm
     assert not out.exists(), "a failed run wrote its run file"
     assert not list(tmp_path.glob(".*tmp*")), "temporary files left behind"
     # the last checkpoint is usable: it loads, holds no NaN, and belongs to a step before the failure
-    state = load_checkpoint(str(ckpt))
+    state, _ = load_checkpoint(str(ckpt))
     assert state is not None and 1 <= state["step"] <= step
     assert np.isfinite(state["backend"]["pos"]).all()
     if state["backend"].get("moments") is not None:
@@ -172,7 +172,7 @@ def test_time_step_far_above_the_limit_stops_cleanly_and_keeps_the_checkpoint(tm
     assert again.returncode == 1
     assert "resuming" in again.stderr and f"simulation failed: step {step}" in again.stderr, again.stderr
     assert not out.exists()
-    assert load_checkpoint(str(ckpt))["step"] == state["step"]
+    assert load_checkpoint(str(ckpt))[0]["step"] == state["step"]
 
 
 def test_python_api_names_the_step():

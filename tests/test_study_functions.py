@@ -120,11 +120,3 @@ def test_run_point_records_a_failure():
     assert e.step == ds.attrs["error_step"] and str(e).startswith(f"step {e.step}")
     ok = common.run_point({"N": 300, "dt": 1e-7, "t_end": 2e-7, "backend": "cpu"}, threads=1)
     assert ok.attrs["failed"] == 0 and ok.sizes["time"] == 2 and ok.attrs["wall_seconds"] > 0
-
-
-def test_aggregation_refuses_a_failed_run(tmp_path):
-    bad = common.run_point({"N": 300, "dt": 1.0e-5, "t_end": 2.0e-4, "backend": "cpu"}, threads=1)
-    path = tmp_path / "run.nc"
-    bad.to_netcdf(path, engine="netcdf4")
-    with pytest.raises(ValueError, match=r"run.nc: the run failed at step \d+ \(particle -?\d+\): "):
-        paper.read_run(str(path), {"N": 300}, log=None)

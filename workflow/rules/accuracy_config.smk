@@ -62,7 +62,8 @@ def acc_run_parameters(cfg, case, variant):
     c = cfg["cases"][case]
     merged = dict(cfg["paper"])
     merged.update(v["set"])
-    merged.update(N=c["N"], shear_rate=c["shear_rate"], t_end=cfg["spans"][v["runs"][case]], checkpoint_every=0)
+    merged.update(N=c["N"], shear_rate=c["shear_rate"], t_end=cfg["spans"][v["runs"][case]],
+                  checkpoint_every=cfg.get("checkpoint_every", 0))
     where = f"variants.{variant} (case {case})"
     try:
         p = make_params(merged)

@@ -32,12 +32,12 @@ rule aggregate:
 
 rule final_state:
     input:
-        run=run_file(final_state_point()),
+        runs=[run_file(point) for point in final_state_points()],
     output:
         f"{RESULTS}/final_state.nc",
     params:
-        point=final_state_point(),
-        coords=lambda wildcards: dict(POINTS[final_state_point()]),
+        points=final_state_points(),
+        coords=lambda wildcards: [dict(POINTS[p]) for p in final_state_points()],
     log:
         f"{RESULTS}/logs/final_state.log",
     benchmark:

@@ -198,15 +198,16 @@ def bench_N_values():
     return config["bench"]["N"] or study_N_values()
 
 
-def final_state_point():
-    """The run Fig. 3 shows: the largest N, the shear rate nearest 500 1/s, the first of any other value."""
+def final_state_points():
+    """The runs Fig. 3 may show, best first: the largest N, the shear rate nearest
+    500 1/s, the first of any other value. The first one that did not fail is shown."""
     def key(point):
         prm = RUN_PARAMETERS[point]
         order = [config["sweep"][k].index(POINTS[point][k]) for k in config["sweep"]
                  if k not in ALWAYS_DIMS]
         return (-prm["N"], abs(prm["shear_rate"] - 500.0), prm["shear_rate"], order)
 
-    return min(POINTS, key=key)
+    return sorted(POINTS, key=key)
 
 
 def run_file(point):
@@ -237,6 +238,38 @@ def figure_inputs(fig):
     if fig in ("fig4", "fig6", "fig8"):
         return {"summary": f"{RESULTS}/summary.nc"}
     return {"timeseries": f"{RESULTS}/timeseries.nc"}
+
+
+def failed_points():
+    """["point: step S, particle P: reason", ...] for every run file of the study on
+    disk that is a failure record (a run that stopped with a model error)."""
+    import os
+
+    import netCDF4
+
+    out = []
+    for point in POINTS:
+        path = run_file(point)
+        if os.path.exists(path):
+            with netCDF4.Dataset(path) as nc:
+                if int(getattr(nc, "failed", 0)):
+                    out.append(f"{point}: step {nc.error_step}, particle {nc.error_particle}: {nc.error}")
+    return out
+
+
+def warn_failed_points():
+    """At the end of a successful run: name every failed study point, loudly, on stderr."""
+    import sys
+
+    failed = [] if FROM_DATASETS else failed_points()
+    if failed:
+        bar = "=" * 72
+        print(f"{bar}\nWARNING: {len(failed)} of {len(POINTS)} runs of study {STUDY} FAILED (model error);"
+              f"\nthey are NaN in the datasets (`failed` = 1) and left out of the figures:", file=sys.stderr)
+        for line in failed:
+            print(f"  {line}", file=sys.stderr)
+        print(f"logs: {RESULTS}/logs/simulate/; rerun a point after changing the config "
+              f"(docs/pipeline.md, \"When something fails\")\n{bar}", file=sys.stderr)
 
 
 def dataset_files():

@@ -4,12 +4,13 @@
 import math
 import os
 
+from simcore.resources import host_bytes
+
 
 # Memory and time limits of a simulate job from N (docs/pipeline.md "Resources").
-# Peak RSS of `simcore run` (paper settings, 2 frames, /usr/bin/time -v):
-# 249 MB at N = 10480 and 556 MB at N = 103100, i.e. 209 MB + 3.32 kB per particle.
-MEM_BASE_MB, MEM_PER_PARTICLE_MB = 209.0, 3.32e-3
-FRAME_BYTES_PER_PARTICLE = 3 * 49  # position, moment (f8) and pinned (i1), held about 3 times
+# Memory: the estimate every run checks itself against before any work
+# (simcore.resources.host_bytes: measured bytes per particle, the frames kept),
+# times a margin.
 # Seconds per step at the paper's settings, CPU backend, 2 threads, idle
 # (results/bench/cpu_bench.csv: 0.0403 s at N = 10480, 0.356 s at N = 103100):
 # 4.6 ms + 3.41 us per particle. GPU runs: the paper's GTX 480 (Table 1, 0.179 s
@@ -21,13 +22,8 @@ TIME_MARGIN = {"cpu": 3.0, "gpu": 1.5}  # the GTX 480 bound is already generous
 
 
 def simulate_mem_mb(wildcards):
-    """MB: MEM_MARGIN x (base + per particle + the frames beyond the 2 measured)."""
-    prm = RUN_PARAMETERS[wildcards.point]
-    n_steps = int(round(prm["t_end"] / prm["dt"]))
-    k = prm["snapshot_every"]
-    frames = n_steps // k + 1 + (n_steps % k > 0) if k else 0  # steps 0, k, 2k, ... and the last
-    extra = max(frames - 2, 0) * FRAME_BYTES_PER_PARTICLE * prm["N"] / 1e6
-    return int(math.ceil(MEM_MARGIN * (MEM_BASE_MB + MEM_PER_PARTICLE_MB * prm["N"] + extra)))
+    """MB: MEM_MARGIN x simcore.resources.host_bytes of the run."""
+    return int(math.ceil(MEM_MARGIN * host_bytes(make_params(RUN_PARAMETERS[wildcards.point])) / 1e6))
 
 
 def simulate_runtime(wildcards):

@@ -74,7 +74,8 @@ def stab_chain_runs(cfg):
     sp = cfg["spectral"]
     for name, c in sp["chain_states"].items():
         prm = dict(cfg["base"], dipole_model="mutual", dipole_iterations=3, moment_init="cold", k_rep=20.0,
-                   precision="float64", N=c["N"], shear_rate=c["shear_rate"], dt=sp["dt"], t_end=sp["t_end"])
+                   precision="float64", N=c["N"], shear_rate=c["shear_rate"], dt=sp["dt"], t_end=sp["t_end"],
+                   checkpoint_every=cfg.get("checkpoint_every", 0))
         try:
             p = make_params(prm)
         except ConfigError as e:

@@ -21,6 +21,13 @@ properties:
     type: object
     additionalProperties: {type: [number, string]}
     description: the paper's settings, simcore parameter -> value; every run starts from these
+  checkpoint_every:
+    type: integer
+    minimum: 0
+    default: 0
+    description: >
+      [steps] every run writes a checkpoint (run.nc.ckpt) this often, 0 = none;
+      a killed run resumes from its last one (docs/pipeline.md, "When something fails")
   sample_every:
     type: number
     exclusiveMinimum: 0

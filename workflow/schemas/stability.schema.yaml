@@ -15,6 +15,14 @@ properties:
     type: string
     pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
     description: outputs go to results/<study>/
+  checkpoint_every:
+    type: integer
+    minimum: 0
+    default: 0
+    description: >
+      [steps] the chain-forming runs write a checkpoint (run.nc.ckpt) this often,
+      0 = none; a killed run resumes from its last one. The bisection's short trials
+      keep none
   base:
     type: object
     additionalProperties: {type: [number, string]}

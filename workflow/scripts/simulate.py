@@ -13,4 +13,8 @@ log = rule_log(sm)
 slots = claim(sm.params.gpus, sm.resources.gpu)
 if slots:
     log.info("gpu slots %s: CUDA_VISIBLE_DEVICES=%s", [s for s, _ in slots], os.environ["CUDA_VISIBLE_DEVICES"])
-simulate(sm.params.config, sm.threads, sm.output.run, sm.output.params, log)
+try:
+    simulate(sm.params.config, sm.threads, sm.output.run, sm.output.params, log)
+except KeyboardInterrupt as e:  # SIGINT or SIGTERM (simcore.errors.Interrupted): stopped between two steps
+    log.error("interrupted: %s", e)
+    raise SystemExit(130) from None

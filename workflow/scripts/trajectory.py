@@ -1,8 +1,9 @@
-"""Rule trajectory: a run file -> its AMBER NetCDF trajectory (simcore.export.write_trajectory)."""
+"""Rule trajectory: a run file -> its AMBER NetCDF trajectory (studies.paper.trajectory:
+simcore.export.write_trajectory; a file without frames for a failed run)."""
 
-from simcore.export import write_trajectory
 from studies.common import rule_log
+from studies.paper import trajectory
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
 log = rule_log(sm)
-log.info("%s: %d frames", sm.output[0], write_trajectory(sm.input.run, sm.output[0]))
+log.info("%s: %d frames", sm.output[0], trajectory(sm.input.run, sm.output[0], log))

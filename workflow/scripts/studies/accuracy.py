@@ -14,7 +14,7 @@ import simcore
 from simcore.analysis import distances, spectral_radius
 from simcore.bench import StepTimer, machine_name, time_evaluations
 
-from .common import atomic_output, failure_error, run_point, write_csv, write_text
+from .common import atomic_output, failure_error, remove_checkpoint, run_point, write_csv, write_text
 
 
 # ---- one run -------------------------------------------------------------------
@@ -46,7 +46,7 @@ def run(config, perturb, keep_frames_until, threads, out_path, log):
     log.info("N=%d shear_rate=%g dt=%g t_end=%g (%d steps), %s", p.N, p.shear_rate, p.dt, p.t_end,
              p.n_steps, {k: config[k] for k in ("dipole_model", "dipole_solver", "dipole_iterations",
                                                   "dipole_tolerance", "moment_init", "cutoff", "precision")})
-    ds = run_point(p, threads, initial, log=log)
+    ds = run_point(p, threads, initial, log=log, checkpoint=f"{out_path}.ckpt")
     if not ds.attrs["failed"]:
         keep = (ds["frame_time"].values <= keep_frames_until * (1 + 1e-9))
         keep[-1] = True
@@ -54,6 +54,7 @@ def run(config, perturb, keep_frames_until, threads, out_path, log):
         ds.attrs["perturb"] = float(perturb)
     with atomic_output(out_path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
+    remove_checkpoint(f"{out_path}.ckpt")
 
 
 # ---- all runs -> accuracy.nc -------------------------------------------------------

@@ -6,8 +6,11 @@ One way to run a study point (:func:`run_point`): in-process through
 a :class:`simcore.SimulationError` gives a Dataset with no data and the
 attributes ``failed = 1``, ``error`` (the reason), ``error_step`` and
 ``error_particle`` (-1 when unknown) beside its parameters; a run that
-finishes has ``failed = 0``. Every file is written through
-:func:`simcore.atomic_output`.
+finishes has ``failed = 0``. Any other exception (a bug, a missing file, a
+full disk) and an interruption (SIGINT, SIGTERM) propagate: the job fails.
+With a ``checkpoint`` path and ``checkpoint_every`` > 0 the run writes
+checkpoints there and resumes from one left by a killed job. Every file is
+written through :func:`simcore.atomic_output`.
 """
 
 from __future__ import annotations
@@ -69,7 +72,7 @@ def failure_record(p, error):
     import xarray as xr
 
     attrs = dict(p.as_dict())
-    attrs.update(failed=1, error=str(error.reason),
+    attrs.update(h=p.h, L0=p.L0, c0=p.c0, n_steps=p.n_steps, failed=1, error=str(error.reason),
                  error_step=-1 if error.step is None else int(error.step),
                  error_particle=-1 if error.particle is None else int(error.particle))
     return xr.Dataset(attrs=attrs)
@@ -81,11 +84,21 @@ def failure_error(attrs):
     return simcore.SimulationError(None if step < 0 else step, None if particle < 0 else particle, attrs["error"])
 
 
-def run_point(config, threads, initial=None, log=None):
+def remove_checkpoint(path):
+    """Remove the checkpoint ``path`` of a run whose run file is written (no error when absent)."""
+    import os
+
+    if os.path.exists(path):
+        os.remove(path)
+
+
+def run_point(config, threads, initial=None, log=None, checkpoint=None):
     """Run one study point; returns the run Dataset or its failure record (see the module).
 
     ``config``: complete or partial simcore parameters; ``threads``: the
-    job's threads; ``initial``: as :func:`simcore.run`. Adds ``wall_seconds``.
+    job's threads; ``initial``: as :func:`simcore.run`; ``checkpoint``: the
+    checkpoint path (used when ``checkpoint_every`` > 0; the caller removes it
+    once the run file is written). Adds ``wall_seconds``.
     """
     import numba
 
@@ -93,15 +106,20 @@ def run_point(config, threads, initial=None, log=None):
     p = config if isinstance(config, simcore.Params) else simcore.make_params(config)
     t0 = time.perf_counter()
     try:
-        ds = simcore.run(p, initial, progress=False)
+        ds = simcore.run(p, initial, checkpoint=checkpoint if p.checkpoint_every else None, progress=False)
     except simcore.SimulationError as e:
         if log:
             log.warning("simulation failed: %s", e)
         ds = failure_record(p, e)
     else:
         ds.attrs["failed"] = 0
+        if log and ds.attrs.get("resumed_from_step"):
+            log.info("resumed from the checkpoint %s at step %d of %d", checkpoint, ds.attrs["resumed_from_step"],
+                     p.n_steps)
     ds.attrs["wall_seconds"] = time.perf_counter() - t0
     if log:
-        log.info("N=%d shear_rate=%g dt=%g: %s in %.1f s", p.N, p.shear_rate, p.dt,
-                 "failed" if ds.attrs["failed"] else "done", ds.attrs["wall_seconds"])
+        (log.error if ds.attrs["failed"] else log.info)(
+            "N=%d shear_rate=%g dt=%g: %s in %.1f s", p.N, p.shear_rate, p.dt,
+            "FAILED (the study goes on without this point)" if ds.attrs["failed"] else "done",
+            ds.attrs["wall_seconds"])
     return ds

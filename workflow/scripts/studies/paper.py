@@ -12,6 +12,14 @@ different dt meets on the same coordinate value.
 
 Steady values: the mean over the last ``steady_fraction`` of each run's time
 span, their spread the standard deviation (ddof = 0) over the same samples.
+
+Failed points (a run that stopped with a SimulationError leaves a failure
+record, :mod:`.common`): both datasets carry ``failed`` (int8 over the sweep
+dimensions, 1 for a failed point) and ``error`` (the run's message, "step S,
+particle P: reason"; empty for a point that ran); every metric of a failed
+point is NaN, and the global attribute ``failed_runs`` counts them. The
+aggregation logs each one as an error and goes on; only when every run
+failed does it stop.
 """
 
 import numpy as np
@@ -22,7 +30,7 @@ from simcore import METRICS
 from simcore.io import PINNED_FLAGS, cf_ready
 
 from .chains import contact_pairs, label_chains
-from .common import atomic_output, read_csv, run_point, write_csv, write_text
+from .common import atomic_output, failure_error, read_csv, remove_checkpoint, run_point, write_csv, write_text
 
 STEADY = ("stress", "stress_bottom", "c_over_c0", "L_over_L0", "n_chains", "n_spanning")
 TIME_QUANTUM = 1e-12  # s
@@ -33,31 +41,64 @@ RUN_STRINGS = ("backend", "precision", "device")
 
 def simulate(params, threads, out_run, out_params, log=None):
     """Run one sweep point: its complete parameters to ``out_params`` (YAML), the run
-    Dataset (or its failure record, see :mod:`.common`) to ``out_run``."""
+    Dataset (or its failure record, see :mod:`.common`) to ``out_run``.
+
+    With ``checkpoint_every`` > 0 the run checkpoints to ``out_run``.ckpt and
+    resumes from a checkpoint a killed job left there; it is removed once the
+    run file is written.
+    """
     write_text(out_params, yaml.safe_dump(dict(params), sort_keys=False, default_flow_style=False))
-    ds = run_point(params, threads, log=log)
+    ckpt = f"{out_run}.ckpt"
+    ds = run_point(params, threads, log=log, checkpoint=ckpt)
     with atomic_output(out_run) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
+    remove_checkpoint(ckpt)
+
+
+def trajectory(run_path, out_path, log):
+    """The run's frames as an AMBER NetCDF trajectory (:func:`simcore.export.write_trajectory`);
+    for a failed run, a netCDF file with no frames whose attributes say why
+    (``failed = 1``, ``error``). Returns the number of frames."""
+    from simcore.export import write_trajectory
+
+    with xr.open_dataset(run_path, engine="netcdf4") as ds:
+        attrs = dict(ds.attrs)
+    if not attrs.get("failed"):
+        return write_trajectory(run_path, out_path)
+    log.error("%s; no trajectory", failure_message(run_path, attrs))
+    note = xr.Dataset(attrs={"title": "no trajectory: the run failed", "failed": 1,
+                             "error": str(failure_error(attrs)), "run": str(run_path)})
+    with atomic_output(out_path) as tmp:
+        note.to_netcdf(tmp, engine="netcdf4")
+    return 0
 
 
 # ---- run files -> datasets --------------------------------------------------------
 
+def failure_message(path, attrs):
+    """"PATH: the run failed at step S (particle P): reason"."""
+    return (f"{path}: the run failed at step {attrs.get('error_step')} "
+            f"(particle {attrs.get('error_particle')}): {attrs.get('error')}")
+
+
 def read_run(path, coords, log):
-    """The run's time series (time-snapped, ``step`` dropped) and its attributes."""
+    """The run's time series (time-snapped, ``step`` dropped) and its attributes;
+    (None, attributes) for a failed run (its failure record, :mod:`.common`)."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
         attrs = dict(ds.attrs)
+        for key, want in coords.items():
+            got = attrs.get(key)
+            same = got == want if isinstance(want, str) else np.isclose(float(got), float(want), rtol=1e-12, atol=0)
+            if not same:
+                raise ValueError(f"{path}: its {key} is {got!r}, but the sweep point says {want!r} (a stale run file?)")
         if attrs.get("failed"):
-            raise ValueError(f"{path}: the run failed at step {attrs.get('error_step')} "
-                             f"(particle {attrs.get('error_particle')}): {attrs.get('error')}")
+            if log:
+                log.error("%s; this point is left out (NaN)", failure_message(path, attrs))
+            return None, attrs
         missing = [m for m in METRICS if m not in ds]
         if missing:
             raise ValueError(f"{path}: no variable {missing[0]!r}; not a simcore run file")
         ts = ds[list(METRICS)].load()
-    for key, want in coords.items():
-        got = attrs.get(key)
-        same = got == want if isinstance(want, str) else np.isclose(float(got), float(want), rtol=1e-12, atol=0)
-        if not same:
-            raise ValueError(f"{path}: its {key} is {got!r}, but the sweep point says {want!r} (a stale run file?)")
     ts = ts.drop_vars([v for v in ("step",) if v in ts.coords])
     snapped = np.rint(ts["time"].values / TIME_QUANTUM).astype(np.int64) * TIME_QUANTUM
     ts = ts.assign_coords(time=("time", snapped, ts["time"].attrs))
@@ -95,6 +136,31 @@ def run_summary(ts, attrs, steady_fraction):
     for key in RUN_STRINGS:
         out[key] = xr.DataArray(str(attrs.get(key, "")), attrs={"long_name": f"{key} of the run"})
     return xr.Dataset(out)
+
+
+FAILED_ATTRS = {"units": "1", "long_name": "1 if the run of this point failed (its metrics are NaN)",
+                "flag_values": np.array([0, 1], np.int8), "flag_meanings": "ran failed"}
+ERROR_ATTRS = {"long_name": "why the run failed: step S, particle P: reason (empty when it ran)"}
+
+
+def failed_flag(value):
+    return xr.DataArray(np.int8(value), attrs=FAILED_ATTRS)
+
+
+def failed_like(template, attrs):
+    """``template`` (a run's time series or summary) with NaN for every number, the
+    run strings from the failure record ``attrs``, failed = 1 and its error."""
+    out = xr.Dataset(coords=template.coords)
+    for name, var in template.data_vars.items():
+        if name in ("h", "L0", "c0"):  # the box, known without running
+            out[name] = xr.DataArray(float(attrs[name]), attrs=var.attrs)
+        elif var.dtype.kind in "fiu":
+            out[name] = xr.full_like(var, np.nan, dtype=np.float64)
+        else:  # the run strings: backend and precision as configured, no device
+            out[name] = xr.DataArray(str(attrs.get(name, "")) if name != "device" else "", attrs=var.attrs)
+    out["failed"] = failed_flag(1)
+    out["error"] = xr.DataArray(str(failure_error(attrs)), attrs=ERROR_ATTRS)
+    return out
 
 
 def combine(per_run, points, sweep, dims, coord_attrs):
@@ -155,8 +221,22 @@ def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fractio
             full.setdefault(d, attrs[d])
         full_points.append(full)
         series.append(ts)
-        summaries.append(run_summary(ts, attrs, steady_fraction))
+        summaries.append(None if ts is None else run_summary(ts, attrs, steady_fraction))
         attrs_list.append(attrs)
+    ok = [k for k, ts in enumerate(series) if ts is not None]
+    if not ok:
+        raise ValueError("every run of the study failed: " + "; ".join(
+            failure_message(path, a) for path, a in zip(run_paths, attrs_list)))
+    for k, attrs in enumerate(attrs_list):
+        if series[k] is None:  # NaN in the shape of a run that ran
+            series[k] = failed_like(series[ok[0]], attrs)
+            summaries[k] = failed_like(summaries[ok[0]], attrs)
+        else:
+            for ds in (series[k], summaries[k]):
+                ds["failed"], ds["error"] = failed_flag(0), xr.DataArray("", attrs=ERROR_ATTRS)
+    n_failed = len(series) - len(ok)
+    if n_failed:
+        log.error("%d of %d runs failed; they are NaN in the datasets, flagged by `failed`", n_failed, len(series))
     timeseries = combine(series, full_points, sweep, dims, coord_attrs)
     timeseries["time"].attrs.update(units="s", long_name="simulated time")
     timeseries.attrs.update(global_attrs(study, sweep, dims, fixed, steady_fraction, attrs_list,
@@ -164,6 +244,11 @@ def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fractio
     summary = combine(summaries, full_points, sweep, dims, coord_attrs)
     summary.attrs.update(global_attrs(study, sweep, dims, fixed, steady_fraction, attrs_list,
                                       "steady values and peak stress of every run"))
+    for ds in (timeseries, summary):
+        ds.attrs["failed_runs"] = n_failed
+        for var in ds.variables.values():  # integer counts that hold NaN now: write them as floats
+            if var.dtype.kind == "f" and np.dtype(var.encoding.get("dtype", var.dtype)).kind in "iu":
+                del var.encoding["dtype"]
     for name, ds in (("timeseries", timeseries), ("summary", summary)):
         for var in ds.variables:
             if var not in ds.dims and "units" not in ds[var].attrs and ds[var].dtype.kind in "fiu":
@@ -176,15 +261,28 @@ def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fractio
 
 # ---- Fig. 3's state ------------------------------------------------------------
 
-def final_state(path, point, coords, out_path, log):
-    """The final frame of run ``path`` with its chains labelled (networkx) -> ``out_path``.
+def final_state(paths, points, coords_list, out_path, log):
+    """The final frame of the first run of ``paths`` that did not fail, with its
+    chains labelled (networkx) -> ``out_path``; ``points``, ``coords_list``: the
+    runs' sweep points (names and coordinates), best first.
 
     final_state.nc: position (particle, axis) [m] (float32, for rendering),
     pinned, chain_label (the particle's chain, numbered by decreasing size;
     -1 = in no chain), chain_size and chain_spanning (chain); attributes: the
     run's parameters, the frame time, and the chain statistics next to the
-    core's own last sample.
+    core's own last sample, and ``skipped_failed_runs`` (the better runs that failed).
     """
+    skipped = []
+    for path, point, coords in zip(paths, points, coords_list):
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            failed = bool(ds.attrs.get("failed"))
+            if failed:
+                log.error("%s; Fig. 3 shows the next run instead", failure_message(path, ds.attrs))
+                skipped.append(point)
+        if not failed:
+            break
+    else:
+        raise ValueError("no run to show in Fig. 3: every run failed")
     with xr.open_dataset(path, engine="netcdf4") as ds:
         if "position" not in ds or ds.sizes.get("frame", 0) == 0:
             raise ValueError(f"{path}: no snapshot frames; the run needs snapshots (config key `snapshots`)")
@@ -234,6 +332,7 @@ def final_state(path, point, coords, out_path, log):
     out.attrs.update({k: v for k, v in attrs.items() if isinstance(v, (str, int, float, np.number))})
     out.attrs.update(stats)
     out.attrs["title"] = f"final frame of run {point}, chains labelled with networkx"
+    out.attrs["skipped_failed_runs"] = " ".join(skipped)
     for key, value in coords.items():
         out.attrs[f"sweep_{key}"] = value
     with atomic_output(out_path) as tmp:

@@ -136,6 +136,21 @@ def steady_sentence(ds):
     return text + "."
 
 
+def failed_sentence(ds):
+    """The caption's note on the study's failed runs, which the figure leaves out ("" when none)."""
+    if "failed" in ds and int(ds["failed"].sum()):
+        dims = ds["failed"].dims
+        items = []
+        for idx in np.argwhere(ds["failed"].values == 1):
+            where = ", ".join(describe(ds, d, ds[d].values[i].item()) for d, i in zip(dims, idx))
+            items.append(f"{where} ({ds['error'].values[tuple(idx)]})")
+        return (f"Left out: {len(items)} failed run{'s' if len(items) > 1 else ''} (NaN in the datasets, "
+                f"`failed` = 1): " + "; ".join(items) + ".")
+    if ds.attrs.get("skipped_failed_runs"):
+        return f"Not shown, failed: {ds.attrs['skipped_failed_runs']} (chosen before this run)."
+    return ""
+
+
 def join(sentences):
     return " ".join(s for s in sentences if s)
 
@@ -366,4 +381,4 @@ def figure(name, path, out, log):
         ds.load()
     log.info("%s from %s: dims %s", name, path, dict(ds.sizes))
     fig, caption = FIGURES[name](ds)
-    save_figure(fig, out, caption)
+    save_figure(fig, out, join([caption, failed_sentence(ds)]))

@@ -30,7 +30,8 @@ from scipy.spatial import cKDTree  # noqa: E402
 
 import simcore  # noqa: E402
 
-from .common import atomic_output, failure_error, read_csv, run_point, save_figure, write_csv, write_text  # noqa: E402
+from .common import (atomic_output, failure_error, read_csv, remove_checkpoint, run_point, save_figure,  # noqa: E402
+                     write_csv, write_text)
 
 TRIAL_COLUMNS = ("dt", "stable", "reason", "min_gap", "fail_step", "steps", "c_over_c0_end", "L_over_L0_end",
                  "wall_seconds")
@@ -252,10 +253,11 @@ def stability_map(trial_paths, settings, search_cfg, paper_dt, out, log):
 
 def chain_run(config, threads, out_path, log):
     """A short chain-forming run -> ``out_path`` (run file, first and last frame; positions [m])."""
-    ds = run_point(config, threads, log=log)
+    ds = run_point(config, threads, log=log, checkpoint=f"{out_path}.ckpt")
     if ds.attrs["failed"]:
         raise failure_error(ds.attrs)
     log.info("N=%d shear_rate=%g: c/c0 = %.3f, L/L0 = %.3f at t = %g s", ds.attrs["N"], ds.attrs["shear_rate"],
              float(ds["c_over_c0"][-1]), float(ds["L_over_L0"][-1]), float(ds["time"][-1]))
     with atomic_output(out_path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
+    remove_checkpoint(f"{out_path}.ckpt")

@@ -1,0 +1,335 @@
+"""Faults a study must survive: failed points, resources checked before any work,
+unusable checkpoints, a full disk, SIGINT (the pipeline-level tests, with
+Snakemake, are in test_fault_pipeline.py).
+
+Runs are N = 300, a few steps. The failing run uses dt = 1e-4 s, which makes
+the mutual-dipole sweeps diverge at step 0 (about 90x the largest stable dt,
+1.1e-6 s, docs/stability.md).
+"""
+
+import errno
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+import simcore
+import simcore.io
+from simcore.io import OutputError, load_checkpoint, write_atomic
+from simcore.resources import HOST_BASE_BYTES, HOST_BYTES_PER_PARTICLE, check_memory, host_bytes
+from studies import common, paper, paper_figures
+
+OK = {"N": 300, "dt": 4.0e-7, "t_end": 4 * 4.0e-7, "metrics_every": 2, "snapshot_every": 4, "backend": "cpu"}
+BAD = dict(OK, dt=1.0e-4, t_end=1.0e-4)  # diverges at step 0
+
+
+class Log:
+    """A logger that keeps its messages."""
+
+    def __init__(self):
+        self.lines = []
+
+    def _keep(self, level):
+        return lambda msg, *args: self.lines.append((level, msg % args if args else msg))
+
+    def __getattr__(self, level):
+        return self._keep(level)
+
+
+def cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "simcore", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def write_config(path, cfg):
+    path.write_text(yaml.safe_dump(cfg))
+    return str(path)
+
+
+# ---- 1. a failed point never loses the others ----------------------------------------
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    """Run files of a sweep over shear_rate = 200 (ran) and 500 1/s (failed at step 0)."""
+    folder = tmp_path_factory.mktemp("runs")
+    paths = []
+    for rate, cfg in ((200.0, OK), (500.0, BAD)):
+        path = folder / f"shear_rate~{rate:g}.nc"
+        paper.simulate(dict(cfg, shear_rate=rate), 1, str(path), str(folder / f"{rate:g}.yaml"))
+        paths.append(str(path))
+    return paths
+
+
+def aggregate(paths, out_dir, log=None):
+    points = [{"shear_rate": 200.0}, {"shear_rate": 500.0}]
+    out = {"timeseries": str(out_dir / "timeseries.nc"), "summary": str(out_dir / "summary.nc")}
+    paper.aggregate(paths, points, {"shear_rate": [200.0, 500.0]}, ["N", "shear_rate"],
+                    {"N": {"units": "1"}, "shear_rate": {"units": "1/s"}}, {"t_end": OK["t_end"]}, 0.5, "faults",
+                    out, log or Log())
+    return out
+
+
+def test_a_failed_point_is_kept_as_nan_with_its_error(two_runs, tmp_path):
+    with xr.open_dataset(two_runs[1]) as bad:
+        assert bad.attrs["failed"] == 1 and bad.attrs["error_step"] == 0
+    log = Log()
+    out = aggregate(two_runs, tmp_path, log)
+    for name in ("timeseries", "summary"):
+        ds = xr.open_dataset(out[name])
+        assert ds["failed"].dtype == np.int8 and ds["failed"].dims == ("N", "shear_rate"), name
+        assert ds["failed"].values.tolist() == [[0, 1]], name
+        assert ds["error"].values[0, 0] == ""
+        assert ds["error"].values[0, 1].startswith("step 0, particle ") and "diverge" in ds["error"].values[0, 1]
+        assert ds.attrs["failed_runs"] == 1
+        metrics = ["stress", "c_over_c0", "L_over_L0", "n_chains"] if name == "timeseries" else \
+            ["stress_steady", "c_over_c0_steady", "L_over_L0_steady", "stress_peak", "seconds_per_step"]
+        for m in metrics:
+            assert np.isnan(ds[m].sel(shear_rate=500.0)).all(), (name, m)
+            assert np.isfinite(ds[m].sel(shear_rate=200.0)).all(), (name, m)
+    summary = xr.open_dataset(out["summary"])
+    ran = xr.open_dataset(two_runs[0])
+    assert float(summary["h"].sel(N=300, shear_rate=500.0)) == pytest.approx(ran.attrs["h"], rel=1e-12)
+    errors = [msg for level, msg in log.lines if level == "error"]
+    assert any("shear_rate~500.nc: the run failed at step 0" in m for m in errors), errors
+    assert any("1 of 2 runs failed" in m for m in errors), errors
+
+
+def test_figures_leave_the_failed_point_out_and_say_so(two_runs, tmp_path):
+    out = aggregate(two_runs, tmp_path)
+    for fig, source in (("fig4", "summary"), ("fig8", "summary"), ("fig7", "timeseries")):
+        files = {k: str(tmp_path / f"{fig}.{k if k != 'caption' else 'txt'}") for k in ("png", "pdf", "caption")}
+        paper_figures.figure(fig, out[source], files, Log())
+        caption = open(files["caption"]).read()
+        assert "Left out: 1 failed run" in caption and "shear_rate = 500 1/s (step 0, particle" in caption, caption
+    # the ran point alone in the dataset: no note
+    summary = xr.open_dataset(out["summary"]).sel(shear_rate=[200.0])
+    assert paper_figures.failed_sentence(summary) == ""
+
+
+def test_final_state_and_trajectory_of_a_failed_run(two_runs, tmp_path):
+    log = Log()
+    # the failed run is the preferred one (nearest 500 1/s): the next one is shown
+    paper.final_state(two_runs[::-1], ["shear_rate~500", "shear_rate~200"],
+                      [{"shear_rate": 500.0}, {"shear_rate": 200.0}], str(tmp_path / "final.nc"), log)
+    final = xr.open_dataset(tmp_path / "final.nc")
+    assert final.attrs["point"] == "shear_rate~200" and final.attrs["skipped_failed_runs"] == "shear_rate~500"
+    assert "Not shown, failed: shear_rate~500" in paper_figures.failed_sentence(final)
+    assert paper.trajectory(two_runs[1], str(tmp_path / "traj.nc"), log) == 0
+    note = xr.open_dataset(tmp_path / "traj.nc")
+    assert note.attrs["failed"] == 1 and note.attrs["error"].startswith("step 0")
+    assert paper.trajectory(two_runs[0], str(tmp_path / "traj_ok.nc"), log) == 2
+
+
+def test_every_run_failed_stops_the_aggregation(two_runs, tmp_path):
+    also_bad = tmp_path / "shear_rate~200.nc"
+    paper.simulate(dict(BAD, shear_rate=200.0), 1, str(also_bad), str(tmp_path / "200.yaml"))
+    with pytest.raises(ValueError, match="every run of the study failed: .*shear_rate~500.nc: the run failed"):
+        aggregate([str(also_bad), two_runs[1]], tmp_path)
+    assert not (tmp_path / "timeseries.nc").exists()
+
+
+def test_a_crash_that_is_not_the_model_s_still_fails(monkeypatch, two_runs, tmp_path):
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(simcore, "run", broken)
+    with pytest.raises(RuntimeError, match="a bug"):
+        common.run_point(OK, threads=1)
+    monkeypatch.undo()
+    with pytest.raises(FileNotFoundError):
+        aggregate([two_runs[0], str(tmp_path / "missing.nc")], tmp_path)
+    assert not (tmp_path / "summary.nc").exists()
+
+
+# ---- 3. resources checked before any work ----------------------------------------------
+
+def test_memory_estimate_from_bytes_per_particle():
+    p = simcore.make_params(dict(OK, N=103100))
+    assert host_bytes(p) == pytest.approx(HOST_BASE_BYTES + HOST_BYTES_PER_PARTICLE * 103100)
+    # every frame beyond two adds position, moment and pinned (49 bytes), held 3 times
+    more = simcore.make_params(dict(OK, N=103100, snapshot_every=1))  # steps 0..4: 5 frames
+    assert host_bytes(more) - host_bytes(p) == pytest.approx(3 * 147 * 103100)
+    with pytest.raises(simcore.ConfigError, match=r"N = 103100 needs about 0.709 GB of host memory.*than the memory given, 0.5 GB"):
+        check_memory(p, "cpu", "float64", {"host": 0.5e9})
+    check_memory(p, "cpu", "float64", {"host": 1e9})
+
+
+def test_gpu_memory_is_checked_for_cuda_runs():
+    p = simcore.make_params(dict(OK, N=10**6))
+    with pytest.raises(simcore.ConfigError, match=r"N = 1000000 needs about .* GB of GPU memory \(\d+ bytes per particle in float32\)"):
+        check_memory(p, "cuda", "float32", {"host": 1e12, "device": 1e8})
+    check_memory(p, "cuda", "float32", {"host": 1e12, "device": 1e11})
+    check_memory(p, "cpu", "float32", {"host": 1e12, "device": 1e8})  # no GPU, no GPU check
+
+
+def test_a_run_too_large_for_the_machine_is_refused_before_any_work(tmp_path):
+    cfg = write_config(tmp_path / "c.yaml", dict(OK, N=10**10))
+    t0 = time.perf_counter()
+    res = cli("run", cfg, "--out", str(tmp_path / "run.nc"))
+    assert res.returncode == 2, res.stderr
+    assert "N = 10000000000 needs about 3.37e+04 GB of host memory" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and "MemoryError" not in res.stderr
+    assert time.perf_counter() - t0 < 120  # refused before the initial state, not after
+    assert not list(tmp_path.glob("*.nc*"))
+    with pytest.raises(simcore.ConfigError, match="N = 10000000000"):
+        simcore.run(dict(OK, N=10**10))
+
+
+# ---- 4. checkpoints that cannot be used ------------------------------------------------
+
+def _foreign_checkpoint(path):
+    """A checkpoint of another config (seed 1)."""
+    other = dict(OK, seed=1, checkpoint_every=2)
+    simcore.run(other, checkpoint=str(path))  # leaves the checkpoint of step 4, before the last sample
+    state, why = load_checkpoint(str(path))
+    assert state is not None and state["step"] == 4 and why == ""
+
+
+@pytest.mark.parametrize("kind, reason", [
+    ("truncated", "it cannot be read ("),
+    ("garbage", "it cannot be read ("),
+    ("not_a_checkpoint", "it is not a simcore checkpoint"),
+    ("foreign", "it belongs to another run"),
+])
+def test_an_unusable_checkpoint_is_reported_and_the_run_starts_fresh(tmp_path, capsys, kind, reason):
+    cfg = dict(OK, checkpoint_every=2)
+    ckpt = tmp_path / "run.nc.ckpt"
+    if kind == "foreign":
+        _foreign_checkpoint(ckpt)
+    else:
+        _foreign_checkpoint(tmp_path / "good.ckpt")
+        good = (tmp_path / "good.ckpt").read_bytes()
+        ckpt.write_bytes({"truncated": good[: len(good) // 2], "garbage": b"\x00not a pickle\xff" * 10,
+                          "not_a_checkpoint": pickle.dumps({"step": 3})}[kind])
+    capsys.readouterr()
+    got = simcore.run(cfg, checkpoint=str(ckpt))
+    err = capsys.readouterr().err
+    assert f"simcore: checkpoint {ckpt} not used: {reason}" in err and "starting afresh" in err, err
+    assert "resuming" not in err and got.attrs["resumed_from_step"] == 0
+    ref = simcore.run(cfg)
+    for name in ("stress", "c_over_c0", "position", "moment"):
+        np.testing.assert_array_equal(got[name].values, ref[name].values, err_msg=name)
+    state, why = load_checkpoint(str(ckpt))  # replaced by this run's own
+    assert why == "" and state["step"] == 4
+    capsys.readouterr()
+    simcore.run(cfg, checkpoint=str(ckpt))
+    assert f"resuming from {ckpt} at step 4" in capsys.readouterr().err
+
+
+# ---- 5. nothing half-written when the disk fills --------------------------------------
+
+def _disk_full(monkeypatch, when=lambda path: True):
+    """Make atomic_output's fsync fail with ENOSPC for files ``when`` accepts (the
+    temporary file is complete but cannot reach the disk)."""
+    real = os.fsync
+    names = {}
+    real_open = open
+
+    def fake_open(path, mode="r", *args, **kwargs):
+        fh = real_open(path, mode, *args, **kwargs)
+        names[fh.fileno()] = str(path)
+        return fh
+
+    def fsync(fd):
+        if when(names.get(fd, "")):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd)
+
+    monkeypatch.setattr(simcore.io, "open", fake_open, raising=False)
+    monkeypatch.setattr(simcore.io.os, "fsync", fsync)
+
+
+def _no_temporaries(folder):
+    return not [p for p in os.listdir(folder) if ".tmp" in p]
+
+
+def test_a_full_disk_leaves_the_previous_run_file(tmp_path, monkeypatch):
+    ds = simcore.run(OK)
+    path = tmp_path / "run.nc"
+    write_atomic(ds.copy(), str(path))
+    before = path.read_bytes()
+    _disk_full(monkeypatch)
+    with pytest.raises(OutputError, match=rf"cannot write {path}: No space left on device"):
+        write_atomic(ds.copy(), str(path))
+    assert path.read_bytes() == before and _no_temporaries(tmp_path)
+    path.unlink()
+    with pytest.raises(OutputError):
+        write_atomic(ds.copy(), str(path))
+    assert not path.exists() and _no_temporaries(tmp_path)
+
+
+def test_a_full_disk_leaves_the_previous_checkpoint(tmp_path, monkeypatch):
+    ckpt = tmp_path / "run.nc.ckpt"
+    cfg = dict(OK, t_end=8 * OK["dt"], checkpoint_every=2)
+    saves = []
+    real = simcore.io.save_checkpoint
+
+    def counted(path, state):
+        saves.append(state["step"])
+        return real(path, state)
+
+    monkeypatch.setattr("simcore.runner.save_checkpoint", counted)
+    _disk_full(monkeypatch, when=lambda path: ".ckpt" in path and len(saves) >= 2)
+    with pytest.raises(OutputError, match=rf"cannot write {ckpt}: No space left on device"):
+        simcore.run(cfg, checkpoint=str(ckpt))
+    state, why = load_checkpoint(str(ckpt))
+    assert why == "" and state["step"] == 2 and saves == [2, 4]  # the first complete one
+    assert _no_temporaries(tmp_path)
+
+
+def test_the_command_line_says_which_file_it_could_not_write(tmp_path, monkeypatch, capsys):
+    from simcore.cli import main
+
+    cfg = write_config(tmp_path / "c.yaml", OK)
+    _disk_full(monkeypatch, when=lambda path: path.endswith(".nc"))
+    assert main(["run", cfg, "--out", str(tmp_path / "run.nc"), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert f"simcore: error: cannot write {tmp_path / 'run.nc'}: No space left on device" in err, err
+    assert not (tmp_path / "run.nc").exists() and _no_temporaries(tmp_path)
+
+
+def test_a_full_disk_leaves_the_previous_datasets(two_runs, tmp_path, monkeypatch):
+    out = aggregate(two_runs, tmp_path)
+    before = {k: open(v, "rb").read() for k, v in out.items()}
+    _disk_full(monkeypatch, when=lambda path: "summary" in path)
+    with pytest.raises(OutputError, match="cannot write .*summary.nc: No space left on device"):
+        aggregate(two_runs, tmp_path)
+    assert open(out["summary"], "rb").read() == before["summary"]
+    xr.open_dataset(out["timeseries"]).load()  # rewritten, complete
+    assert _no_temporaries(tmp_path)
+
+
+# ---- 7. SIGINT on `python -m simcore run` ----------------------------------------------
+
+@pytest.mark.slow
+def test_sigint_stops_the_command_cleanly_and_the_next_run_resumes(tmp_path):
+    cfg = dict(OK, t_end=400 * OK["dt"], metrics_every=10, snapshot_every=100, checkpoint_every=1000)
+    config = write_config(tmp_path / "c.yaml", cfg)
+    out = tmp_path / "run.nc"
+    proc = subprocess.Popen([sys.executable, "-m", "simcore", "run", config, "--out", str(out)],
+                            stderr=subprocess.PIPE, text=True)
+    for line in proc.stderr:  # progress lines come every 2 s once the loop runs
+        if line.startswith("simcore: step "):
+            break
+    proc.send_signal(signal.SIGINT)
+    err = proc.stderr.read()
+    assert proc.wait(timeout=120) == 130, err
+    assert "interrupted before step" in err and "Traceback" not in err, err
+    step = int(err.split("interrupted before step ")[1].split(";")[0])
+    assert 0 < step < 400
+    assert not out.exists() and _no_temporaries(tmp_path)
+    state, why = load_checkpoint(str(out) + ".ckpt")
+    assert why == "" and state["step"] == step  # written at the interruption, not at checkpoint_every
+    res = cli("run", config, "--out", str(out), "--quiet")
+    assert res.returncode == 0 and f"resuming from {out}.ckpt at step {step}" in res.stderr, res.stderr
+    ref = simcore.run(dict(cfg, checkpoint_every=0))
+    with xr.open_dataset(out) as got:
+        for name in list(ref.data_vars) + ["time", "frame_step"]:
+            np.testing.assert_array_equal(got[name].values, ref[name].values, err_msg=name)
+    assert not os.path.exists(str(out) + ".ckpt")
