@@ -101,8 +101,9 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
     a path to a netCDF state, or a ``(positions (N, 3) [m], pinned (N,))``
     pair. ``checkpoint``: path of a checkpoint file to write every
     ``checkpoint_every`` steps and to resume from when it matches this run.
-    Attribute ``resumed_from_step`` of the result: the step it resumed at (0
-    for a fresh run).
+    Attributes of the result: ``resumed_from_step``, the step it resumed at (0
+    for a fresh run), and ``neighbour_list_rebuilds``, the list builds of this
+    call (since the resume).
     """
     p = config if isinstance(config, Params) else make_params(config)
     backend_name, cuda_reason = backends.select(p)
@@ -157,6 +158,7 @@ def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress,
     extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
     extra.update(backend.provenance())
     extra["resumed_from_step"] = start_step
+    extra["neighbour_list_rebuilds"] = backend.neighbour_list_rebuilds()  # in this process (since the resume)
     attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
     return make_dataset(p, samples, frames, attrs)
 
