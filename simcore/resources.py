@@ -17,11 +17,12 @@ fitted to 397 MB at N = 10480 and 708 MB at N = 103100: 362 MB of
 interpreter, numba and compiled code (of which compiling takes 144 MB: with
 the kernels in numba's cache the same runs peak at 254 and 566 MB), and
 3.37 kB per particle (neighbour list with its skin, pair geometry, per-thread
-buffers). Each further frame keeps
-position and moment (2 x 24 bytes) and pinned (1 byte) per particle, held
-about 3 times on the way to the file. The CUDA backend's device memory is
-:func:`simcore.cuda.backend.bytes_per_particle` at the neighbour-row capacity
-the backend starts with.
+buffers). Each further frame keeps position and moment (2 x 24 bytes) and
+pinned (1 byte) per particle, held about 3 times on the way to the file.
+A CUDA run is checked against the same host estimate (the CPU backend's
+figures: its neighbour list lives on the device, so it should need less, but
+its host memory has not been measured) and against its device memory, :func:`simcore.cuda.backend.bytes_per_particle`
+at the neighbour-row capacity the backend starts with.
 """
 
 from __future__ import annotations
