@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -145,6 +146,24 @@ def test_a_crash_that_is_not_the_model_s_still_fails(monkeypatch, two_runs, tmp_
     with pytest.raises(FileNotFoundError):
         aggregate([two_runs[0], str(tmp_path / "missing.nc")], tmp_path)
     assert not (tmp_path / "summary.nc").exists()
+
+
+# ---- 2. every study config checkpoints its runs ------------------------------------------
+
+def _checkpoint_every(tree):
+    """Every value of a `checkpoint_every` key anywhere in a YAML tree."""
+    if isinstance(tree, dict):
+        return [v for k, v in tree.items() if k == "checkpoint_every"] + \
+            [x for v in tree.values() for x in _checkpoint_every(v)]
+    return []
+
+
+def test_every_study_config_sets_checkpoint_every():
+    configs = sorted((Path(__file__).resolve().parents[1] / "config").glob("*.yaml"))
+    assert len(configs) >= 4
+    for path in configs:
+        values = _checkpoint_every(yaml.safe_load(path.read_text()))
+        assert values and all(isinstance(v, int) and v > 0 for v in values), path
 
 
 # ---- 3. resources checked before any work ----------------------------------------------
