@@ -33,7 +33,7 @@ fixed:
   # Departure: the multirate far field (docs/MODEL.md), variant x8_warm1_f8_r4 of
   # results/accuracy/multirate.md: pairs beyond 4a held for 8 steps. Within
   # 0.80 % of the reference on every steady metric (x8_warm1 alone: 0.31 %),
-  # time-series error 2.3 % (4.4 %), 1.9x cheaper at N = 10480 (loaded machine).
+  # time-series error 2.3 % (4.4 %), 3.1x cheaper per step at N = 10480.
   far_every: 8
   r_split: 4.0              # in radii
   # The paper's span, 2 ms: chain formation (~0.2 ms at 100 kA/m) and a strain
