@@ -18,6 +18,7 @@ import xarray as xr
 from . import __version__
 from .measure import METRICS
 from .params import ConfigError
+from .topology import size_bin_lower
 
 METRIC_ATTRS = {
     "stress": ("Pa", "shear stress on the top plate, -sum F_x(top pinned) / h^2"),
@@ -30,8 +31,13 @@ METRIC_ATTRS = {
     "n_spanning": ("1", "chains touching both plates"),
     "n_pinned_top": ("1", "particles pinned to the top plate"),
     "n_pinned_bottom": ("1", "particles pinned to the bottom plate"),
+    "n_branch_points": ("1", "particles with 3 or more contacts"),
+    "cycle_rank": ("1", "independent loops of the contact graph: contacts - particles in chains + chains"),
+    "n_load_paths": ("1", "edge-disjoint contact paths from top- to bottom-pinned particles (unit-capacity max flow)"),
+    "largest_chain_fraction": ("1", "particles in the largest chain over N"),
 }
-INT_METRICS = {"c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom"}
+INT_METRICS = {"c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom",
+               "n_branch_points", "cycle_rank", "n_load_paths"}
 CONVENTIONS = "CF-1.10"
 # CF flags of every `pinned` variable (run files, datasets, trajectories)
 PINNED_FLAGS = {"flag_values": np.array([-1, 0, 1], np.int8), "flag_meanings": "pinned_bottom free pinned_top"}
@@ -60,6 +66,7 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
 
     ``samples``: list of (step, metrics dict); ``frames``: list of
     (step, position (N, 3) [m], moment (N, 3) [A m^2], pinned (N,) int8).
+    Each frame also gets its chain size distribution (:func:`chain_size_variables`).
     """
     steps = np.array([s for s, _ in samples], np.int64)
     data = {}
@@ -82,7 +89,10 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
         ("frame", "particle"), pin,
         {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)", **PINNED_FLAGS},
     )
+    data.update(chain_size_variables(p, pos))
     coords = {
+        "chain_size": xr.Variable(("chain_size",), size_bin_lower(), {
+            "units": "1", "long_name": "smallest component size of the bin (bins [2^k, 2^(k+1)) particles)"}),
         "time": xr.Variable(("time",), steps * p.dt, {"units": "s", "long_name": "simulated time"}),
         "step": xr.Variable(("time",), steps, {"long_name": "time step index"}),
         "frame_time": xr.Variable(("frame",), fsteps * p.dt, {"units": "s", "long_name": "simulated time of the snapshot"}),
@@ -93,6 +103,32 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(attrs)
     return cf_ready(ds)
+
+
+def chain_size_variables(p, positions):
+    """The chain size distribution of each frame: {name: Variable (frame, chain_size)}.
+
+    ``positions`` (n_frames, N, 3) [m]. Contacts as c counts them (pairs
+    closer than contact a, periodic in x and z: :func:`simcore.measure.contact_pairs`);
+    components binned by size on the logarithmic bins of
+    :func:`simcore.topology.size_bin_lower` (bin k: 2^k <= size < 2^(k+1);
+    bin 0: particles in no chain). ``chain_count``: components per bin;
+    ``chain_particles``: particles in them (sums to N per frame).
+    """
+    from .measure import contact_pairs
+    from .topology import SIZE_BINS, size_histogram
+
+    counts = np.zeros((len(positions), SIZE_BINS), np.int64)
+    members = np.zeros((len(positions), SIZE_BINS), np.int64)
+    for f, pos in enumerate(positions):
+        counts[f], members[f] = size_histogram(p.N, contact_pairs(pos, p.h, p.contact * p.a))
+    dims = ("frame", "chain_size")
+    return {
+        "chain_count": xr.Variable(dims, counts, {
+            "units": "1", "long_name": "components of the contact graph per size bin (bin 0: particles in no chain)"}),
+        "chain_particles": xr.Variable(dims, members, {
+            "units": "1", "long_name": "particles in the components of each size bin"}),
+    }
 
 
 def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:

@@ -9,50 +9,23 @@ forces of the first Heun evaluation:
 * chains   = connected components of >= 2 particles; L = mean particles per
   chain (0 when there is none); L0 = h / (2a)
 * spanning = chains holding a top- and a bottom-pinned particle
+* the topology of the contact graph (:mod:`simcore.topology`): branch points
+  (>= 3 contacts), cycle rank c - members + n_chains, load paths (max flow
+  from the top- to the bottom-pinned particles, unit capacity per contact)
+  and the largest chain's share of the particles
 
-The graph work is a union-find over the contact pairs, O(N + c), compiled.
+The graph work is a union-find over the contact pairs, O(N + c), and a
+max flow (Dinic), compiled.
 """
 
 import numpy as np
 
 from .jit import cpu_func
+from .topology import chain_labels, topology
 
 METRICS = ("stress", "stress_bottom", "c", "c_over_c0", "L", "L_over_L0",
-           "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom")
-
-
-@cpu_func
-def _find(parent, i):
-    root = i
-    while parent[root] != root:
-        root = parent[root]
-    while parent[i] != root:  # path compression
-        nxt = parent[i]
-        parent[i] = root
-        i = nxt
-    return root
-
-
-@cpu_func
-def chain_labels(n, pairs):
-    """Component label per particle from contact pairs (n_pairs, 2).
-
-    Labels are the smallest particle index of each component, so they do
-    not depend on the order of ``pairs``.
-    """
-    parent = np.arange(n)
-    for q in range(pairs.shape[0]):
-        ri = _find(parent, pairs[q, 0])
-        rj = _find(parent, pairs[q, 1])
-        if ri != rj:
-            if ri < rj:
-                parent[rj] = ri
-            else:
-                parent[ri] = rj
-    labels = np.empty(n, np.int64)
-    for i in range(n):
-        labels[i] = _find(parent, i)
-    return labels
+           "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom",
+           "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
 
 
 @cpu_func
@@ -94,15 +67,18 @@ def host_chain_counts(pairs, pinned):
             int((pinned > 0).sum()), int((pinned < 0).sum()))
 
 
-def assemble(p, plate_forces_si, counts):
+def assemble(p, plate_forces_si, counts, topo):
     """The measurement dict of one sample, from its reductions (the one place it is built).
 
     ``plate_forces_si``: (sum F_x over top-pinned, over bottom-pinned) [N];
-    ``counts``: (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom).
+    ``counts``: (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom);
+    ``topo``: (n_branch_points, largest_chain, n_load_paths) of
+    :func:`simcore.topology.topology`.
     Keys: :data:`METRICS`; values Python scalars in SI.
     """
     top, bottom = plate_forces_si
     c, n_chains, members, spanning, n_top, n_bottom = counts
+    n_branch, largest, n_paths = topo
     L = members / n_chains if n_chains else 0.0
     h = p.h
     return {
@@ -116,16 +92,25 @@ def assemble(p, plate_forces_si, counts):
         "n_spanning": int(spanning),
         "n_pinned_top": int(n_top),
         "n_pinned_bottom": int(n_bottom),
+        "n_branch_points": int(n_branch),
+        "cycle_rank": int(c) - int(members) + int(n_chains),  # E - V + C over the chains
+        "n_load_paths": int(n_paths),
+        "largest_chain_fraction": largest / p.N,
     }
 
 
 def sample(p, backend):
-    """The measurement sample of the backend's current step (after begin_step())."""
+    """The measurement sample of the backend's current step (after begin_step()).
+
+    The chain counts come from the backend (on the device for CUDA); the
+    topology from the contact pairs and the pinning copied to the host.
+    """
     from .units import Scales
 
     scale = Scales(p).force
     top, bottom = backend.plate_forces()
-    return assemble(p, (top * scale, bottom * scale), backend.chain_counts())
+    topo = topology(p.N, backend.contact_pairs(), backend.state()[1])
+    return assemble(p, (top * scale, bottom * scale), backend.chain_counts(), topo)
 
 
 def metrics(p, force_x_si, pinned, pairs):
@@ -137,7 +122,8 @@ def metrics(p, force_x_si, pinned, pairs):
     pinned = np.asarray(pinned)
     fx = np.asarray(force_x_si, np.float64)
     plates = (float(np.sum(fx[pinned > 0])), float(np.sum(fx[pinned < 0])))
-    return assemble(p, plates, host_chain_counts(np.asarray(pairs), pinned))
+    pairs = np.asarray(pairs)
+    return assemble(p, plates, host_chain_counts(pairs, pinned), topology(pinned.shape[0], pairs, pinned))
 
 
 def contact_pairs(positions, h, r):

@@ -10,6 +10,11 @@ same grid; where they do not, a run holds NaN at the times it did not sample.
 Sample times are snapped to 1 ps first, so that step * dt computed with
 different dt meets on the same coordinate value.
 
+Snapshots: the chain size distribution of each run's snapshots
+(``chain_count``, ``chain_particles`` on ``frame_time`` and ``chain_size``,
+the run file's logarithmic size bins) joins timeseries.nc the same way,
+on the snapshot times snapped like the sample times.
+
 Steady values: the mean over the last ``steady_fraction`` of each run's time
 span, their spread the standard deviation (ddof = 0) over the same samples.
 """
@@ -24,7 +29,9 @@ from simcore.io import PINNED_FLAGS, cf_ready
 from .chains import contact_pairs, label_chains
 from .common import atomic_output, read_csv, run_point, write_csv, write_text
 
-STEADY = ("stress", "stress_bottom", "c_over_c0", "L_over_L0", "n_chains", "n_spanning")
+STEADY = ("stress", "stress_bottom", "c_over_c0", "L_over_L0", "n_chains", "n_spanning",
+          "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
+SNAPSHOT_VARS = ("chain_count", "chain_particles")  # on (frame, chain_size) in the run file
 TIME_QUANTUM = 1e-12  # s
 RUN_STRINGS = ("backend", "precision", "device")
 
@@ -42,8 +49,13 @@ def simulate(params, threads, out_run, out_params, log=None):
 
 # ---- run files -> datasets --------------------------------------------------------
 
+def _snap(seconds):
+    return np.rint(np.asarray(seconds) / TIME_QUANTUM).astype(np.int64) * TIME_QUANTUM
+
+
 def read_run(path, coords, log):
-    """The run's time series (time-snapped, ``step`` dropped) and its attributes."""
+    """The run's time series (time-snapped, ``step`` dropped), with its snapshots' chain
+    size distributions on ``frame_time`` (snapped), and its attributes."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
         attrs = dict(ds.attrs)
         if attrs.get("failed"):
@@ -52,15 +64,23 @@ def read_run(path, coords, log):
         missing = [m for m in METRICS if m not in ds]
         if missing:
             raise ValueError(f"{path}: no variable {missing[0]!r}; not a simcore run file")
+        missing = [m for m in SNAPSHOT_VARS if m not in ds]
+        if missing:
+            raise ValueError(f"{path}: no variable {missing[0]!r}; a run file of an older simcore? (rerun it)")
         ts = ds[list(METRICS)].load()
+        snaps = ds[list(SNAPSHOT_VARS)].load()
     for key, want in coords.items():
         got = attrs.get(key)
         same = got == want if isinstance(want, str) else np.isclose(float(got), float(want), rtol=1e-12, atol=0)
         if not same:
             raise ValueError(f"{path}: its {key} is {got!r}, but the sweep point says {want!r} (a stale run file?)")
     ts = ts.drop_vars([v for v in ("step",) if v in ts.coords])
-    snapped = np.rint(ts["time"].values / TIME_QUANTUM).astype(np.int64) * TIME_QUANTUM
+    snapped = _snap(ts["time"].values)
     ts = ts.assign_coords(time=("time", snapped, ts["time"].attrs))
+    frame_time = snaps["frame_time"]
+    snaps = snaps.drop_vars([v for v in ("frame_step", "frame_time") if v in snaps.coords])
+    snaps = snaps.assign_coords(frame_time=("frame", _snap(frame_time.values), frame_time.attrs))
+    ts = xr.merge([ts, snaps.swap_dims(frame="frame_time")], combine_attrs="drop_conflicts")
     log.info("%s: %d samples, t = %g..%g s", path, ts.sizes["time"], snapped[0], snapped[-1])
     return ts, attrs
 

@@ -1,0 +1,105 @@
+"""Cost per sample of the contact-graph topology (simcore.topology) against networkx.
+
+    python bench/topology_cost.py [results/quick/final_state.nc] [--repeats 5] [--steps 10]
+
+On a snapshot (position, pinned; attributes h, a, contact): the contact
+pairs, then the core's topology (degrees, components, max flow) and
+networkx's maximum_flow_value on the same graph, each the median of
+``repeats`` timings after a warm-up call; both must give the same number of
+load paths. Then, in the same process and on the same state, the run's cost:
+seconds per time step with the snapshot's own parameters (a CPU StepTimer,
+blocks of ``steps`` steps), against one whole sample (simcore.measure.sample)
+and its topology part (the contact pairs and pinning copied out of the
+backend, then the topology). Prints seconds per sample and the ratios.
+"""
+
+import argparse
+import statistics
+import time
+
+import networkx as nx
+import numpy as np
+import xarray as xr
+
+from simcore.measure import contact_pairs
+from simcore.topology import topology
+
+
+def nx_load_paths(n, pairs, pinned):
+    d = nx.DiGraph()
+    d.add_nodes_from(range(n))
+    for i, j in pairs.tolist():
+        d.add_edge(i, j, capacity=1)
+        d.add_edge(j, i, capacity=1)
+    for i in np.nonzero(pinned > 0)[0].tolist():
+        d.add_edge("s", i)
+    for i in np.nonzero(pinned < 0)[0].tolist():
+        d.add_edge(i, "t")
+    return int(nx.maximum_flow_value(d, "s", "t"))
+
+
+def median_time(fn, repeats):
+    fn()  # warm-up (compile or cache load)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("state", nargs="?", default="results/quick/final_state.nc")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=10, help="steps per timed block")
+    args = ap.parse_args()
+    with xr.open_dataset(args.state, engine="netcdf4") as ds:
+        pos = ds["position"].values.astype(np.float64)
+        pinned = ds["pinned"].values.astype(np.int8)
+        h, r = float(ds.attrs["h"]), float(ds.attrs["contact"]) * float(ds.attrs["a"])
+    n = len(pos)
+    t_pairs, pairs = median_time(lambda: contact_pairs(pos, h, r), args.repeats)
+    t_core, topo = median_time(lambda: topology(n, pairs, pinned), args.repeats)
+    t_nx, paths = median_time(lambda: nx_load_paths(n, pairs, pinned), args.repeats)
+    if paths != topo[2]:
+        raise SystemExit(f"load paths differ: core {topo[2]}, networkx {paths}")
+    print(f"N = {n}, contacts {len(pairs)}, pinned top {(pinned > 0).sum()}, bottom {(pinned < 0).sum()}")
+    print(f"n_branch_points {topo[0]}, largest chain {topo[1]}, n_load_paths {topo[2]}")
+    print(f"contact pairs (k-d tree): {t_pairs:.4g} s")
+    print(f"core topology (degrees, components, max flow): {t_core:.4g} s")
+    print(f"networkx maximum_flow_value: {t_nx:.4g} s ({t_nx / t_core:.0f}x the core)")
+
+    from simcore import SPEC
+    from simcore.bench import StepTimer
+    from simcore.measure import sample
+
+    with xr.open_dataset(args.state, engine="netcdf4") as ds:
+        config = {k: ds.attrs[k].item() if hasattr(ds.attrs[k], "item") else ds.attrs[k]
+                  for k in SPEC if k in ds.attrs}
+    config.update(backend="cpu", N=n)
+    timer = StepTimer(config, (pos, pinned))
+    be, p = timer.backend, timer.p
+    steps, samples, topos = [], [], []
+    for _ in range(args.repeats):  # alternate, so that the machine's load falls on each alike
+        steps.append(timer.block(args.steps)[0])
+        be.begin_step()
+        t0 = time.perf_counter()
+        sample(p, be)
+        t1 = time.perf_counter()
+        topology(n, be.contact_pairs(), be.state()[1])
+        t2 = time.perf_counter()
+        samples.append(t1 - t0)
+        topos.append(t2 - t1)
+        be.finish_step()
+    t_step, t_sample, t_topo = (statistics.median(v) for v in (steps, samples, topos))
+    every = int(config.get("metrics_every", 100))
+    print(f"time step ({p.dipole_model}, {p.dipole_iterations} sweep(s), dt = {p.dt:g} s): {t_step:.4g} s")
+    print(f"one sample: {t_sample:.4g} s, of which the topology {t_topo:.4g} s "
+          f"({t_topo / t_step:.2f} time steps)")
+    print(f"with a sample every {every} steps the topology adds {100 * t_topo / (every * t_step):.1f} % "
+          "to the run time")
+
+
+if __name__ == "__main__":
+    main()

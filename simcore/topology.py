@@ -1,0 +1,259 @@
+"""Topology of the contact graph: branch points, loops, load paths, chain sizes.
+
+The contact graph has the particles as vertices and the contact pairs (the
+pairs closer than ``contact`` a that c counts) as edges. Per sample
+(:mod:`simcore.measure` records them with every sample):
+
+* ``n_branch_points`` = #{i : deg(i) >= 3}, deg(i) the contacts of particle i;
+* ``cycle_rank`` = E - V + C over the chains: E = c contacts, V particles in
+  chains, C chains (components of >= 2 particles); the number of independent
+  loops, 0 when every chain is a tree (isolated particles add 1 to V and to
+  C and cancel, so this is also E - N + number of components);
+* ``n_load_paths``: the largest number of edge-disjoint contact paths from a
+  top-pinned to a bottom-pinned particle, the maximum flow from a source
+  joined to every top-pinned particle to a sink joined to every
+  bottom-pinned one, with capacity 1 per contact (in either direction) and
+  unbounded capacity on the source and sink links (a pinned particle may
+  start or end several paths, one per contact); by Menger's theorem the max
+  flow equals the number of edge-disjoint paths, and it is also the fewest
+  contacts whose removal disconnects the plates;
+* ``largest_chain``: particles in the largest chain (0 without chains).
+
+Per snapshot, the chain size distribution on fixed logarithmic bins
+(:data:`SIZE_BINS` bins, bin k holding components of 2^k <= size < 2^(k+1)
+particles, so bin 0 counts the particles in no chain; the same bins for
+every N, so runs of different N aggregate on one ``chain_size`` axis).
+
+Cost: the degrees and the components are O(N + c); the max flow is
+Dinic's algorithm, O(sqrt(c)) phases of O(N + c) on unit capacities, all
+compiled with numba (``bench/topology_cost.py`` times it against networkx).
+"""
+
+import numpy as np
+
+from .jit import cpu_func
+
+SIZE_BINS = 25  # bins [2^k, 2^(k+1)), k = 0..24: components up to 33,554,431 particles
+
+
+@cpu_func
+def _find(parent, i):
+    root = i
+    while parent[root] != root:
+        root = parent[root]
+    while parent[i] != root:  # path compression
+        nxt = parent[i]
+        parent[i] = root
+        i = nxt
+    return root
+
+
+@cpu_func
+def chain_labels(n, pairs):
+    """Component label per particle from contact pairs (n_pairs, 2).
+
+    Labels are the smallest particle index of each component, so they do
+    not depend on the order of ``pairs``.
+    """
+    parent = np.arange(n)
+    for q in range(pairs.shape[0]):
+        ri = _find(parent, pairs[q, 0])
+        rj = _find(parent, pairs[q, 1])
+        if ri != rj:
+            if ri < rj:
+                parent[rj] = ri
+            else:
+                parent[ri] = rj
+    labels = np.empty(n, np.int64)
+    for i in range(n):
+        labels[i] = _find(parent, i)
+    return labels
+
+
+def component_sizes(n, pairs):
+    """Particles per connected component (isolated particles included), (n_components,) int64."""
+    labels = chain_labels(n, pairs)
+    sizes = np.bincount(labels, minlength=n)
+    return sizes[sizes > 0]
+
+
+def size_bin_lower():
+    """Smallest component size of each bin, (SIZE_BINS,) int64: 1, 2, 4, ..., 2^24."""
+    return 2 ** np.arange(SIZE_BINS, dtype=np.int64)
+
+
+@cpu_func
+def _degrees(n, pairs):
+    deg = np.zeros(n, np.int64)
+    for q in range(pairs.shape[0]):
+        deg[pairs[q, 0]] += 1
+        deg[pairs[q, 1]] += 1
+    return deg
+
+
+@cpu_func
+def branch_points(n, pairs):
+    """Particles with 3 or more contacts: #{i : deg(i) >= 3}; ``pairs`` (c, 2) int64."""
+    deg = _degrees(n, pairs)
+    count = 0
+    for i in range(n):
+        if deg[i] >= 3:
+            count += 1
+    return count
+
+
+@cpu_func
+def load_paths(n, pairs, pinned):
+    """Edge-disjoint contact paths from the top- to the bottom-pinned particles (max flow).
+
+    ``pairs`` (c, 2) int64 contact pairs; ``pinned`` (n,) int8 (+1 top, -1
+    bottom). Each contact is one undirected edge of capacity 1: arcs i->j and
+    j->i of capacity 1, each the other's residual; source s = n links to
+    every top-pinned particle and every bottom-pinned one links to the sink
+    t = n + 1, with capacity c + 1 (more than any cut). Dinic's algorithm:
+    breadth-first levels over the residual arcs, then a blocking flow of
+    depth-first paths along level-increasing arcs; every source-sink path
+    crosses at least one contact, so each path adds exactly 1. On unit
+    capacities it needs O(sqrt(c)) phases of O(N + c) each.
+    """
+    c = pairs.shape[0]
+    s = n
+    t = n + 1
+    n_top = 0
+    n_bottom = 0
+    for i in range(n):
+        if pinned[i] > 0:
+            n_top += 1
+        elif pinned[i] < 0:
+            n_bottom += 1
+    if n_top == 0 or n_bottom == 0 or c == 0:
+        return 0
+    n_arcs = 2 * c + 2 * (n_top + n_bottom)
+    tail = np.empty(n_arcs, np.int64)
+    head = np.empty(n_arcs, np.int64)
+    cap = np.empty(n_arcs, np.int64)
+    big = c + 1
+    k = 0
+    for q in range(c):  # arc 2q+0: i->j, 2q+1: j->i; each the reverse of the other (k ^ 1)
+        i, j = pairs[q, 0], pairs[q, 1]
+        tail[k], head[k], cap[k] = i, j, 1
+        tail[k + 1], head[k + 1], cap[k + 1] = j, i, 1
+        k += 2
+    for i in range(n):
+        if pinned[i] > 0:
+            tail[k], head[k], cap[k] = s, i, big
+            tail[k + 1], head[k + 1], cap[k + 1] = i, s, 0
+            k += 2
+        elif pinned[i] < 0:
+            tail[k], head[k], cap[k] = i, t, big
+            tail[k + 1], head[k + 1], cap[k + 1] = t, i, 0
+            k += 2
+    # arcs in compressed rows by tail
+    n_nodes = n + 2
+    start = np.zeros(n_nodes + 1, np.int64)
+    for a in range(n_arcs):
+        start[tail[a] + 1] += 1
+    for v in range(n_nodes):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    slot = np.empty(n_arcs, np.int64)  # each arc's place in the rows
+    for a in range(n_arcs):
+        slot[a] = fill[tail[a]]
+        fill[tail[a]] += 1
+    # the arcs' heads, tails, capacities and reverse arcs in row order (no indirection in the loops)
+    to = np.empty(n_arcs, np.int64)
+    frm = np.empty(n_arcs, np.int64)
+    res = np.empty(n_arcs, np.int64)
+    rev = np.empty(n_arcs, np.int64)
+    for a in range(n_arcs):
+        e = slot[a]
+        to[e] = head[a]
+        frm[e] = tail[a]
+        res[e] = cap[a]
+        rev[e] = slot[a ^ 1]
+    level = np.empty(n_nodes, np.int64)
+    queue = np.empty(n_nodes, np.int64)
+    current = np.empty(n_nodes, np.int64)  # the next arc to try out of each node in this phase
+    path = np.empty(n_nodes, np.int64)  # arcs of the path being searched
+    flow = 0
+    while True:
+        # breadth-first levels from s over arcs with residual capacity
+        level[:] = -1
+        level[s] = 0
+        queue[0] = s
+        lo, hi = 0, 1
+        while lo < hi:
+            v = queue[lo]
+            lo += 1
+            if level[t] >= 0 and level[v] >= level[t]:
+                break  # no shortest path goes deeper than the sink
+            for e in range(start[v], start[v + 1]):
+                w = to[e]
+                if res[e] > 0 and level[w] < 0:
+                    level[w] = level[v] + 1
+                    queue[hi] = w
+                    hi += 1
+        if level[t] < 0:
+            return flow
+        # blocking flow: depth-first along level-increasing arcs, one unit per path
+        for v in range(n_nodes):
+            current[v] = start[v]
+        while True:
+            v = s
+            depth = 0
+            while v != t:
+                advanced = False
+                while current[v] < start[v + 1]:
+                    e = current[v]
+                    w = to[e]
+                    if res[e] > 0 and level[w] == level[v] + 1:
+                        path[depth] = e
+                        depth += 1
+                        v = w
+                        advanced = True
+                        break
+                    current[v] += 1
+                if not advanced:
+                    if v == s:
+                        break
+                    level[v] = -1  # a dead end for the rest of the phase
+                    depth -= 1
+                    v = frm[path[depth]]
+                    current[v] += 1
+            if v != t:
+                break
+            for k in range(depth):
+                e = path[k]
+                res[e] -= 1
+                res[rev[e]] += 1
+            flow += 1
+
+
+def topology(n, pairs, pinned):
+    """(n_branch_points, largest_chain, n_load_paths) of the contact graph.
+
+    ``n`` particles, ``pairs`` (c, 2) int contact pairs, ``pinned`` (n,) int8.
+    ``cycle_rank`` needs no graph work: c - members + n_chains, from the
+    chain counts (:func:`simcore.measure.assemble`).
+    """
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
+    pinned = np.ascontiguousarray(pinned, dtype=np.int8)
+    sizes = component_sizes(n, pairs)
+    largest = int(sizes.max()) if sizes.size and sizes.max() >= 2 else 0
+    return int(branch_points(n, pairs)), largest, int(load_paths(n, pairs, pinned))
+
+
+def size_histogram(n, pairs):
+    """Chain size distribution on the bins of :func:`size_bin_lower`.
+
+    Returns (components (SIZE_BINS,) int64: components with 2^k <= size <
+    2^(k+1), particles (SIZE_BINS,) int64: the particles in them). Bin 0 is
+    the particles in no chain; ``particles`` sums to n.
+    """
+    sizes = component_sizes(n, np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2))
+    k = np.floor(np.log2(sizes)).astype(np.int64)
+    if k.size and k.max() >= SIZE_BINS:
+        raise ValueError(f"a component of {sizes.max()} particles exceeds the {SIZE_BINS} size bins")
+    components = np.bincount(k, minlength=SIZE_BINS).astype(np.int64)
+    particles = np.bincount(k, weights=sizes, minlength=SIZE_BINS).astype(np.int64)
+    return components, particles

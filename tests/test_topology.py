@@ -1,0 +1,209 @@
+"""The contact-graph topology (simcore.topology, simcore.measure) against networkx:
+branch points (degree), cycle rank (number_connected_components), load paths
+(maximum_flow_value, edge_disjoint_paths), the largest chain and the size
+histogram (connected_components), on hand-made graphs with known answers, on
+random graphs, and on a run's samples and snapshots."""
+
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import simcore
+from simcore.measure import contact_pairs, host_chain_counts, metrics
+from simcore.params import make_params
+from simcore.topology import SIZE_BINS, load_paths, size_bin_lower, size_histogram, topology
+
+
+def graph(n, pairs):
+    g = nx.Graph()
+    g.add_nodes_from(range(n))
+    g.add_edges_from(np.asarray(pairs).reshape(-1, 2).tolist())
+    return g
+
+
+def nx_load_paths(n, pairs, pinned):
+    """Max flow with networkx: arcs both ways of capacity 1 per contact; the source and
+    sink links carry no capacity attribute, which networkx treats as unbounded."""
+    d = nx.DiGraph()
+    d.add_nodes_from(range(n))
+    d.add_nodes_from(["s", "t"])
+    for i, j in np.asarray(pairs).reshape(-1, 2).tolist():
+        d.add_edge(i, j, capacity=1)
+        d.add_edge(j, i, capacity=1)
+    for i in np.nonzero(pinned > 0)[0].tolist():
+        d.add_edge("s", i)
+    for i in np.nonzero(pinned < 0)[0].tolist():
+        d.add_edge(i, "t")
+    return int(nx.maximum_flow_value(d, "s", "t"))
+
+
+def nx_reference(n, pairs, pinned):
+    """(n_branch_points, cycle_rank, n_load_paths, largest_chain) by networkx."""
+    g = graph(n, pairs)
+    branch = sum(1 for _, deg in g.degree() if deg >= 3)
+    cycle_rank = g.number_of_edges() - g.number_of_nodes() + nx.number_connected_components(g)
+    largest = max(len(c) for c in nx.connected_components(g))
+    return branch, cycle_rank, nx_load_paths(n, pairs, pinned), largest if largest >= 2 else 0
+
+
+def core(n, pairs, pinned):
+    """The same four numbers as the core records them (measure.assemble)."""
+    p = make_params({"N": max(n, 245)})  # N only scales largest_chain_fraction
+    pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
+    pinned = np.asarray(pinned, np.int8)
+    m = metrics(p, np.zeros(n), pinned, pairs)
+    c, n_chains, members, *_ = host_chain_counts(pairs, pinned)
+    assert m["cycle_rank"] == c - members + n_chains
+    largest = topology(n, pairs, pinned)[1]
+    assert m["largest_chain_fraction"] == largest / p.N
+    return m["n_branch_points"], m["cycle_rank"], m["n_load_paths"], largest
+
+
+def chain(nodes):
+    return [(nodes[k], nodes[k + 1]) for k in range(len(nodes) - 1)]
+
+
+# Hand-made states: (n, pairs, pinned {particle: +1 top / -1 bottom}, expected
+# (n_branch_points, cycle_rank, n_load_paths, largest_chain)), counted by hand.
+HAND = {
+    "nothing": (4, [], {}, (0, 0, 0, 0)),
+    "one spanning chain": (5, chain([0, 1, 2, 3, 4]), {0: 1, 4: -1}, (0, 0, 1, 5)),
+    "chain without pinning": (5, chain([0, 1, 2, 3, 4]), {}, (0, 0, 0, 5)),
+    "chain touching the top only": (5, chain([0, 1, 2, 3, 4]), {0: 1, 2: 1}, (0, 0, 0, 5)),
+    "two spanning chains": (8, chain([0, 1, 2, 3]) + chain([4, 5, 6, 7]), {0: 1, 3: -1, 4: 1, 7: -1},
+                            (0, 0, 2, 4)),
+    # two chains 0-1-2-3 and 4-5-6-7 with rungs 1-5 and 2-6: one loop 1-2-6-5; 1, 2, 5, 6 branch
+    "ladder": (8, chain([0, 1, 2, 3]) + chain([4, 5, 6, 7]) + [(1, 5), (2, 6)],
+               {0: 1, 3: -1, 4: 1, 7: -1}, (4, 1, 2, 8)),
+    # two top particles merge at 2, one strand down to one bottom particle: one path
+    "Y": (5, [(0, 2), (1, 2), (2, 3), (3, 4)], {0: 1, 1: 1, 4: -1}, (1, 0, 1, 5)),
+    # one top particle with three contacts, three strands to three bottom particles:
+    # three paths from a single pinned particle (the source links are unbounded)
+    "fan": (7, [(0, 1), (0, 2), (0, 3), (1, 4), (2, 5), (3, 6)], {0: 1, 4: -1, 5: -1, 6: -1},
+            (1, 0, 3, 7)),
+    # a loop 1-2-3-4 between top 0 and bottom 5: one path (the contacts 0-1 and 4-5 are cuts)
+    "loop in series": (6, [(0, 1), (1, 2), (2, 4), (1, 3), (3, 4), (4, 5)], {0: 1, 5: -1}, (2, 1, 1, 6)),
+    # K4 among 0..3, top 0, bottom 3: three edge-disjoint paths 0-3, 0-1-3, 0-2-3
+    "complete K4": (4, [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)], {0: 1, 3: -1}, (4, 3, 3, 4)),
+    # the top and bottom particles touch directly, and a detached pair 2-3
+    "direct contact": (4, [(0, 1), (2, 3)], {0: 1, 1: -1}, (0, 0, 1, 2)),
+}
+
+
+@pytest.mark.parametrize("name", list(HAND))
+def test_hand_made_states(name):
+    n, pairs, pins, want = HAND[name]
+    pinned = np.zeros(n, np.int8)
+    for i, v in pins.items():
+        pinned[i] = v
+    assert core(n, pairs, pinned) == want
+    assert nx_reference(n, pairs, pinned) == want  # the reference agrees with the hand count
+    tops, bottoms = np.nonzero(pinned > 0)[0], np.nonzero(pinned < 0)[0]
+    if len(tops) == 1 and len(bottoms) == 1:  # one plate particle each: networkx's Menger paths
+        paths = list(nx.edge_disjoint_paths(graph(n, pairs), int(tops[0]), int(bottoms[0])))
+        assert len(paths) == want[2]
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_graphs_match_networkx(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 80))
+    m = int(rng.integers(0, 2 * n))
+    g = nx.gnm_random_graph(n, m, seed=seed)
+    pairs = np.array(sorted(tuple(sorted(e)) for e in g.edges()), np.int64).reshape(-1, 2)
+    pinned = rng.choice(np.array([-1, 0, 0, 0, 1], np.int8), size=n)
+    assert core(n, pairs, pinned) == nx_reference(n, pairs, pinned)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 40).flatmap(lambda n: st.tuples(
+    st.just(n),
+    st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=3 * n),
+    st.lists(st.sampled_from([-1, 0, 1]), min_size=n, max_size=n))))
+def test_any_graph_matches_networkx(case):
+    n, edges, pins = case
+    pairs = sorted({(min(i, j), max(i, j)) for i, j in edges if i != j})
+    pinned = np.array(pins, np.int8)
+    assert core(n, pairs, pinned) == nx_reference(n, pairs, pinned)
+
+
+def test_load_paths_on_a_large_lattice():
+    """A 30 x 30 grid graph, top row pinned top, bottom row bottom: 30 disjoint columns,
+    and no more (the 30 top particles have 29 + 30 contacts but the cut between rows has 30)."""
+    g = nx.grid_2d_graph(30, 30)
+    index = {v: k for k, v in enumerate(sorted(g.nodes()))}
+    pairs = np.array(sorted(tuple(sorted((index[u], index[v]))) for u, v in g.edges()), np.int64)
+    pinned = np.zeros(900, np.int8)
+    for (row, col), k in index.items():
+        pinned[k] = 1 if row == 0 else (-1 if row == 29 else 0)
+    assert load_paths(900, pairs, pinned) == 30 == nx_load_paths(900, pairs, pinned)
+
+
+def test_size_histogram_bins():
+    # components of sizes 1, 1, 2, 3, 4, 7, 8 (26 particles): bins [1], [2, 3], [4..7], [8..15]
+    sizes = [1, 1, 2, 3, 4, 7, 8]
+    pairs, start = [], 0
+    for s in sizes:
+        pairs += chain(list(range(start, start + s)))
+        start += s
+    counts, particles = size_histogram(start, np.array(pairs, np.int64))
+    assert counts.shape == particles.shape == (SIZE_BINS,)
+    assert counts[:4].tolist() == [2, 2, 2, 1] and counts[4:].sum() == 0
+    assert particles[:4].tolist() == [2, 5, 11, 8] and particles.sum() == start
+    assert size_bin_lower()[:5].tolist() == [1, 2, 4, 8, 16]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_size_histogram_matches_networkx(seed):
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(10, 300))
+    g = nx.gnm_random_graph(n, int(rng.integers(0, n)), seed=seed)
+    g.add_nodes_from(range(n))
+    pairs = np.array(list(g.edges()), np.int64).reshape(-1, 2)
+    counts, particles = size_histogram(n, pairs)
+    want_c, want_p = np.zeros(SIZE_BINS, int), np.zeros(SIZE_BINS, int)
+    for comp in nx.connected_components(g):
+        k = int(np.floor(np.log2(len(comp))))
+        want_c[k] += 1
+        want_p[k] += len(comp)
+    np.testing.assert_array_equal(counts, want_c)
+    np.testing.assert_array_equal(particles, want_p)
+
+
+TINY = {"N": 300, "t_end": 20 * 5e-8, "shear_rate": 500.0, "metrics_every": 5, "snapshot_every": 5,
+        "backend": "cpu", "seed": 2}
+
+
+@pytest.fixture(scope="module")
+def tiny_run():
+    return simcore.run(TINY, progress=False)
+
+
+def test_run_samples_match_networkx_on_the_snapshots(tiny_run):
+    """Every sample is also a snapshot here: the core's topology of that step equals
+    networkx's on the snapshot's positions and pinning (contacts found anew by the k-d tree)."""
+    ds = tiny_run
+    p = make_params(TINY)
+    assert list(ds.step.values) == list(ds.frame_step.values)
+    loaded = 0
+    for f in range(ds.sizes["frame"]):
+        pos, pinned = ds.position.values[f], ds.pinned.values[f]
+        pairs = contact_pairs(pos, p.h, p.contact * p.a)
+        branch, cycles, paths, largest = nx_reference(p.N, pairs, pinned)
+        s = ds.isel(time=f)
+        assert int(s.n_branch_points) == branch
+        assert int(s.cycle_rank) == cycles
+        assert int(s.n_load_paths) == paths
+        assert float(s.largest_chain_fraction) == largest / p.N
+        assert int(s.c) == len(pairs)
+        loaded += paths > 0
+        counts = ds.chain_count.values[f]
+        assert ds.chain_particles.values[f].sum() == p.N
+        assert counts.sum() == nx.number_connected_components(graph(p.N, pairs))
+    assert ds.chain_count.dims == ("frame", "chain_size")
+    assert ds.chain_size.values.tolist() == size_bin_lower().tolist()
+    for name in ("n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction"):
+        assert ds[name].dims == ("time",) and ds[name].attrs["units"] == "1"
+    assert loaded, "no sample with load paths: the test does not exercise the max flow"
