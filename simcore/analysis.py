@@ -1,5 +1,6 @@
 """Diagnostics on a state, for the studies: the spectral radius of the dipole
-iteration, lattice clusters, and the box geometry.
+iteration, lattice clusters, the box geometry, and the stress of an ideal
+chain lattice with the classical point-dipole scaling (:mod:`simcore.chain_lattice`).
 
 Jacobi sweeps m <- y + beta T m converge only when the spectral radius
 rho(beta T) < 1 (beta T is C_p T in SI, symmetric). :func:`spectral_radius`
@@ -13,6 +14,7 @@ import math
 
 import numpy as np
 
+from .chain_lattice import ChainLattice, chain_lattice_stress, point_dipole_prefactor, point_dipole_stress
 from .geometry import distances, minimum_image
 from .params import Params, make_params
 
@@ -105,4 +107,5 @@ def cluster_state(lattice, radius, size, physics):
     return prm, pos + p.h / 2.0
 
 
-__all__ = ["spectral_radius", "lattice_sites", "cluster_state", "minimum_image", "distances", "LATTICES"]
+__all__ = ["spectral_radius", "lattice_sites", "cluster_state", "minimum_image", "distances", "LATTICES",
+           "ChainLattice", "chain_lattice_stress", "point_dipole_stress", "point_dipole_prefactor"]
