@@ -1,11 +1,11 @@
 """The shear stress of an ideal lattice of straight chains, and the point-dipole scaling.
 
-The lattice: straight, single-width chains of n = round(h / 2a) spheres
-along the field (y), from y = a to y = h - a (spacing b = (h - 2a)/(n - 1),
-about 2a: touching spheres), the bottom sphere pinned to the bottom wall and
-the top one to the top wall, on a square lattice in the x-z plane with the
-chain spacing d that gives the study's volume fraction,
-phi = n V_p / (d^2 h). Affine shear by the strain gamma moves every sphere
+The lattice: straight, single-width chains of n = round(h / 2a) touching
+spheres along the field (y), spacing b = 2a, spanning a gap H = 2an (within
+a of the study's h) from y = a to y = H - a, the bottom sphere pinned to the
+bottom wall and the top one to the top wall, on a square lattice in the x-z
+plane with the chain spacing d that gives the study's volume fraction,
+phi = n V_p / (d^2 H). Affine shear by the strain gamma moves every sphere
 to x = gamma y, so each chain tilts by theta = arctan(gamma) and its spheres
 separate to b sqrt(1 + gamma^2). The moments are the model's mutual ones,
 converged: every chain is the same, so the 3n unknowns m_k solve
@@ -102,8 +102,9 @@ class ChainLattice:
     """The ideal chain lattice of run parameters ``config`` (a mapping or :class:`Params`).
 
     ``n_per_chain`` overrides n = round(h / 2a) and ``spacing`` [m] the
-    sphere spacing b = (h - 2a) / (n - 1); the chain then spans the gap
-    H = (n - 1) b + 2a, and d follows from phi = n V_p / (d^2 H).
+    sphere spacing b = 2a (touching); the chain spans the gap
+    H = (n - 1) b + 2a (= 2an, within a of h), and d follows from
+    phi = n V_p / (d^2 H).
     ``dipole_model`` (mutual or fixed) overrides the config's. Attributes in
     SI: ``n``, ``b`` [m], ``d`` [m] (chain spacing), ``gap`` [m].
     """
@@ -118,8 +119,8 @@ class ChainLattice:
         if n < 2:
             raise ValueError(f"n_per_chain: a chain needs 2 or more spheres, got {n}")
         self.n = n
-        self.b = (p.h - 2.0 * p.a) / (n - 1) if spacing is None else float(spacing)
-        if self.b < 2.0 * p.a * (1.0 - 1e-9):
+        self.b = 2.0 * p.a if spacing is None else float(spacing)
+        if self.b < 2.0 * p.a * (1.0 - 1e-12):
             raise ValueError(f"spacing: spheres overlap at b = {self.b:g} m < 2a")
         self.gap = (n - 1) * self.b + 2.0 * p.a
         self.d = math.sqrt(n * p.V_p / (p.phi * self.gap))

@@ -122,7 +122,7 @@ def study_fixed():
 def test_study_lattice_symmetry_and_maximum():
     cfg = dict(study_fixed(), N=1380)
     lat = ChainLattice(cfg)
-    assert lat.n == 14 and lat.gap == pytest.approx(lat.p.h, rel=1e-12)
+    assert lat.n == 14 and lat.b == 2.0 * lat.p.a and abs(lat.gap - lat.p.h) < lat.p.a
     p = lat.p
     assert lat.n * p.V_p / (lat.d**2 * lat.gap) == pytest.approx(p.phi, rel=1e-12)  # the study's phi
     assert abs(lat.stress(0.0)) < 1e-9  # no tilt, no shear stress

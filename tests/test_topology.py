@@ -207,3 +207,34 @@ def test_run_samples_match_networkx_on_the_snapshots(tiny_run):
     for name in ("n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction"):
         assert ds[name].dims == ("time",) and ds[name].attrs["units"] == "1"
     assert loaded, "no sample with load paths: the test does not exercise the max flow"
+
+
+def test_aggregation_carries_the_topology_and_the_size_distribution(tiny_run, tmp_path):
+    """Two runs -> timeseries.nc and summary.nc: the topology on time, the histograms on
+    (frame_time, chain_size), steady means of the topology, CF conventions kept."""
+    import logging
+
+    from studies.paper import aggregate
+    from test_conventions import check_cf_file
+
+    paths = []
+    for rate, ds in ((200.0, simcore.run(dict(TINY, shear_rate=200.0), progress=False)), (500.0, tiny_run)):
+        paths.append(str(tmp_path / f"run{rate:g}.nc"))
+        ds.to_netcdf(paths[-1], engine="netcdf4")
+    out = {"timeseries": str(tmp_path / "timeseries.nc"), "summary": str(tmp_path / "summary.nc")}
+    aggregate(paths, [{"shear_rate": 200.0}, {"shear_rate": 500.0}], {"shear_rate": [200.0, 500.0]},
+              ["N", "shear_rate"], {"N": {"units": "1"}, "shear_rate": {"units": "1/s"}}, {}, 0.5, "t", out,
+              logging.getLogger("test"))
+    for path in out.values():
+        check_cf_file(path)
+    import xarray as xr
+
+    ts, summary = xr.open_dataset(out["timeseries"]), xr.open_dataset(out["summary"])
+    assert ts["n_load_paths"].dims == ("N", "shear_rate", "time")
+    assert ts["chain_particles"].dims == ("N", "shear_rate", "frame_time", "chain_size")
+    np.testing.assert_array_equal(ts["chain_particles"].sel(shear_rate=500.0, N=300).values,
+                                  tiny_run["chain_particles"].values)
+    np.testing.assert_allclose(ts["frame_time"].values, tiny_run["frame_time"].values, rtol=0, atol=1e-12)
+    for name in ("n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction"):
+        assert summary[f"{name}_steady"].dims == ("N", "shear_rate")
+        np.testing.assert_array_equal(ts[name].sel(shear_rate=500.0, N=300).values, tiny_run[name].values)

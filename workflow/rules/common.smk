@@ -19,7 +19,7 @@ WORKFLOW_SET = {"snapshot_every": "snapshots"}
 # Parameters that are always dimensions of the aggregated datasets, because
 # the figures are organised by them (length 1 when fixed).
 ALWAYS_DIMS = ("N", "shear_rate")
-FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "topology", "chain_sizes")
 
 
 # ---- the one validator of every study config ------------------------------------

@@ -8,6 +8,7 @@ style, and every further one adds facets (a panel per combination). The
 paper's values (docs MODEL.md, "What the paper reports") are drawn in grey.
 """
 
+import functools
 import itertools
 import math
 
@@ -196,13 +197,41 @@ def bingham_fit(rate, stress):
     return float(tau_y), float(eta_eff)
 
 
+def theory_config(ds, sel):
+    """The run parameters of one line of a figure: the dataset's fixed parameters, then its
+    coordinates that are simcore parameters (N, H0, phi, ...)."""
+    from simcore import SPEC
+
+    def plain(v):
+        return v.item() if hasattr(v, "item") else v
+
+    cfg = {k: plain(ds.attrs[k]) for k in SPEC if k in ds.attrs}
+    cfg.update({k: plain(v) for k, v in sel.items() if k in SPEC})
+    return cfg
+
+
+@functools.lru_cache(maxsize=None)
+def _theory(items):
+    from simcore.analysis import chain_lattice_stress, point_dipole_stress
+
+    cfg = dict(items)
+    lattice = chain_lattice_stress(cfg)
+    return lattice["stress_max"], lattice["strain_at_max"], lattice["n"], point_dipole_stress(cfg)
+
+
+def theory(ds, sel):
+    """(lattice yield stress [Pa], its strain, spheres per chain, point-dipole stress [Pa]) of a line."""
+    return _theory(tuple(sorted(theory_config(ds, sel).items())))
+
+
 def fig8(ds):
     lay = Layout(ds, ds["stress_steady"])
     fig, axes = lay.figure()
     seeds = n_seeds(ds) > 1
     rate = ds["shear_rate"].values.astype(float)
-    fits = []
+    fits, lattice_notes, dipole_notes = [], [], []
     for ax, facet in zip(axes, lay.facets):
+        drawn_dipole = set()
         for sel, style, label in lay.lines(facet):
             peak, peak_sd, _ = over_seeds(ds["stress_peak"].sel(sel))
             steady, steady_sd, _ = over_seeds(ds["stress_steady"].sel(sel))
@@ -221,6 +250,16 @@ def fig8(ds):
                         label=f"Bingham fit, {label}: τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
                 fits.append(f"{label}{' (' + lay.title(facet) + ')' if facet else ''}: "
                             f"τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
+            tau_lat, strain, n_chain, tau_pd = theory(ds, sel)
+            where = f"{label}{' (' + lay.title(facet) + ')' if facet else ''}"
+            ax.axhline(tau_lat / 1e3, color=style["color"], lw=1.4, linestyle=(0, (1, 1)),
+                       label=f"ideal chain lattice, {label}: {tau_lat / 1e3:.3g} kPa")
+            lattice_notes.append(f"{where}: {tau_lat:.4g} Pa at strain {strain:.3g} ({n_chain} spheres per chain)")
+            if round(tau_pd, 6) not in drawn_dipole:
+                drawn_dipole.add(round(tau_pd, 6))
+                ax.axhline(tau_pd / 1e3, color="0.55", lw=1.2, linestyle=(0, (5, 2, 1, 2)),
+                           label=f"point dipoles, 1.236 β² φ μ0 H0² = {tau_pd / 1e3:.3g} kPa")
+                dipole_notes.append(f"{tau_pd:.4g} Pa{' (' + lay.title(facet) + ')' if facet else ''}")
         ax.axhline(PAPER_STRESS_PEAK / 1e3, linestyle="--", label="paper peak ≈ 6 kPa" if ax is axes[0] else None, **REF)
         ax.axhline(EXPERIMENT_STRESS / 1e3, linestyle=":", label="experiments ≈ 5 kPa" if ax is axes[0] else None, **REF)
         ax.set_xlabel("shear rate [1/s]")
@@ -236,6 +275,14 @@ def fig8(ds):
         study_sentence(ds), lay.mapping_sentence(), steady_sentence(ds),
         "Peak: the largest stress sample of each run.", f"Error bars: {bars}.", spread_sentence(ds),
         ("Fits: " + "; ".join(fits) + ".") if fits else "No fit: fewer than two shear rates.",
+        "Dotted, in each line's colour: the yield stress of an ideal lattice of straight single-width "
+        "chains of touching spheres spanning the gap, at the study's φ and H0, with converged mutual "
+        "moments, the model's dipole and contact forces within R_c, tilted by an affine shear and "
+        "maximised over the strain (simcore.analysis.chain_lattice_stress): " + "; ".join(lattice_notes) + ".",
+        "Dash-dotted grey: the classical point-dipole scaling τ = (9/8) ζ(3) g_max β² φ μ0 H0² = "
+        "1.236 β² φ μ0 H0² (β = χ_eff/3; infinite chains of fixed point dipoles, every pair along the "
+        "chain, no repulsion, affine tilt, g = cos⁴θ sinθ (5 cos²θ − 1) maximal at θ = 0.371, strain 0.389): "
+        + "; ".join(dipole_notes) + ".",
         "Grey: the paper's peak stress ≈ 6 kPa (dashed) and the experimental yield stress ≈ 5 kPa (dotted).",
     ])
     return fig, caption
@@ -361,9 +408,12 @@ FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7,
 
 
 def figure(name, path, out, log):
-    """Figure ``name`` (fig3 ... fig9) from the dataset at ``path`` -> ``out`` png, pdf, caption."""
+    """Figure ``name`` (fig3 ... fig9, or topology and chain_sizes of :mod:`.topology_figures`)
+    from the dataset at ``path`` -> ``out`` png, pdf, caption."""
+    from .topology_figures import FIGURES as TOPOLOGY_FIGURES
+
     with xr.open_dataset(path, engine="netcdf4") as ds:
         ds.load()
     log.info("%s from %s: dims %s", name, path, dict(ds.sizes))
-    fig, caption = FIGURES[name](ds)
+    fig, caption = {**FIGURES, **TOPOLOGY_FIGURES}[name](ds)
     save_figure(fig, out, caption)
