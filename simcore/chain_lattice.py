@@ -177,8 +177,9 @@ def chain_lattice_stress(config, strains=None, n_per_chain=None, dipole_model=No
     sphere of the next chain: the affine lattice re-forms into new chains
     and tau rises again, which no real structure does. Returns a dict:
     ``stress_max`` [Pa], ``strain_at_max``, ``strains`` and ``stress`` [Pa]
-    (the grid's curve), ``n``, ``b`` [m], ``d`` [m], ``dipole_model``.
-    ``n_per_chain``, ``dipole_model``, ``spacing``: as :class:`ChainLattice`.
+    (the grid's curve), ``force_per_chain`` [N] (the plate force per chain
+    at the maximum, stress_max d^2), ``chains_per_area`` [1/m^2] (1/d^2),
+    ``n``, ``b`` [m], ``d`` [m], ``dipole_model``. ``n_per_chain``, ``dipole_model``, ``spacing``: as :class:`ChainLattice`.
     """
     lattice = ChainLattice(config, n_per_chain, dipole_model, spacing)
     grid = np.linspace(0.0, 1.0, 101) if strains is None else np.asarray(strains, np.float64)
@@ -203,6 +204,7 @@ def chain_lattice_stress(config, strains=None, n_per_chain=None, dipole_model=No
     if curve[i] > value:  # the maximum sits on the grid's edge
         best, value = float(grid[i]), float(curve[i])
     return {"stress_max": float(value), "strain_at_max": float(best), "strains": grid, "stress": curve,
+            "force_per_chain": float(value) * lattice.d**2, "chains_per_area": 1.0 / lattice.d**2,
             "n": lattice.n, "b": lattice.b, "d": lattice.d, "dipole_model": lattice.dipole_model}
 
 

@@ -216,11 +216,13 @@ def _theory(items):
 
     cfg = dict(items)
     lattice = chain_lattice_stress(cfg)
-    return lattice["stress_max"], lattice["strain_at_max"], lattice["n"], point_dipole_stress(cfg)
+    lattice["point_dipole_stress"] = point_dipole_stress(cfg)
+    return lattice
 
 
 def theory(ds, sel):
-    """(lattice yield stress [Pa], its strain, spheres per chain, point-dipole stress [Pa]) of a line."""
+    """The ideal chain lattice of a line (:func:`simcore.analysis.chain_lattice_stress`'s dict)
+    with ``point_dipole_stress`` [Pa] added."""
     return _theory(tuple(sorted(theory_config(ds, sel).items())))
 
 
@@ -250,7 +252,8 @@ def fig8(ds):
                         label=f"Bingham fit, {label}: τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
                 fits.append(f"{label}{' (' + lay.title(facet) + ')' if facet else ''}: "
                             f"τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
-            tau_lat, strain, n_chain, tau_pd = theory(ds, sel)
+            th = theory(ds, sel)
+            tau_lat, strain, n_chain, tau_pd = th["stress_max"], th["strain_at_max"], th["n"], th["point_dipole_stress"]
             where = f"{label}{' (' + lay.title(facet) + ')' if facet else ''}"
             ax.axhline(tau_lat / 1e3, color=style["color"], lw=1.4, linestyle=(0, (1, 1)),
                        label=f"ideal chain lattice, {label}: {tau_lat / 1e3:.3g} kPa")

@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from .paper_figures import LINESTYLES, Layout, describe, join, nearest_rate, over_seeds, spread_sentence  # noqa: E402
-from .paper_figures import study_sentence, theory_config  # noqa: E402
+from .paper_figures import study_sentence, theory, theory_config  # noqa: E402
 
 TOPOLOGY_RATE = 500.0  # [1/s], as Fig. 9
 
@@ -52,7 +52,7 @@ def topology(ds):
         ("largest chain / N", lambda d, p: d["largest_chain_fraction"]),
     ]
     fig, axes = plt.subplots(len(rows), 1, figsize=(6.4, 2.0 * len(rows)), sharex=True, layout="constrained")
-    per_path = []
+    per_path, lattice_notes = [], []
     for sel, style, label in lay.lines(fixed):
         run = sub.sel(sel)
         p = _params(ds, sel)
@@ -66,6 +66,11 @@ def topology(ds):
                 s = sd.values[ok]
                 ax.fill_between(t[ok], y[ok] - s, y[ok] + s, color=style["color"], alpha=0.2, lw=0)
             ax.set_ylabel(ylabel, fontsize=8)
+        lattice = theory(ds, sel)
+        axes[1].axhline(lattice["chains_per_area"] * p.h**2, color=style["color"], lw=1.0, linestyle=(0, (1, 1)))
+        axes[2].axhline(lattice["force_per_chain"] / p.F0, color=style["color"], lw=1.0, linestyle=(0, (1, 1)))
+        lattice_notes.append(f"{label}: {lattice['chains_per_area'] * p.h**2:.3g} chains carrying "
+                             f"{lattice['force_per_chain'] / p.F0:.3g} F0 each at its yield")
         branch, _, _ = over_seeds(run["n_branch_points"] / p.N)
         axes[3].plot(branch["time"].values * 1e3, branch.values, color=style["color"], linestyle=":", lw=1.1)
         # the steady window's force per path, for the caption
@@ -90,10 +95,14 @@ def topology(ds):
         "Load paths: the largest number of edge-disjoint contact paths from the top- to the bottom-pinned "
         "particles (a max flow with capacity 1 per contact).",
         "Third panel: the plate force τ h² shared by the load paths, in units of F0 = 3 μ0 m0²/(4π (2a)⁴) "
-        f"= {p0.F0:.4g} N, the head-to-tail force of two touching isolated spheres (dashed: 1).",
+        f"= {p0.F0:.4g} N, the force scale of docs/MODEL.md (two touching isolated spheres along the "
+        "field attract with 2 F0; dashed: 1).",
         "Cycle rank: contacts − particles in chains + chains, the independent loops; branch points: "
         "particles with 3 or more contacts; both per particle.",
         "Largest chain: its particles over N.",
+        "Dotted, in each line's colour (second and third panel): the ideal chain lattice of Fig. 8 "
+        "(straight chains of touching spheres at the study's φ and H0, mutual moments, affine tilt) "
+        "over the same plate area h²: " + "; ".join(lattice_notes) + ".",
         "Steady window (last half of each run): " + "; ".join(per_path) + ".",
     ])
     return fig, caption
