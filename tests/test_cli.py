@@ -14,7 +14,8 @@ import yaml
 
 TINY = {"N": 300, "t_end": 30 * 5e-8, "shear_rate": 500.0, "metrics_every": 10, "snapshot_every": 15}
 METRICS = ["stress", "stress_bottom", "c", "c_over_c0", "L", "L_over_L0",
-           "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom"]
+           "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom",
+           "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction"]
 
 
 def simcore_cli(*args, timeout=600):
@@ -37,7 +38,7 @@ def tiny_run(tmp_path_factory):
 
 def test_run_file_schema(tiny_run):
     ds, _ = tiny_run
-    assert dict(ds.sizes) == {"time": 4, "frame": 3, "particle": 300, "axis": 3}
+    assert dict(ds.sizes) == {"time": 4, "frame": 3, "particle": 300, "axis": 3, "chain_size": 25}
     assert list(ds.axis.values) == ["x", "y", "z"]
     assert list(ds.step.values) == [0, 10, 20, 30]
     assert list(ds.frame_step.values) == [0, 15, 30]
@@ -50,6 +51,7 @@ def test_run_file_schema(tiny_run):
     assert ds.position.dims == ("frame", "particle", "axis") and ds.position.attrs["units"] == "m"
     assert ds.moment.dims == ("frame", "particle", "axis") and ds.moment.attrs["units"] == "A m2"
     assert ds.pinned.dims == ("frame", "particle") and ds.pinned.dtype == np.int8
+    assert ds.chain_particles.dims == ("frame", "chain_size") and (ds.chain_particles.sum("chain_size") == 300).all()
     for key in ["N", "phi", "a", "mu_f", "mu_p", "H0", "eta", "shear_rate", "dt", "t_end", "k_rep",
                 "cutoff", "contact", "dipole_model", "dipole_iterations", "repulsion_Q", "precision",
                 "seed", "moment_init", "backend", "metrics_every", "snapshot_every", "checkpoint_every",
