@@ -25,8 +25,10 @@ particles, so bin 0 counts the particles in no chain; the same bins for
 every N, so runs of different N aggregate on one ``chain_size`` axis).
 
 Cost: the degrees and the components are O(N + c); the max flow is
-Dinic's algorithm, O(sqrt(c)) phases of O(N + c) on unit capacities, all
-compiled with numba (``bench/topology_cost.py`` times it against networkx).
+Dinic's algorithm, a breadth-first search of O(N + c) per phase, one phase
+per distinct length of the shortest augmenting paths (33 phases for the 189 load paths of the quick
+study's final state at N = 10480), all compiled with numba
+(``bench/topology_cost.py`` times it against networkx).
 """
 
 import numpy as np
@@ -113,8 +115,8 @@ def load_paths(n, pairs, pinned):
     t = n + 1, with capacity c + 1 (more than any cut). Dinic's algorithm:
     breadth-first levels over the residual arcs, then a blocking flow of
     depth-first paths along level-increasing arcs; every source-sink path
-    crosses at least one contact, so each path adds exactly 1. On unit
-    capacities it needs O(sqrt(c)) phases of O(N + c) each.
+    crosses at least one contact, so each path adds exactly 1. Each phase's
+    search costs O(N + c) (it stops at the sink's level).
     """
     c = pairs.shape[0]
     s = n
