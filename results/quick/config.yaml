@@ -36,4 +36,3 @@ bench:
   repeats: 5
   backend: cpu
   precision: null
-
