@@ -50,3 +50,4 @@ include: "workflow/rules/report.smk"
 
 include: "workflow/rules/accuracy.smk"
 include: "workflow/rules/stability.smk"
+include: "workflow/rules/sensitivity.smk"

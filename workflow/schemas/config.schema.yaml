@@ -149,6 +149,9 @@ properties:
   stability:
     type: object
     description: the stability study's config (config/stability.yaml; its own schema, stability.schema.yaml)
+  sensitivity:
+    type: object
+    description: the sensitivity study's config (config/sensitivity.yaml; its own schema, sensitivity.schema.yaml)
 $defs:
   param:
     N: {type: integer, minimum: 2, default: 1380, description: "number of particles [1]; the box must be at least 2 R_c wide (N >= 245 at phi = 0.25, R_c = 8a)"}

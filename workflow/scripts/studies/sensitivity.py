@@ -1,0 +1,267 @@
+"""The sensitivity study: one sub-study per knob around the paper's point, each an
+ordinary study (runs -> timeseries.nc, summary.nc by :mod:`.paper`), and here
+what joins them: the table of every run, the power-law fits, the stability of
+each repulsion_Q and one figure per knob.
+
+* table.csv: one row per sub-study point (knob, parameter, value, N, seed,
+  dt [s], steps, and the summary's stress_peak, stress_steady [Pa],
+  c_over_c0_steady, L_over_L0_steady, n_spanning_steady, stress_peak_time [s]),
+  each quantity also relative to the base's seed mean (``*_rel``).
+* exponents.csv: per fitted knob and quantity, the exponent of the least-squares
+  line through (log value, log quantity) of every run, its standard error
+  (from the fit's residuals; none with two values), the prefactor, the points,
+  and the local exponents between successive values.
+* stability.csv: per repulsion_Q setting, the largest stable dt of the base
+  (the stability study's bisection), the dt the study gave it, and the margin
+  dt_stable / dt.
+"""
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from .common import save_figure, write_csv, write_text  # noqa: E402
+from .stability import read_trials, summarise  # noqa: E402
+
+QUANTITIES = ("stress_peak", "stress_steady", "c_over_c0_steady", "L_over_L0_steady", "n_spanning_steady",
+              "stress_peak_time")
+TABLE_COLUMNS = ("knob", "parameter", "value", "N", "seed", "dt", "steps") + QUANTITIES + tuple(
+    f"{q}_rel" for q in QUANTITIES[:4])
+FIT_QUANTITIES = ("stress_peak", "stress_steady")
+EXPONENT_COLUMNS = ("knob", "parameter", "N", "quantity", "exponent", "exponent_stderr", "prefactor", "points",
+                    "value_min", "value_max", "local_exponents")
+
+
+# ---- fits ------------------------------------------------------------------------
+
+def fit_power_law(x, y):
+    """Least-squares fit of y = A x^alpha on the logs: (alpha, stderr of alpha, A).
+
+    ``x``, ``y``: 1-d arrays of positive values (repeated x allowed: seeds).
+    stderr = sqrt(sum r^2 / (n - 2) / sum (log x - mean)^2), the standard error of
+    the slope from the residuals r; NaN when n = 2 or all x are equal.
+    """
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(x > 0) and np.all(y > 0)):
+        raise ValueError("a power-law fit needs positive, finite x and y")
+    lx, ly = np.log(x), np.log(y)
+    if lx.size < 2 or np.ptp(lx) == 0:
+        raise ValueError("a power-law fit needs at least two distinct x values")
+    sxx = float(((lx - lx.mean()) ** 2).sum())
+    alpha = float(((lx - lx.mean()) * (ly - ly.mean())).sum() / sxx)
+    intercept = float(ly.mean() - alpha * lx.mean())
+    n = lx.size
+    if n > 2:
+        resid = ly - (intercept + alpha * lx)
+        stderr = math.sqrt(float((resid ** 2).sum()) / (n - 2) / sxx)
+    else:
+        stderr = math.nan
+    return alpha, stderr, math.exp(intercept)
+
+
+def local_exponents(x, y):
+    """d log y / d log x between successive distinct x (y averaged over repeats)."""
+    xs = np.unique(np.asarray(x, float))
+    ym = np.array([np.mean(np.asarray(y, float)[np.asarray(x, float) == v]) for v in xs])
+    return [float(np.log(ym[i + 1] / ym[i]) / np.log(xs[i + 1] / xs[i])) for i in range(len(xs) - 1)]
+
+
+# ---- the table of every run --------------------------------------------------------
+
+def read_summary(path, parameter):
+    """{quantity: DataArray over (parameter, seed)} of one sub-study's summary.nc (N and
+    shear_rate, length 1, squeezed)."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    drop = [d for d in ds.dims if d not in (parameter, "seed")]
+    return ds.isel({d: 0 for d in drop})
+
+
+def table_rows(summaries, subs, runs, base_name="base"):
+    """Rows of table.csv. ``summaries``: {sub: path}; ``subs``: {sub: {"parameter", "N"}};
+    ``runs``: {sub: [{"coords", "dt", "steps"}]}."""
+    base = read_summary(summaries[base_name], "seed")
+    ref = {q: float(base[q].mean()) for q in QUANTITIES[:4]}
+    rows = []
+    for name, path in summaries.items():
+        parameter = subs[name]["parameter"]
+        ds = read_summary(path, parameter)
+        for run in runs[name]:
+            c = run["coords"]
+            sel = {d: c[d] for d in ("seed", parameter) if d in ds.dims}
+            point = ds.sel(sel)
+            row = {"knob": name, "parameter": parameter, "value": c.get(parameter, ""), "N": subs[name]["N"],
+                   "seed": c["seed"], "dt": run["dt"], "steps": run["steps"]}
+            for q in QUANTITIES:
+                row[q] = float(point[q])
+            for q in QUANTITIES[:4]:
+                row[f"{q}_rel"] = row[q] / ref[q]
+            rows.append(row)
+    return rows
+
+
+def exponent_rows(rows, fits):
+    """Rows of exponents.csv: every sub-study whose parameter is a fitted knob."""
+    out = []
+    params = {r["knob"]: r["parameter"] for r in rows}
+    for name, parameter in params.items():
+        if parameter not in fits:
+            continue
+        sel = [r for r in rows if r["knob"] == name]
+        x = np.array([float(r["value"]) for r in sel])
+        for q in FIT_QUANTITIES:
+            y = np.array([r[q] for r in sel])
+            alpha, err, pref = fit_power_law(x, y)
+            out.append({"knob": name, "parameter": parameter, "N": sel[0]["N"], "quantity": q, "exponent": alpha,
+                        "exponent_stderr": err, "prefactor": pref, "points": len(sel), "value_min": x.min(),
+                        "value_max": x.max(),
+                        "local_exponents": " ".join(f"{e:.3f}" for e in local_exponents(x, y))})
+    return out
+
+
+def stability_rows(trial_paths, settings, study_dt):
+    """Rows of stability.csv: ``settings`` {setting: point}, ``study_dt`` {setting: the dt
+    the study's runs of that setting use [s]}."""
+    rows = []
+    for setting, path in zip(settings, trial_paths):
+        trials = read_trials(path)
+        keys = list(settings[setting])
+        s = summarise(trials, keys, 5e-8)
+        rows.append({**{k: trials[0][k] for k in keys}, "dt_stable": s["dt_stable"], "dt_unstable": s["dt_unstable"],
+                     "study_dt": study_dt[setting], "margin": s["dt_stable"] / study_dt[setting],
+                     "c_over_c0_end_at_dt_stable": s["c_over_c0_end_at_dt_stable"],
+                     "failure_at_dt_unstable": s["failure_at_dt_unstable"], "trials": s["trials"]})
+    return rows
+
+
+# ---- Markdown ------------------------------------------------------------------------
+
+def _f(v, fmt):
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    return "-" if not math.isfinite(v) else format(v, fmt)
+
+
+def render_table(rows, paper_peak):
+    lines = ["# Sensitivity study: every run", "",
+             "N = 1380 unless the knob says N10480; 500 1/s; the quick study's settings over 2 ms, dt scaled "
+             "per run (simcore.timescales.aligned_dt). steady = mean over 1-2 ms; rel = relative to the mean of "
+             f"the base seeds. The paper's peak stress: {paper_peak / 1e3:g} kPa.", "",
+             "| knob | value | N | seed | dt [s] | steps | peak stress [kPa] | steady stress [kPa] | c/c0 | L/L0 "
+             "| spanning | peak rel | c/c0 rel | L/L0 rel |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in rows:
+        lines.append(f"| {r['knob']} | {_f(r['value'], 'g')} | {r['N']} | {r['seed']} | {_f(r['dt'], '.3g')} "
+                     f"| {r['steps']} | {_f(r['stress_peak'] / 1e3, '.3f')} | {_f(r['stress_steady'] / 1e3, '.3f')} "
+                     f"| {_f(r['c_over_c0_steady'], '.3f')} | {_f(r['L_over_L0_steady'], '.2f')} "
+                     f"| {_f(r['n_spanning_steady'], '.1f')} | {_f(r['stress_peak_rel'], '.2f')} "
+                     f"| {_f(r['c_over_c0_steady_rel'], '.3f')} | {_f(r['L_over_L0_steady_rel'], '.2f')} |")
+    return "\n".join(lines) + "\n"
+
+
+def render_exponents(rows, stab):
+    lines = ["# Fitted exponents: stress ~ knob^exponent", "",
+             "Least squares on the logs of every run of the sub-study (500 1/s, 2 ms); +- is the standard error "
+             "of the slope from the residuals (none with two values). Local: d log stress / d log knob between "
+             "successive values.", "",
+             "| knob | N | quantity | exponent | +- | points | range | local exponents |",
+             "| --- | ---: | --- | ---: | ---: | ---: | --- | --- |"]
+    for r in rows:
+        lines.append(f"| {r['parameter']} | {r['N']} | {r['quantity']} | {_f(r['exponent'], '.3f')} "
+                     f"| {_f(r['exponent_stderr'], '.3f')} | {r['points']} | {_f(r['value_min'], 'g')} - "
+                     f"{_f(r['value_max'], 'g')} | {r['local_exponents']} |")
+    lines += ["", "## Where each repulsion_Q is stable", "",
+              "The base (N = 1380, 500 1/s, one warm sweep), trials of the stability study's bisection.", "",
+              "| repulsion_Q | dt_stable [s] | dt_unstable [s] | study dt [s] | dt_stable / study dt | c/c0 at t_end "
+              "| failure above |", "| --- | ---: | ---: | ---: | ---: | ---: | --- |"]
+    for r in stab:
+        lines.append(f"| {r['repulsion_Q']} | {_f(r['dt_stable'], '.3g')} | {_f(r['dt_unstable'], '.3g')} "
+                     f"| {_f(r['study_dt'], '.3g')} | {_f(r['margin'], '.2f')} "
+                     f"| {_f(r['c_over_c0_end_at_dt_stable'], '.3f')} | {r['failure_at_dt_unstable'][:90]} |")
+    return "\n".join(lines) + "\n"
+
+
+# ---- figures -------------------------------------------------------------------------
+
+PANELS = (("stress", "stress [kPa]"), ("c_over_c0_steady", "steady c/c0"), ("L_over_L0_steady", "steady L/L0"))
+
+
+def knob_figure(rows, parameter, paper_peak, out):
+    """Peak and steady stress, steady c/c0 and L/L0 against one knob (every N of it):
+    the mean over seeds, error bars the standard deviation over seeds where there are
+    several; the grey band the base's seed spread (mean +- 1 std)."""
+    base = [r for r in rows if r["knob"] == "base"]
+    sel = [r for r in rows if r["parameter"] == parameter and r["knob"] != "base"]
+    numeric = all(isinstance(r["value"], (int, float)) for r in sel)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    labels = sorted({r["value"] for r in sel}, key=lambda v: v if numeric else str(v))
+    pos = (lambda v: float(v)) if numeric else (lambda v: labels.index(v))
+    for ax, (key, ylabel) in zip(axes, PANELS):
+        series = [("stress_peak", "peak", "o-"), ("stress_steady", "steady", "s--")] if key == "stress" else [
+            (key, None, "o-")]
+        scale = 1e-3 if key == "stress" else 1.0
+        for n_i, N in enumerate(sorted({r["N"] for r in sel})):
+            for q, name, style in series:
+                xs, ms, ss = [], [], []
+                for v in labels:
+                    ys = [r[q] * scale for r in sel if r["value"] == v and r["N"] == N]
+                    if ys:
+                        xs.append(pos(v))
+                        ms.append(np.mean(ys))
+                        ss.append(np.std(ys) if len(ys) > 1 else 0.0)
+                label = f"N = {N}" + (f", {name}" if name else "")
+                ax.errorbar(xs, ms, yerr=ss, fmt=style, color=f"C{n_i}", ms=5, capsize=3, label=label,
+                            mfc="none" if name == "steady" else None)
+            for q, name, _ in series:
+                if N == 1380 and base:
+                    b = np.array([r[q] * scale for r in base])
+                    ax.axhspan(b.mean() - b.std(), b.mean() + b.std(), color="0.85", zorder=0)
+        if key == "stress":
+            ax.axhline(paper_peak * 1e-3, color="k", ls=":", lw=1, label=f"paper peak {paper_peak / 1e3:g} kPa")
+            if numeric:
+                ax.set_yscale("log")
+        if numeric:
+            ax.set_xscale("log")
+        else:
+            ax.set_xticks(range(len(labels)))
+            ax.set_xticklabels(labels)
+        ax.set_xlabel(parameter)
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"sensitivity to {parameter} (500 1/s, 2 ms)", fontsize=10)
+    fig.tight_layout()
+    caption = (f"Sensitivity to {parameter} around the paper's point (phi 0.25, a 3.5 um, H0 100 kA/m, k_rep 20, "
+               f"R_c 8a, mutual dipoles, contact Q; 500 1/s; the quick study's settings over 2 ms, dt scaled per "
+               f"run). Left: peak (largest sample) and steady (mean over 1-2 ms) top-plate stress, the paper's "
+               f"{paper_peak / 1e3:g} kPa dotted; middle: steady c/c0; right: steady L/L0. Points: mean over "
+               f"seeds, error bars the standard deviation over seeds where there are several; grey bands: the "
+               f"base's seed spread (N = 1380, mean +- 1 std).")
+    save_figure(fig, out, caption, bbox_inches="tight")
+
+
+# ---- the rule ------------------------------------------------------------------------
+
+def report(summaries, subs, runs, trial_paths, stab_settings, study_dt, fits, paper_peak, out, log):
+    """All sub-studies -> table.csv/.md, exponents.csv/.md, stability.csv, one figure per
+    knob parameter (``out["figures"]``: {parameter: {"png", "pdf", "caption"}})."""
+    rows = table_rows(summaries, subs, runs)
+    write_csv(out["table"], rows, TABLE_COLUMNS)
+    write_text(out["table_md"], render_table(rows, paper_peak))
+    exps = exponent_rows(rows, fits)
+    write_csv(out["exponents"], exps, EXPONENT_COLUMNS)
+    stab = stability_rows(trial_paths, stab_settings, study_dt)
+    write_csv(out["stability"], stab, list(stab[0]))
+    write_text(out["exponents_md"], render_exponents(exps, stab))
+    for parameter, files in out["figures"].items():
+        knob_figure(rows, parameter, paper_peak, files)
+        log.info("figure %s", parameter)
+    for r in exps:
+        log.info("%s (N = %s): %s ~ ^%.3f +- %.3f", r["parameter"], r["N"], r["quantity"], r["exponent"],
+                 r["exponent_stderr"])
