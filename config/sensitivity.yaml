@@ -35,7 +35,7 @@ sensitivity:
 
   # The seed-to-seed spread at the paper's point: the `base` sub-study
   # (sweep: seed). A knob's run at the base values is the base run itself.
-  base_seeds: [0, 1, 2]
+  base_seeds: [0, 1]
 
   # Time step per run: simcore.timescales.aligned_dt(run, base) = base dt / n,
   # n = ceil(tau_c(base) / tau_c(run)), tau_c = t0 / (k_rep q) the contact
@@ -48,16 +48,13 @@ sensitivity:
   # `values` of the simcore parameter `parameter` (default: the name), over
   # `seeds`, with `set` changing other base parameters (the N = 10480 checks).
   knobs:
-    H0: {values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5, 4.0e+5], seeds: [0]}   # [A/m]
+    H0: {values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5], seeds: [0]}   # [A/m]
     phi: {values: [0.10, 0.15, 0.25, 0.35], seeds: [0]}
-    a: {values: [1.75e-6, 3.5e-6, 7.0e-6], seeds: [0]}                     # [m]
+    a: {values: [3.5e-6, 7.0e-6], seeds: [0]}                     # [m]
     k_rep: {values: [12.0, 20.0, 30.0], seeds: [0]}
     dipole_model: {values: [fixed, mutual], seeds: [0]}
-    repulsion_Q: {values: [contact, paper_eq15], seeds: [0]}
-    cutoff: {values: [6.0, 8.0, 10.0, 12.0], seeds: [0]}                   # in radii
-    # the checks at N = 10480 of the two knobs with the largest effect
-    H0_N10480: {parameter: H0, values: [5.0e+4, 1.0e+5], seeds: [0], set: {N: 10480}}
-    phi_N10480: {parameter: phi, values: [0.25, 0.35], seeds: [0], set: {N: 10480}}
+    repulsion_Q: {values: [contact, paper_eq15], seeds: [0], set: {t_end: 5.0e-4}}
+    cutoff: {values: [6.0, 8.0, 10.0], seeds: [0]}                   # in radii
 
   # The largest stable dt of the base with each repulsion_Q (bisection of the
   # stability study, its search function and rule script): where paper_eq15 is
@@ -70,7 +67,7 @@ sensitivity:
       dt_start: 1.0e-7        # [s]
       dt_min: 1.0e-9          # [s]
       dt_max: 1.0e-5          # [s]
-      bisections: 3           # 2^(1/8): 9 %
+      bisections: 2           # 2^(1/4): 19 %
       min_gap: 0.9
       frames: 200
 

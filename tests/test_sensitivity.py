@@ -146,7 +146,9 @@ def edit_config(wd, edit):
     (lambda c: c["knobs"].update(k_rp={"values": [12, 30], "seeds": [0]}), ["knobs.k_rp", "did you mean k_rep"]),
     pytest.param(lambda c: c["knobs"]["phi"].update(values=[0.1, 0.7]), ["knobs.phi", "phi"],
                  marks=pytest.mark.slow),
-    pytest.param(lambda c: c["knobs"]["H0_N10480"]["set"].update(H0=2e5), ["knobs.H0_N10480.set.H0", "the knob itself"],
+    pytest.param(lambda c: c["knobs"]["H0"].update(set={"H0": 2e5}), ["knobs.H0.set.H0", "the knob itself"],
+                 marks=pytest.mark.slow),
+    pytest.param(lambda c: c["knobs"]["phi"].update(set={"N": 10480, "dtt": 1e-7}), ["knobs.phi.set.dtt", "did you mean dt"],
                  marks=pytest.mark.slow),
     pytest.param(lambda c: c["base"].update(seed=3), ["base.seed", "base_seeds"], marks=pytest.mark.slow),
     pytest.param(lambda c: c["knobs"]["a"].update(values=[3.5e-6]), ["knobs.a.values"], marks=pytest.mark.slow),
@@ -166,8 +168,8 @@ def test_bad_sensitivity_config_names_the_key(tmp_path, edit, names):
 def tiny_sensitivity(c):
     """N = 300, 20 us: H0 (three values, one scaled dt) and the dipole model, two base seeds."""
     c["base"].update(N=300, t_end=2.0e-5, metrics_every=5)
-    c["base_seeds"] = [0, 1]
-    c["knobs"] = {"H0": {"values": [5.0e4, 1.0e5, 2.0e5], "seeds": [0]},
+    c["base_seeds"] = [1, 0]  # seed 1 has particles pinned to the top plate within 20 us: stress > 0
+    c["knobs"] = {"H0": {"values": [5.0e4, 1.0e5, 2.0e5], "seeds": [1]},
                   "dipole_model": {"values": ["fixed", "mutual"], "seeds": [0, 1]}}
     c["stability"]["search"].update(t_end=4.0e-6, dt_start=1.6e-6, bisections=1, frames=10)
     c["fits"] = ["H0"]
@@ -183,9 +185,9 @@ def test_sensitivity_study_end_to_end(tmp_path):
     # the knob's runs at the base values are the base runs: made once
     assert not (res / "H0" / "runs" / "H0~100000").exists()
     assert not (res / "dipole_model" / "runs" / "dipole_model~mutual").exists()
-    fast = yaml.safe_load((res / "H0" / "runs" / "H0~200000" / "seed~0" / "params.yaml").read_text())
+    fast = yaml.safe_load((res / "H0" / "runs" / "H0~200000" / "seed~1" / "params.yaml").read_text())
     assert fast["dt"] == pytest.approx(1e-7) and fast["metrics_every"] == 20  # 1/4 of dt, same sample times
-    slow = yaml.safe_load((res / "H0" / "runs" / "H0~50000" / "seed~0" / "params.yaml").read_text())
+    slow = yaml.safe_load((res / "H0" / "runs" / "H0~50000" / "seed~1" / "params.yaml").read_text())
     assert slow["dt"] == pytest.approx(4e-7) and slow["metrics_every"] == 5
     ds = xr.open_dataset(res / "H0" / "summary.nc")
     assert list(ds["H0"].values) == [5e4, 1e5, 2e5] and ds.sizes["seed"] == 1
@@ -193,7 +195,7 @@ def test_sensitivity_study_end_to_end(tmp_path):
     base = xr.open_dataset(res / "base" / "summary.nc")
     assert base.sizes["seed"] == 2
     # the base run, read through the H0 sub-study, is the same run
-    assert float(ds["stress_peak"].sel(H0=1e5, seed=0).squeeze()) == float(base["stress_peak"].sel(seed=0).squeeze())
+    assert float(ds["stress_peak"].sel(H0=1e5, seed=1).squeeze()) == float(base["stress_peak"].sel(seed=1).squeeze())
     dip = xr.open_dataset(res / "dipole_model" / "summary.nc")
     assert sorted(dip["dipole_model"].values) == ["fixed", "mutual"] and dip.sizes["seed"] == 2
     ts = xr.open_dataset(res / "H0" / "timeseries.nc")
@@ -207,6 +209,7 @@ def test_sensitivity_study_end_to_end(tmp_path):
     x = np.array([5e4, 1e5, 2e5])
     y = np.array([float(next(r for r in table if r["knob"] == "H0" and float(r["value"]) == v)["stress_peak"])
                   for v in x])
+    assert np.all(y > 0)
     peak = next(r for r in exps if r["quantity"] == "stress_peak")
     assert float(peak["exponent"]) == pytest.approx(np.polyfit(np.log(x), np.log(y), 1)[0], rel=1e-9)
     stab = simcore.read_csv(str(res / "stability.csv"))

@@ -115,6 +115,7 @@ rule sensitivity_report:
         study_dt=sens_stab_study_dt(),
         fits=SENS["fits"],
         paper_peak=SENS["paper_peak_stress"],
+        base=make_params(SENS["base"]).as_dict(),
         figure_parameters=SENS_FIGURES,
         figure_dir=f"{SENS_RESULTS}/figures",
     log:

@@ -11,4 +11,4 @@ figures = {k: {"png": f"{p.figure_dir}/{k}.png", "pdf": f"{p.figure_dir}/{k}.pdf
 out = {"table": sm.output.table, "table_md": sm.output.table_md, "exponents": sm.output.exponents,
        "exponents_md": sm.output.exponents_md, "stability": sm.output.stability, "figures": figures}
 report(dict(zip(p.subs, sm.input.summaries)), p.sub_info, p.runs, sm.input.trials, p.stab_settings, p.study_dt,
-       p.fits, p.paper_peak, out, rule_log(sm))
+       p.fits, p.paper_peak, p.base, out, rule_log(sm))

@@ -10,7 +10,8 @@ each repulsion_Q and one figure per knob.
 * exponents.csv: per fitted knob and quantity, the exponent of the least-squares
   line through (log value, log quantity) of every run, its standard error
   (from the fit's residuals; none with two values), the prefactor, the points,
-  and the local exponents between successive values.
+  and the local exponents between successive values (NaN where a stress is not
+  positive: nothing pinned to the plate yet).
 * stability.csv: per repulsion_Q setting, the largest stable dt of the base
   (the stability study's bisection), the dt the study gave it, and the margin
   dt_stable / dt.
@@ -116,11 +117,16 @@ def exponent_rows(rows, fits):
         x = np.array([float(r["value"]) for r in sel])
         for q in FIT_QUANTITIES:
             y = np.array([r[q] for r in sel])
-            alpha, err, pref = fit_power_law(x, y)
+            if np.all(y > 0):
+                alpha, err, pref = fit_power_law(x, y)
+                local = " ".join(f"{e:.3f}" for e in local_exponents(x, y))
+            else:  # no stress on the plates yet (a short run): no power law to fit
+                alpha = err = pref = math.nan
+                local = "not all values positive"
             out.append({"knob": name, "parameter": parameter, "N": sel[0]["N"], "quantity": q, "exponent": alpha,
                         "exponent_stderr": err, "prefactor": pref, "points": len(sel), "value_min": x.min(),
                         "value_max": x.max(),
-                        "local_exponents": " ".join(f"{e:.3f}" for e in local_exponents(x, y))})
+                        "local_exponents": local})
     return out
 
 
@@ -149,11 +155,11 @@ def _f(v, fmt):
     return "-" if not math.isfinite(v) else format(v, fmt)
 
 
-def render_table(rows, paper_peak):
+def render_table(rows, paper_peak, where):
     lines = ["# Sensitivity study: every run", "",
-             "N = 1380 unless the knob says N10480; 500 1/s; the quick study's settings over 2 ms, dt scaled "
-             "per run (simcore.timescales.aligned_dt). steady = mean over 1-2 ms; rel = relative to the mean of "
-             f"the base seeds. The paper's peak stress: {paper_peak / 1e3:g} kPa.", "",
+             f"The base: {where}; every other run changes one knob (and N where the knob's name says so), dt "
+             "scaled per run (simcore.timescales.aligned_dt). steady = mean over the steady window; rel = relative "
+             f"to the mean of the base seeds. The paper's peak stress: {paper_peak / 1e3:g} kPa.", "",
              "| knob | value | N | seed | dt [s] | steps | peak stress [kPa] | steady stress [kPa] | c/c0 | L/L0 "
              "| spanning | peak rel | c/c0 rel | L/L0 rel |",
              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
@@ -166,9 +172,9 @@ def render_table(rows, paper_peak):
     return "\n".join(lines) + "\n"
 
 
-def render_exponents(rows, stab):
+def render_exponents(rows, stab, where):
     lines = ["# Fitted exponents: stress ~ knob^exponent", "",
-             "Least squares on the logs of every run of the sub-study (500 1/s, 2 ms); +- is the standard error "
+             f"Least squares on the logs of every run of the sub-study (base: {where}); +- is the standard error "
              "of the slope from the residuals (none with two values). Local: d log stress / d log knob between "
              "successive values.", "",
              "| knob | N | quantity | exponent | +- | points | range | local exponents |",
@@ -178,7 +184,7 @@ def render_exponents(rows, stab):
                      f"| {_f(r['exponent_stderr'], '.3f')} | {r['points']} | {_f(r['value_min'], 'g')} - "
                      f"{_f(r['value_max'], 'g')} | {r['local_exponents']} |")
     lines += ["", "## Where each repulsion_Q is stable", "",
-              "The base (N = 1380, 500 1/s, one warm sweep), trials of the stability study's bisection.", "",
+              f"The base ({where}), trials of the stability study's bisection (studies.stability.search).", "",
               "| repulsion_Q | dt_stable [s] | dt_unstable [s] | study dt [s] | dt_stable / study dt | c/c0 at t_end "
               "| failure above |", "| --- | ---: | ---: | ---: | ---: | ---: | --- |"]
     for r in stab:
@@ -193,7 +199,7 @@ def render_exponents(rows, stab):
 PANELS = (("stress", "stress [kPa]"), ("c_over_c0_steady", "steady c/c0"), ("L_over_L0_steady", "steady L/L0"))
 
 
-def knob_figure(rows, parameter, paper_peak, out):
+def knob_figure(rows, parameter, paper_peak, where, out):
     """Peak and steady stress, steady c/c0 and L/L0 against one knob (every N of it):
     the mean over seeds, error bars the standard deviation over seeds where there are
     several; the grey band the base's seed spread (mean +- 1 std)."""
@@ -217,10 +223,11 @@ def knob_figure(rows, parameter, paper_peak, out):
                         ms.append(np.mean(ys))
                         ss.append(np.std(ys) if len(ys) > 1 else 0.0)
                 label = f"N = {N}" + (f", {name}" if name else "")
-                ax.errorbar(xs, ms, yerr=ss, fmt=style, color=f"C{n_i}", ms=5, capsize=3, label=label,
+                ax.errorbar(xs, ms, yerr=ss, fmt=style if numeric else style[0], color=f"C{n_i}", ms=5, capsize=3,
+                            label=label,
                             mfc="none" if name == "steady" else None)
             for q, name, _ in series:
-                if N == 1380 and base:
+                if base and N == base[0]["N"]:
                     b = np.array([r[q] * scale for r in base])
                     ax.axhspan(b.mean() - b.std(), b.mean() + b.std(), color="0.85", zorder=0)
         if key == "stress":
@@ -235,32 +242,42 @@ def knob_figure(rows, parameter, paper_peak, out):
         ax.set_xlabel(parameter)
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
-    fig.suptitle(f"sensitivity to {parameter} (500 1/s, 2 ms)", fontsize=10)
+    fig.suptitle(f"sensitivity to {parameter} ({where})", fontsize=10)
     fig.tight_layout()
-    caption = (f"Sensitivity to {parameter} around the paper's point (phi 0.25, a 3.5 um, H0 100 kA/m, k_rep 20, "
-               f"R_c 8a, mutual dipoles, contact Q; 500 1/s; the quick study's settings over 2 ms, dt scaled per "
-               f"run). Left: peak (largest sample) and steady (mean over 1-2 ms) top-plate stress, the paper's "
+    caption = (f"Sensitivity to {parameter} around the paper's point ({where}; dt scaled per run, "
+               f"simcore.timescales.aligned_dt). Left: peak (largest sample) and steady (mean over the steady "
+               f"window) top-plate stress, the paper's "
                f"{paper_peak / 1e3:g} kPa dotted; middle: steady c/c0; right: steady L/L0. Points: mean over "
                f"seeds, error bars the standard deviation over seeds where there are several; grey bands: the "
-               f"base's seed spread (N = 1380, mean +- 1 std).")
+               f"base's seed spread (mean +- 1 std).")
     save_figure(fig, out, caption, bbox_inches="tight")
 
 
 # ---- the rule ------------------------------------------------------------------------
 
-def report(summaries, subs, runs, trial_paths, stab_settings, study_dt, fits, paper_peak, out, log):
+def describe(base):
+    """The base's parameters in words, for captions and tables."""
+    return (f"N = {base['N']}, {base['shear_rate']:g} 1/s, phi {base['phi']:g}, a {base['a'] * 1e6:g} um, "
+            f"H0 {base['H0'] / 1e3:g} kA/m, k_rep {base['k_rep']:g}, R_c {base['cutoff']:g}a, {base['dipole_model']} "
+            f"dipoles ({base['dipole_iterations']} {base['moment_init']} sweep(s)), Q {base['repulsion_Q']}, "
+            f"dt {base['dt']:g} s, {base['t_end'] * 1e3:g} ms")
+
+
+def report(summaries, subs, runs, trial_paths, stab_settings, study_dt, fits, paper_peak, base, out, log):
     """All sub-studies -> table.csv/.md, exponents.csv/.md, stability.csv, one figure per
-    knob parameter (``out["figures"]``: {parameter: {"png", "pdf", "caption"}})."""
+    knob parameter (``out["figures"]``: {parameter: {"png", "pdf", "caption"}}); ``base``:
+    the base's complete parameters."""
+    where = describe(base)
     rows = table_rows(summaries, subs, runs)
     write_csv(out["table"], rows, TABLE_COLUMNS)
-    write_text(out["table_md"], render_table(rows, paper_peak))
+    write_text(out["table_md"], render_table(rows, paper_peak, where))
     exps = exponent_rows(rows, fits)
     write_csv(out["exponents"], exps, EXPONENT_COLUMNS)
     stab = stability_rows(trial_paths, stab_settings, study_dt)
     write_csv(out["stability"], stab, list(stab[0]))
-    write_text(out["exponents_md"], render_exponents(exps, stab))
+    write_text(out["exponents_md"], render_exponents(exps, stab, where))
     for parameter, files in out["figures"].items():
-        knob_figure(rows, parameter, paper_peak, files)
+        knob_figure(rows, parameter, paper_peak, where, files)
         log.info("figure %s", parameter)
     for r in exps:
         log.info("%s (N = %s): %s ~ ^%.3f +- %.3f", r["parameter"], r["N"], r["quantity"], r["exponent"],
