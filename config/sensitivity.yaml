@@ -51,10 +51,10 @@ sensitivity:
     H0: {values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5], seeds: [0]}   # [A/m]
     phi: {values: [0.10, 0.15, 0.25, 0.35], seeds: [0]}
     a: {values: [3.5e-6, 7.0e-6], seeds: [0]}                     # [m]
-    k_rep: {values: [12.0, 20.0, 30.0], seeds: [0]}
+    k_rep: {values: [12.0, 20.0], seeds: [0]}
     dipole_model: {values: [fixed, mutual], seeds: [0]}
     repulsion_Q: {values: [contact, paper_eq15], seeds: [0], set: {t_end: 5.0e-4}}
-    cutoff: {values: [6.0, 8.0, 10.0], seeds: [0]}                   # in radii
+    cutoff: {values: [6.0, 8.0], seeds: [0]}                   # in radii
 
   # The largest stable dt of the base with each repulsion_Q (bisection of the
   # stability study, its search function and rule script): where paper_eq15 is
@@ -63,7 +63,7 @@ sensitivity:
     settings:
       repulsion_Q: [contact, paper_eq15]
     search:
-      t_end: 2.0e-4           # [s]
+      t_end: 1.0e-4           # [s]
       dt_start: 1.0e-7        # [s]
       dt_min: 1.0e-9          # [s]
       dt_max: 1.0e-5          # [s]

@@ -109,7 +109,8 @@ rule sensitivity_report:
         subs=list(SENS_SUBS),
         sub_info={s: {"parameter": sens_parameter(s), "N": sens_fixed(SENS_PARAMS[s])["N"]} for s in SENS_SUBS},
         runs={s: [{"coords": dict(SENS_POINTS[s][p]), "dt": SENS_PARAMS[s][p]["dt"],
-                   "steps": int(round(SENS_PARAMS[s][p]["t_end"] / SENS_PARAMS[s][p]["dt"]))}
+                   "steps": int(round(SENS_PARAMS[s][p]["t_end"] / SENS_PARAMS[s][p]["dt"])),
+                   "t_end": SENS_PARAMS[s][p]["t_end"]}
                   for p in SENS_POINTS[s]] for s in SENS_SUBS},
         stab_settings={s: v["point"] for s, v in SENS_STAB.items()},
         study_dt=sens_stab_study_dt(),

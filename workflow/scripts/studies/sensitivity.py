@@ -31,7 +31,7 @@ from .stability import read_trials, summarise  # noqa: E402
 
 QUANTITIES = ("stress_peak", "stress_steady", "c_over_c0_steady", "L_over_L0_steady", "n_spanning_steady",
               "stress_peak_time")
-TABLE_COLUMNS = ("knob", "parameter", "value", "N", "seed", "dt", "steps") + QUANTITIES + tuple(
+TABLE_COLUMNS = ("knob", "parameter", "value", "N", "seed", "dt", "steps", "t_end") + QUANTITIES + tuple(
     f"{q}_rel" for q in QUANTITIES[:4])
 FIT_QUANTITIES = ("stress_peak", "stress_steady")
 EXPONENT_COLUMNS = ("knob", "parameter", "N", "quantity", "exponent", "exponent_stderr", "prefactor", "points",
@@ -85,7 +85,7 @@ def read_summary(path, parameter):
 
 def table_rows(summaries, subs, runs, base_name="base"):
     """Rows of table.csv. ``summaries``: {sub: path}; ``subs``: {sub: {"parameter", "N"}};
-    ``runs``: {sub: [{"coords", "dt", "steps"}]}."""
+    ``runs``: {sub: [{"coords", "dt" [s], "steps", "t_end" [s]}]}."""
     base = read_summary(summaries[base_name], "seed")
     ref = {q: float(base[q].mean()) for q in QUANTITIES[:4]}
     rows = []
@@ -97,7 +97,7 @@ def table_rows(summaries, subs, runs, base_name="base"):
             sel = {d: c[d] for d in ("seed", parameter) if d in ds.dims}
             point = ds.sel(sel)
             row = {"knob": name, "parameter": parameter, "value": c.get(parameter, ""), "N": subs[name]["N"],
-                   "seed": c["seed"], "dt": run["dt"], "steps": run["steps"]}
+                   "seed": c["seed"], "dt": run["dt"], "steps": run["steps"], "t_end": run["t_end"]}
             for q in QUANTITIES:
                 row[q] = float(point[q])
             for q in QUANTITIES[:4]:
@@ -160,12 +160,14 @@ def render_table(rows, paper_peak, where):
              f"The base: {where}; every other run changes one knob (and N where the knob's name says so), dt "
              "scaled per run (simcore.timescales.aligned_dt). steady = mean over the steady window; rel = relative "
              f"to the mean of the base seeds. The paper's peak stress: {paper_peak / 1e3:g} kPa.", "",
-             "| knob | value | N | seed | dt [s] | steps | peak stress [kPa] | steady stress [kPa] | c/c0 | L/L0 "
-             "| spanning | peak rel | c/c0 rel | L/L0 rel |",
-             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+             "| knob | value | N | seed | dt [s] | steps | span [ms] | peak stress [kPa] | peak at [ms] "
+             "| steady stress [kPa] | c/c0 | L/L0 | spanning | peak rel | c/c0 rel | L/L0 rel |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+             "| ---: |"]
     for r in rows:
         lines.append(f"| {r['knob']} | {_f(r['value'], 'g')} | {r['N']} | {r['seed']} | {_f(r['dt'], '.3g')} "
-                     f"| {r['steps']} | {_f(r['stress_peak'] / 1e3, '.3f')} | {_f(r['stress_steady'] / 1e3, '.3f')} "
+                     f"| {r['steps']} | {_f(r['t_end'] * 1e3, 'g')} | {_f(r['stress_peak'] / 1e3, '.3f')} "
+                     f"| {_f(r['stress_peak_time'] * 1e3, '.3f')} | {_f(r['stress_steady'] / 1e3, '.3f')} "
                      f"| {_f(r['c_over_c0_steady'], '.3f')} | {_f(r['L_over_L0_steady'], '.2f')} "
                      f"| {_f(r['n_spanning_steady'], '.1f')} | {_f(r['stress_peak_rel'], '.2f')} "
                      f"| {_f(r['c_over_c0_steady_rel'], '.3f')} | {_f(r['L_over_L0_steady_rel'], '.2f')} |")
@@ -227,7 +229,7 @@ def knob_figure(rows, parameter, paper_peak, where, out):
                             label=label,
                             mfc="none" if name == "steady" else None)
             for q, name, _ in series:
-                if base and N == base[0]["N"]:
+                if base and N == base[0]["N"] and all(r["t_end"] == base[0]["t_end"] for r in sel):
                     b = np.array([r[q] * scale for r in base])
                     ax.axhspan(b.mean() - b.std(), b.mean() + b.std(), color="0.85", zorder=0)
         if key == "stress":
@@ -249,7 +251,7 @@ def knob_figure(rows, parameter, paper_peak, where, out):
                f"window) top-plate stress, the paper's "
                f"{paper_peak / 1e3:g} kPa dotted; middle: steady c/c0; right: steady L/L0. Points: mean over "
                f"seeds, error bars the standard deviation over seeds where there are several; grey bands: the "
-               f"base's seed spread (mean +- 1 std).")
+               f"base's seed spread (mean +- 1 std), drawn where the knob's runs span the base's time.")
     save_figure(fig, out, caption, bbox_inches="tight")
 
 
