@@ -176,6 +176,7 @@ def tiny_sensitivity(c):
     c["study"] = "sens_tiny"
 
 
+@pytest.mark.slow
 def test_sensitivity_study_end_to_end(tmp_path):
     wd = workdir(tmp_path)
     edit_config(wd, tiny_sensitivity)

@@ -117,8 +117,7 @@ rule sensitivity_report:
         fits=SENS["fits"],
         paper_peak=SENS["paper_peak_stress"],
         base=make_params(SENS["base"]).as_dict(),
-        figure_parameters=SENS_FIGURES,
-        figure_dir=f"{SENS_RESULTS}/figures",
+        figure_parameters=SENS_FIGURES,  # output.figures: png, pdf, txt of each, in this order
     log:
         f"{SENS_RESULTS}/logs/report.log",
     benchmark:

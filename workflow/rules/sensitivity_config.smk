@@ -4,6 +4,8 @@
 # and expanded into the parameters of every run, when Snakemake reads the
 # workflow. Included by sensitivity.smk.
 
+import posixpath
+
 from simcore.timescales import aligned_dt
 
 
@@ -115,7 +117,7 @@ def sens_stab_settings(cfg):
     check_names(SENS_SOURCE, "stability.settings", axes, SENS_STUDY_SET)
     for combo in itertools.product(*axes.values()):
         point = dict(zip(axes, combo))
-        name = "/".join(f"{k}~{format_value(v)}" for k, v in point.items())
+        name = posixpath.join(*(f"{k}~{format_value(v)}" for k, v in point.items()))
         prm = dict(cfg["base"], dt=cfg["stability"]["search"]["dt_start"], t_end=cfg["stability"]["search"]["t_end"])
         prm.update(point)
         try:
