@@ -15,8 +15,7 @@ configfile: "config/sensitivity.yaml"
 SENS_SOURCE = "config/sensitivity.yaml: sensitivity"
 # simcore parameters the study sets itself, per run
 SENS_STUDY_SET = {"seed": "set by the study (base_seeds, knobs.<name>.seeds)",
-                  "snapshot_every": "set by the study (snapshots)",
-                  "checkpoint_every": "not used by the study"}
+                  "snapshot_every": "set by the study (snapshots)"}
 SENS_BASE = "base"
 
 
