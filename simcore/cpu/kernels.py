@@ -11,6 +11,15 @@ Work per force evaluation (kernel units, :mod:`simcore.units`):
 3. :func:`pair_forces` evaluates each pair force once and adds it to i and
    subtracts it from j (Newton's third law, exactly).
 
+Multirate far field (``far_every > 1``, :mod:`simcore.cpu.backend`):
+:func:`far_part` computes the far pairs' (r >= r_split) field and force in
+one pass; the reductions start from an ``extra`` per-particle term (the held
+far field or far force; zeros otherwise, which adds nothing).
+
+Precision: positions are float64 in every run; :func:`pair_geometry` takes
+the separation in float64 (``c64``) and rounds it once to the run's
+precision, in which all pair arithmetic is done.
+
 Determinism: the rows are split into ``N_CHUNKS`` fixed blocks (independent
 of the thread count). A block's rows run in order on one thread and scatter
 into the block's own buffer, which spans only the particles the block
@@ -28,6 +37,7 @@ from numba import prange
 
 from ..jit import cpu_func, cpu_kernel
 from ..pairs import dipole_field, pair_energy, pair_force, separation
+from .vmath import cast_like
 
 N_CHUNKS = 16
 
@@ -38,14 +48,14 @@ def _chunk_rows(n, ch):
 
 
 @cpu_kernel
-def _reduce_field(bufs, win, c, m_new):
-    """m_i = y + beta * sum over blocks of the block fields at i."""
+def _reduce_field(bufs, win, c, m_new, extra):
+    """m_i = y + beta * (extra_i + sum over blocks of the block fields at i)."""
     lo, hi, off = win
     n = m_new.shape[0]
     for i in prange(n):
-        hx = c.zero
-        hy = c.zero
-        hz = c.zero
+        hx = extra[i, 0]
+        hy = extra[i, 1]
+        hz = extra[i, 2]
         for ch in range(N_CHUNKS):
             if lo[ch] <= i < hi[ch]:
                 q = off[ch] - lo[ch] + i
@@ -58,13 +68,14 @@ def _reduce_field(bufs, win, c, m_new):
 
 
 @cpu_kernel
-def _reduce_sum(bufs, win, c, out):
+def _reduce_sum(bufs, win, c, out, extra):
+    """out_i = extra_i + sum over blocks of the block sums at i."""
     lo, hi, off = win
     n = out.shape[0]
     for i in prange(n):
-        sx = c.zero
-        sy = c.zero
-        sz = c.zero
+        sx = extra[i, 0]
+        sy = extra[i, 1]
+        sz = extra[i, 2]
         for ch in range(N_CHUNKS):
             if lo[ch] <= i < hi[ch]:
                 q = off[ch] - lo[ch] + i
@@ -77,7 +88,7 @@ def _reduce_sum(bufs, win, c, out):
 
 
 @cpu_kernel
-def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
+def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, m_src, bufs, win, rmin2):
     lo, hi, off = win
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(pos.shape[0], ch)
@@ -89,12 +100,18 @@ def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
             xi = pos[i, 0]
             yi = pos[i, 1]
             zi = pos[i, 2]
+            mix = m_src[i, 0]
+            miy = m_src[i, 1]
+            miz = m_src[i, 2]
             hx = c.zero
             hy = c.zero
             hz = c.zero
             for q in range(start[i], start[i + 1]):
                 j = index[q]
-                dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c)
+                sx, sy, sz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c64)
+                dx = cast_like(sx, c.one)
+                dy = cast_like(sy, c.one)
+                dz = cast_like(sz, c.one)
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 < c.rc2:
                     inv_r = c.one / math.sqrt(r2)
@@ -107,7 +124,7 @@ def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
                     ir[q] = inv_r
                     if r2 < best:
                         best = r2
-                    if fuse:  # first sweep from m = y: the same field at i and at j
+                    if fuse == 1:  # first sweep from m = y: the same field at i and at j
                         fx, fy, fz = dipole_field(c.zero, c.one, c.zero, ax, ay, az, inv_r, c)
                         hx += fx
                         hy += fy
@@ -115,6 +132,15 @@ def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
                         bufs[base + j, 0] += fx
                         bufs[base + j, 1] += fy
                         bufs[base + j, 2] += fz
+                    elif fuse == 2:  # first sweep from m_src (a warm start), as in _sweep
+                        fx, fy, fz = dipole_field(m_src[j, 0], m_src[j, 1], m_src[j, 2], ax, ay, az, inv_r, c)
+                        hx += fx
+                        hy += fy
+                        hz += fz
+                        gx, gy, gz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                        bufs[base + j, 0] += gx
+                        bufs[base + j, 1] += gy
+                        bufs[base + j, 2] += gz
                 else:
                     ux[q] = c.zero
                     uy[q] = c.zero
@@ -127,18 +153,23 @@ def _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2):
         rmin2[ch] = best
 
 
-def pair_geometry(pos, start, index, c, geom, bufs, win, m_first=None):
+def pair_geometry(pos, start, index, c, c64, geom, bufs, win, extra, m_first=None, m_src=None):
     """Fill ``geom`` = (ux, uy, uz, 1/r) per half-list entry; zeros beyond R_c.
 
-    With ``m_first`` (N, 3), also write the first cold-start sweep into it.
+    ``pos`` (N, 3) float64 [a]; ``c64`` the float64 constants of ``c``.
+    With ``m_first`` (N, 3), also write into it the first Jacobi sweep
+    y + beta (extra + T m_src) of the listed pairs, from ``m_src`` (N, 3) or,
+    when that is None, from the cold start m = y. ``m_first`` may be
+    ``m_src`` itself (every read of m_src ends before the first write).
     Returns the smallest pair distance squared [a^2].
     """
-    rmin2 = np.empty(N_CHUNKS, pos.dtype)
+    rmin2 = np.empty(N_CHUNKS, geom[0].dtype)
     ux, uy, uz, ir = geom
-    fuse = m_first is not None
-    _geometry(pos, start, index, c, ux, uy, uz, ir, fuse, bufs, win, rmin2)
+    fuse = 0 if m_first is None else (1 if m_src is None else 2)
+    src = extra if m_src is None else m_src  # unread unless fuse == 2
+    _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, src, bufs, win, rmin2)
     if fuse:
-        _reduce_field(bufs, win, c, m_first)
+        _reduce_field(bufs, win, c, m_first, extra)
     return float(rmin2.min())
 
 
@@ -176,11 +207,15 @@ def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
             bufs[base + i, 2] += hz
 
 
-def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win):
-    """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old), into ``m_new``."""
+def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win, extra):
+    """One Jacobi sweep of Eq. 12: m_i = y + beta (extra_i + sum_j H(r_ij; m_j^old)), into ``m_new``.
+
+    ``extra`` (N, 3): a field added at every particle (the held far field;
+    zeros for a plain sweep).
+    """
     ux, uy, uz, ir = geom
     _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win)
-    _reduce_field(bufs, win, c, m_new)
+    _reduce_field(bufs, win, c, m_new, extra)
 
 
 @cpu_kernel
@@ -219,15 +254,116 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
             bufs[base + i, 2] += fz
 
 
-def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r):
-    """Total pair force on each particle [F_u] into ``force`` (N, 3).
+def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r, extra):
+    """Total pair force on each particle [F_u] into ``force`` (N, 3): ``extra`` (N, 3) plus the listed pairs'.
 
     The contact exponential is evaluated where 1/r > ``rep_inv_r`` (0: everywhere
     inside R_c).
     """
     ux, uy, uz, ir = geom
     _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, force.dtype.type(rep_inv_r))
-    _reduce_sum(bufs, win, c, force)
+    _reduce_sum(bufs, win, c, force, extra)
+
+
+@cpu_kernel
+def _far(start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, rep_inv_r, ir_split):
+    lo, hi, off = win
+    n = m.shape[0]
+    for ch in prange(N_CHUNKS):
+        i0, i1 = _chunk_rows(n, ch)
+        bufs[off[ch]:off[ch + 1], :] = c.zero
+        fbufs[off[ch]:off[ch + 1], :] = c.zero
+        base = off[ch] - lo[ch]
+        for i in range(i0, i1):
+            mix = m[i, 0]
+            miy = m[i, 1]
+            miz = m[i, 2]
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            fx = c.zero
+            fy = c.zero
+            fz = c.zero
+            for q in range(start[i], start[i + 1]):
+                inv_r = ir[q]
+                if inv_r == c.zero or inv_r > ir_split:  # beyond R_c, or a near pair
+                    continue
+                j = index[q]
+                ax = ux[q]
+                ay = uy[q]
+                az = uz[q]
+                mjx = m[j, 0]
+                mjy = m[j, 1]
+                mjz = m[j, 2]
+                ex, ey, ez = dipole_field(mjx, mjy, mjz, ax, ay, az, inv_r, c)
+                hx += ex
+                hy += ey
+                hz += ez
+                ex, ey, ez = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                bufs[base + j, 0] += ex
+                bufs[base + j, 1] += ey
+                bufs[base + j, 2] += ez
+                r = c.one / inv_r if inv_r > rep_inv_r else c.inf
+                gx, gy, gz = pair_force(mix, miy, miz, mjx, mjy, mjz, ax, ay, az, r, inv_r, c)
+                fx += gx
+                fy += gy
+                fz += gz
+                fbufs[base + j, 0] -= gx
+                fbufs[base + j, 1] -= gy
+                fbufs[base + j, 2] -= gz
+            bufs[base + i, 0] += hx
+            bufs[base + i, 1] += hy
+            bufs[base + i, 2] += hz
+            fbufs[base + i, 0] += fx
+            fbufs[base + i, 1] += fy
+            fbufs[base + i, 2] += fz
+
+
+def far_part(start, index, geom, m, c, bufs, fbufs, win, rep_inv_r, ir_split, h_far, f_far):
+    """The far pairs' (1/r <= ``ir_split``: r >= r_split, inside R_c) field and force, in one pass.
+
+    h_far (N, 3) = sum_far H(r_ij; m_j) [kernel units of T m], f_far (N, 3) =
+    sum_far F_ij [F_u]. ``bufs``, ``fbufs``: two block buffers of the list.
+    """
+    ux, uy, uz, ir = geom
+    t = m.dtype.type
+    _far(start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, t(rep_inv_r), t(ir_split))
+    zeros = np.zeros_like(h_far)
+    _reduce_sum(bufs, win, c, h_far, zeros)
+    _reduce_sum(fbufs, win, c, f_far, zeros)
+
+
+@cpu_kernel
+def _count_near(start, ir, ir_min, counts):
+    for i in prange(start.shape[0] - 1):
+        k = 0
+        for q in range(start[i], start[i + 1]):
+            if ir[q] > ir_min:
+                k += 1
+        counts[i + 1] = k
+
+
+@cpu_kernel
+def _fill_near(start, index, ir, ir_min, new_start, new_index):
+    for i in prange(start.shape[0] - 1):
+        k = new_start[i]
+        for q in range(start[i], start[i + 1]):
+            if ir[q] > ir_min:
+                new_index[k] = index[q]
+                k += 1
+
+
+def near_rows(start, index, ir, ir_min):
+    """The entries of a CSR pair list with 1/r > ``ir_min`` (r < r_split), as a CSR list (start, index).
+
+    Rows keep their order (ascending j), so sums over the near list have a fixed order.
+    """
+    counts = np.zeros(start.shape[0], np.int64)
+    _count_near(start, ir, ir_min, counts)
+    new_start = np.cumsum(counts)
+    new_index = np.empty(int(new_start[-1]), index.dtype)
+    _fill_near(start, index, ir, ir_min, new_start, new_index)
+    return new_start, new_index
 
 
 @cpu_func
