@@ -21,11 +21,14 @@ fixed:
   dt: 4.0e-07
   moment_init: warm
   dipole_iterations: 1
-  t_end: 0.001
+  far_every: 8
+  r_split: 4.0
+  t_end: 0.002
   seed: 0
   backend: cpu
   precision: auto
   metrics_every: 10
+  checkpoint_every: 500
 snapshots: first_last
 steady_fraction: 0.5
 bench:
