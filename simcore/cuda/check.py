@@ -435,6 +435,9 @@ def physics(rep, sizes, deadline, config_path, summary_path):
     with open(config_path) as fh:
         cfg = yaml.safe_load(fh)
     fixed, fraction = dict(cfg["fixed"]), float(cfg["steady_fraction"])
+    # the CUDA backend has no multirate far field: every pair at every evaluation (the CPU
+    # result it is compared with held the far field; within 0.8 % on every steady metric)
+    multirate = {k: fixed.pop(k) for k in ("far_every", "r_split") if k in fixed}
     n, rate = sizes.physics_n, sizes.physics_rate
     cpu_n = 10480 if sizes.extra else n
     if cpu_n not in cfg["sweep"]["N"] or rate not in [float(r) for r in cfg["sweep"]["shear_rate"]]:
@@ -445,7 +448,8 @@ def physics(rep, sizes, deadline, config_path, summary_path):
     ph.update(point=f"N = {n}, shear_rate = {rate:g} 1/s" + (f" (simulator; CPU point N = {cpu_n})" if sizes.extra
                                                               else ""),
               cpu_file=summary_path, reader=reader, steady_fraction=fraction, dt=fixed["dt"],
-              cpu_seconds_per_step=cpu_sps, rows=[], seconds_per_step={}, config=config_path)
+              cpu_seconds_per_step=cpu_sps, rows=[], seconds_per_step={}, config=config_path,
+              cpu_only_settings=multirate)
     rep.save()
     for precision in sizes.physics_precisions:
         run = {**fixed, **sizes.extra, "N": n, "shear_rate": rate, "backend": "cuda", "precision": precision}
