@@ -71,7 +71,7 @@ def test_simulate_jobs_ask_memory_and_time_from_N():
     for n, got in paper.items():  # paper.yaml: backend cuda, 40000 steps
         assert got == expected(n, 40000, cpu=False), n
     assert paper[1000000] == (5598, 1750)
-    quick = simulate_resources()  # config/config.yaml: backend cpu, 1 ms at dt = 4e-7 s
+    quick = simulate_resources()  # config/config.yaml: backend cpu, 2 ms at dt = 4e-7 s
     assert sorted(quick) == [1380, 10480]
     for n, got in quick.items():
-        assert got == expected(n, 2500, cpu=True), n
+        assert got == expected(n, 5000, cpu=True), n
