@@ -328,7 +328,8 @@ def test_a_full_disk_leaves_the_previous_datasets(two_runs, tmp_path, monkeypatc
 
 @pytest.mark.slow
 def test_sigint_stops_the_command_cleanly_and_the_next_run_resumes(tmp_path):
-    cfg = dict(OK, t_end=400 * OK["dt"], metrics_every=10, snapshot_every=100, checkpoint_every=1000)
+    # long enough (several seconds) that the first progress line, after 2 s, comes before the end
+    cfg = dict(OK, t_end=4000 * OK["dt"], metrics_every=100, snapshot_every=1000, checkpoint_every=10000)
     config = write_config(tmp_path / "c.yaml", cfg)
     out = tmp_path / "run.nc"
     proc = subprocess.Popen([sys.executable, "-m", "simcore", "run", config, "--out", str(out)],
@@ -341,7 +342,7 @@ def test_sigint_stops_the_command_cleanly_and_the_next_run_resumes(tmp_path):
     assert proc.wait(timeout=120) == 130, err
     assert "interrupted before step" in err and "Traceback" not in err, err
     step = int(err.split("interrupted before step ")[1].split(";")[0])
-    assert 0 < step < 400
+    assert 0 < step < 4000
     assert not out.exists() and _no_temporaries(tmp_path)
     state, why = load_checkpoint(str(out) + ".ckpt")
     assert why == "" and state["step"] == step  # written at the interruption, not at checkpoint_every
