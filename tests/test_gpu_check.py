@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from simcore.bench import bench_config
 from simcore.cuda import check, check_report
@@ -223,7 +224,9 @@ def test_rehearsal_under_the_simulator(tmp_path):
     ph = d["physics"]
     assert [(r["metric"], r["run"]) for r in ph["rows"]] == [
         (m, "cuda float32") for m in ("c_over_c0", "L_over_L0", "stress")]
-    assert ph["rows"][0]["cpu_steady"] == pytest.approx(1.2359308144612582)  # results/quick/summary.nc
+    with xr.open_dataset(SUMMARY) as cpu:  # the committed CPU result, read independently of the check
+        want = float(cpu["c_over_c0_steady"].sel(N=10480, shear_rate=500.0))
+    assert ph["rows"][0]["cpu_steady"] == pytest.approx(want, rel=1e-12)
     md = (tmp_path / "gpu_check.md").read_text()
     for title in ("## Device", "## Agreement", "## Timings", "## Physics", "## Sections"):
         assert title in md
