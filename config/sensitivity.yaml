@@ -11,8 +11,9 @@ sensitivity:
   study: sensitivity
 
   # The paper's point (N = 1380, 500 1/s) with the quick study's settings
-  # (config/config.yaml: dt 4e-7 s, one warm-started sweep) over the paper's
-  # 2 ms. Every run is this, with one knob changed.
+  # (config/config.yaml: dt 4e-7 s, one warm-started sweep, the far field
+  # refreshed every 8 steps beyond 4a) over the paper's 2 ms. Every run is
+  # this, with one knob changed.
   base:
     N: 1380
     shear_rate: 500.0         # [1/s]
@@ -28,6 +29,8 @@ sensitivity:
     dt: 4.0e-7                # [s] the reference time step, scaled per run (below)
     moment_init: warm
     dipole_iterations: 1
+    far_every: 8              # steps between far-field evaluations (kept in steps when dt is scaled)
+    r_split: 4.0              # near/far split in radii
     t_end: 2.0e-3             # [s] the paper's span
     backend: cpu
     precision: auto           # float64 on cpu
@@ -36,7 +39,7 @@ sensitivity:
 
   # The seed-to-seed spread at the paper's point: the `base` sub-study
   # (sweep: seed). A knob's run at the base values is the base run itself.
-  base_seeds: [0, 1]
+  base_seeds: [0, 1, 2, 3]
 
   # Time step per run: simcore.timescales.aligned_dt(run, base) = base dt / n,
   # n = ceil(tau_c(base) / tau_c(run)), tau_c = t0 / (k_rep q) the contact
@@ -49,13 +52,17 @@ sensitivity:
   # `values` of the simcore parameter `parameter` (default: the name), over
   # `seeds`, with `set` changing other base parameters (the N = 10480 checks).
   knobs:
-    H0: {values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5], seeds: [0]}   # [A/m]
-    phi: {values: [0.10, 0.15, 0.25, 0.35], seeds: [0]}
-    a: {values: [3.5e-6, 7.0e-6], seeds: [0]}                     # [m]
-    k_rep: {values: [12.0, 20.0], seeds: [0]}
-    dipole_model: {values: [fixed, mutual], seeds: [0]}
-    repulsion_Q: {values: [contact, paper_eq15], seeds: [0], set: {t_end: 5.0e-4}}
-    cutoff: {values: [6.0, 8.0], seeds: [0]}                   # in radii
+    H0: {values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5, 4.0e+5], seeds: [0]}   # [A/m]
+    phi: {values: [0.10, 0.15, 0.25, 0.35], seeds: [0, 1]}
+    a: {values: [1.75e-6, 3.5e-6, 7.0e-6], seeds: [0, 1]}              # [m]
+    k_rep: {values: [12.0, 20.0, 30.0], seeds: [0, 1]}
+    dipole_model: {values: [fixed, mutual], seeds: [0, 1]}
+    repulsion_Q: {values: [contact, paper_eq15], seeds: [0]}
+    cutoff: {values: [6.0, 8.0, 10.0, 12.0], seeds: [0, 1]}           # in radii
+    # the checks at N = 10480 of the knobs that move the stress
+    H0_N10480: {parameter: H0, values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5], seeds: [0], set: {N: 10480}}
+    phi_N10480: {parameter: phi, values: [0.10, 0.25, 0.35], seeds: [0], set: {N: 10480}}
+    dipole_model_N10480: {parameter: dipole_model, values: [fixed, mutual], seeds: [0], set: {N: 10480}}
 
   # The largest stable dt of the base with each repulsion_Q (bisection of the
   # stability study, its search function and rule script): where paper_eq15 is

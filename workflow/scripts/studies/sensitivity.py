@@ -262,7 +262,9 @@ def describe(base):
     return (f"N = {base['N']}, {base['shear_rate']:g} 1/s, phi {base['phi']:g}, a {base['a'] * 1e6:g} um, "
             f"H0 {base['H0'] / 1e3:g} kA/m, k_rep {base['k_rep']:g}, R_c {base['cutoff']:g}a, {base['dipole_model']} "
             f"dipoles ({base['dipole_iterations']} {base['moment_init']} sweep(s)), Q {base['repulsion_Q']}, "
-            f"dt {base['dt']:g} s, {base['t_end'] * 1e3:g} ms")
+            + (f"far field every {base['far_every']} steps beyond {base['r_split']:g}a, "
+               if base.get("far_every", 1) > 1 else "")
+            + f"dt {base['dt']:g} s, {base['t_end'] * 1e3:g} ms")
 
 
 def report(summaries, subs, runs, trial_paths, stab_settings, study_dt, fits, paper_peak, base, out, log):
