@@ -18,6 +18,7 @@ each repulsion_Q and one figure per knob.
 """
 
 import math
+import re
 
 import matplotlib
 
@@ -25,6 +26,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
+
+from simcore import SPEC  # noqa: E402
 
 from .common import save_figure, write_csv, write_text  # noqa: E402
 from .stability import read_trials, summarise  # noqa: E402
@@ -236,12 +240,15 @@ def knob_figure(rows, parameter, paper_peak, where, out):
             ax.axhline(paper_peak * 1e-3, color="k", ls=":", lw=1, label=f"paper peak {paper_peak / 1e3:g} kPa")
             if numeric:
                 ax.set_yscale("log")
-        if numeric:
+        if numeric:  # log axis, one labelled tick per value
             ax.set_xscale("log")
+            ax.set_xticks([float(v) for v in labels])
+            ax.set_xticklabels([f"{float(v):g}" for v in labels])
+            ax.xaxis.set_minor_formatter(NullFormatter())
         else:
             ax.set_xticks(range(len(labels)))
             ax.set_xticklabels(labels)
-        ax.set_xlabel(parameter)
+        ax.set_xlabel(axis_label(parameter))
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
     fig.suptitle(f"sensitivity to {parameter} ({where})", fontsize=10)
@@ -253,6 +260,15 @@ def knob_figure(rows, parameter, paper_peak, where, out):
                f"seeds, error bars the standard deviation over seeds where there are several; grey bands: the "
                f"base's seed spread (mean +- 1 std), drawn where the knob's runs span the base's time.")
     save_figure(fig, out, caption, bbox_inches="tight")
+
+
+def axis_label(parameter):
+    """A knob's axis label: its name and the units of its SPEC description ([..], or
+    [a] for lengths in radii; none for dimensionless and named choices)."""
+    text = SPEC[parameter][3]
+    m = re.search(r"\[([^\]]+)\]", text)
+    units = m.group(1) if m else ("a" if "in radii" in text else None)
+    return f"{parameter} [{units}]" if units else parameter
 
 
 # ---- the rule ------------------------------------------------------------------------
