@@ -60,7 +60,7 @@ sensitivity:
     repulsion_Q: {values: [contact, paper_eq15], seeds: [0]}
     cutoff: {values: [6.0, 8.0, 10.0, 12.0], seeds: [0, 1]}           # in radii
     # the checks at N = 10480 of the knobs that move the stress
-    H0_N10480: {parameter: H0, values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5], seeds: [0], set: {N: 10480}}
+    H0_N10480: {parameter: H0, values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5, 4.0e+5], seeds: [0], set: {N: 10480}}
     phi_N10480: {parameter: phi, values: [0.10, 0.25, 0.35], seeds: [0], set: {N: 10480}}
     dipole_model_N10480: {parameter: dipole_model, values: [fixed, mutual], seeds: [0], set: {N: 10480}}
 
