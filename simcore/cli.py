@@ -55,6 +55,8 @@ def cmd_run(args) -> int:
             key, value = parse_assignment(item)
             config[key] = value
         p = make_params(config)
+        if not args.progress_every > 0:
+            raise ConfigError("--progress-every", f"must be a positive number of seconds, got {args.progress_every}")
         out = os.path.abspath(args.out)
         if not os.path.isdir(os.path.dirname(out)):
             raise ConfigError("--out", f"directory does not exist: {os.path.dirname(out)}")
@@ -74,7 +76,7 @@ def cmd_run(args) -> int:
 
     ckpt = out + ".ckpt" if p.checkpoint_every else None
     try:
-        ds = run(p, initial, checkpoint=ckpt, progress=not args.quiet)
+        ds = run(p, initial, checkpoint=ckpt, progress=not args.quiet, progress_every=args.progress_every)
         write_atomic(ds, out)
     except ConfigError as e:
         print(f"simcore: error: {e}", file=sys.stderr)
@@ -150,6 +152,8 @@ def main(argv=None) -> int:
     r.add_argument("--initial", metavar="STATE.nc", help="initial positions (and pinning)")
     r.add_argument("--out", required=True, metavar="RUN.nc")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    r.add_argument("--progress-every", type=float, default=2.0, metavar="SECONDS",
+                   help="seconds between progress lines (default 2)")
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("bench", help="seconds per step at the paper's settings")
     b.add_argument("--backend", default="cpu", choices=("cpu", "cuda"))

@@ -93,7 +93,7 @@ def _stop_requests():
             signal.signal(s, h)
 
 
-def run(config, initial=None, *, checkpoint=None, progress=True):
+def run(config, initial=None, *, checkpoint=None, progress=True, progress_every=2.0):
     """Run the model and return the run Dataset (schema: README "Run file").
 
     ``config``: a flat mapping of parameters (or a :class:`Params`); missing
@@ -103,17 +103,20 @@ def run(config, initial=None, *, checkpoint=None, progress=True):
     ``checkpoint_every`` steps and to resume from when it matches this run.
     Attributes of the result: ``resumed_from_step``, the step it resumed at (0
     for a fresh run), and ``neighbour_list_rebuilds``, the list builds of this
-    call (since the resume).
+    call (since the resume). ``progress``: print steps done, steps/s and the
+    ETA on stderr, at most every ``progress_every`` seconds [s].
     """
+    if not progress_every > 0:
+        raise ConfigError("progress_every", f"must be a positive number of seconds, got {progress_every!r}")
     p = config if isinstance(config, Params) else make_params(config)
     backend_name, cuda_reason = backends.select(p)
     precision = p.resolved_precision(backend_name)
     check_memory(p, backend_name, precision)
     with _stop_requests() as stop:
-        return _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, stop)
+        return _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop)
 
 
-def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, stop):
+def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop):
     s = Scales(p)
 
     if initial is None:
@@ -150,7 +153,7 @@ def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress,
     backend.step_index = start_step
 
     n_steps = p.n_steps
-    bar = Progress(n_steps, start_step, progress)
+    bar = Progress(n_steps, start_step, progress, every=progress_every)
     _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop)
     elapsed = time.perf_counter() - bar.t_loop
     steps_done = max(n_steps - start_step - 1, 1)

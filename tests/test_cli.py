@@ -120,6 +120,15 @@ def test_bad_input_is_refused(tmp_path, override, key):
     assert not out.exists() and not list(tmp_path.glob("*.nc*"))
 
 
+@pytest.mark.parametrize("every", ["0", "-1", "nan"])
+def test_bad_progress_interval_is_refused(tmp_path, every):
+    cfg = write_config(tmp_path / "c.yaml", TINY)
+    out = tmp_path / "run.nc"
+    res = simcore_cli("run", cfg, "--progress-every", every, "--out", str(out))
+    assert res.returncode == 2 and "--progress-every" in res.stderr, res.stderr
+    assert not out.exists() and not list(tmp_path.glob("*.nc*"))
+
+
 def test_bad_config_file_is_refused(tmp_path):
     bad = tmp_path / "c.yaml"
     bad.write_text("N: 300\nwrong_key: 3\n")

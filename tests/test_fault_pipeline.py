@@ -108,9 +108,11 @@ def test_a_failed_point_does_not_stop_the_study(tmp_path):
     assert xr.open_dataset(res / "final_state.nc").attrs["point"] == "N~300/shear_rate~500/dt~4e-07"
     assert xr.open_dataset(res / "runs/N~300/shear_rate~500/dt~0.0001/trajectory.nc").attrs["failed"] == 1
 
-    # a crash that is not the model's still fails the job: a damaged run file
+    # a crash that is not the model's still fails the job: a damaged run file (every job that
+    # reads it fails; --keep-going, so that aggregate runs even when another reader failed first)
     (res / "runs/N~300/shear_rate~500/dt~4e-07/run.nc").write_bytes(b"not netCDF")
-    bad = snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "--forcerun", "aggregate", check=False)
+    bad = snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "--forcerun", "aggregate", "--keep-going",
+                    check=False)
     assert bad.returncode != 0
     assert "Error in rule aggregate" in bad.stderr, bad.stderr[-3000:]
 

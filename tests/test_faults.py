@@ -328,13 +328,14 @@ def test_a_full_disk_leaves_the_previous_datasets(two_runs, tmp_path, monkeypatc
 
 @pytest.mark.slow
 def test_sigint_stops_the_command_cleanly_and_the_next_run_resumes(tmp_path):
-    # long enough (several seconds) that the first progress line, after 2 s, comes before the end
-    cfg = dict(OK, t_end=4000 * OK["dt"], metrics_every=100, snapshot_every=1000, checkpoint_every=10000)
+    # 1000 steps (5-10 s idle, about a minute on a loaded machine) with a progress line
+    # every 0.05 s: the signal comes once the loop runs, long before its end
+    cfg = dict(OK, t_end=1000 * OK["dt"], metrics_every=100, snapshot_every=250, checkpoint_every=10000)
     config = write_config(tmp_path / "c.yaml", cfg)
     out = tmp_path / "run.nc"
-    proc = subprocess.Popen([sys.executable, "-m", "simcore", "run", config, "--out", str(out)],
-                            stderr=subprocess.PIPE, text=True)
-    for line in proc.stderr:  # progress lines come every 2 s once the loop runs
+    proc = subprocess.Popen([sys.executable, "-m", "simcore", "run", config, "--out", str(out),
+                             "--progress-every", "0.05"], stderr=subprocess.PIPE, text=True)
+    for line in proc.stderr:
         if line.startswith("simcore: step "):
             break
     proc.send_signal(signal.SIGINT)
@@ -342,7 +343,7 @@ def test_sigint_stops_the_command_cleanly_and_the_next_run_resumes(tmp_path):
     assert proc.wait(timeout=120) == 130, err
     assert "interrupted before step" in err and "Traceback" not in err, err
     step = int(err.split("interrupted before step ")[1].split(";")[0])
-    assert 0 < step < 4000
+    assert 0 < step < 1000
     assert not out.exists() and _no_temporaries(tmp_path)
     state, why = load_checkpoint(str(out) + ".ckpt")
     assert why == "" and state["step"] == step  # written at the interruption, not at checkpoint_every
