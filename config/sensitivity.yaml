@@ -52,7 +52,7 @@ sensitivity:
   # `values` of the simcore parameter `parameter` (default: the name), over
   # `seeds`, with `set` changing other base parameters (the N = 10480 checks).
   knobs:
-    H0: {values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5, 4.0e+5], seeds: [0]}   # [A/m]
+    H0: {values: [2.5e+4, 5.0e+4, 1.0e+5, 2.0e+5, 4.0e+5], seeds: [0, 1, 2]}   # [A/m]
     phi: {values: [0.10, 0.15, 0.25, 0.35], seeds: [0, 1]}
     a: {values: [1.75e-6, 3.5e-6, 7.0e-6], seeds: [0, 1]}              # [m]
     k_rep: {values: [12.0, 20.0, 30.0], seeds: [0, 1]}
