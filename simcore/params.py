@@ -9,6 +9,7 @@ Everything here is in SI units; :mod:`simcore.units` turns a validated
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, fields
 
 MU0 = 4.0e-7 * math.pi  # vacuum permeability [H/m]
@@ -175,6 +176,12 @@ Params = dataclass(frozen=True)(Params)
 def defaults() -> dict:
     """The default configuration (the paper's settings, N = 1380)."""
     return {k: v[0] for k, v in SPEC.items()}
+
+
+def units(key: str) -> str:
+    """Units of parameter ``key``: the [..] of its SPEC description ("1" if none)."""
+    m = re.search(r"\[([^\]]+)\]", SPEC[key][3])
+    return m.group(1) if m else "1"
 
 
 def parse_assignment(text: str) -> tuple[str, object]:

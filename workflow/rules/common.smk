@@ -13,6 +13,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from simcore import SPEC, ConfigError, make_params
+from simcore.params import units as parameter_units  # the [..] of a SPEC description
 
 # simcore parameters the workflow sets itself, with the key that sets them.
 WORKFLOW_SET = {"snapshot_every": "snapshots"}
@@ -164,12 +165,6 @@ def bench_options():
     b = config["bench"]
     opts = f"--backend {b['backend']} --steps {b['steps']} --repeats {b['repeats']}"
     return opts + (f" --precision {b['precision']}" if b["precision"] else "")
-
-
-def parameter_units(key):
-    """Units of a simcore parameter, from the [..] of its SPEC description ("1" if none)."""
-    m = re.search(r"\[([^\]]+)\]", SPEC[key][3])
-    return m.group(1) if m else "1"
 
 
 def dataset_dims():

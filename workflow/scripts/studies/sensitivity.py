@@ -18,7 +18,6 @@ each repulsion_Q and one figure per knob.
 """
 
 import math
-import re
 
 import matplotlib
 
@@ -29,6 +28,7 @@ import xarray as xr  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from simcore import SPEC  # noqa: E402
+from simcore.params import units  # noqa: E402
 
 from .common import save_figure, write_csv, write_text  # noqa: E402
 from .stability import read_trials, summarise  # noqa: E402
@@ -263,12 +263,12 @@ def knob_figure(rows, parameter, paper_peak, where, out):
 
 
 def axis_label(parameter):
-    """A knob's axis label: its name and the units of its SPEC description ([..], or
-    [a] for lengths in radii; none for dimensionless and named choices)."""
-    text = SPEC[parameter][3]
-    m = re.search(r"\[([^\]]+)\]", text)
-    units = m.group(1) if m else ("a" if "in radii" in text else None)
-    return f"{parameter} [{units}]" if units else parameter
+    """A knob's axis label: its name and its units (simcore.params.units), [a] for
+    lengths in radii, none for dimensionless and named choices."""
+    u = units(parameter)
+    if u == "1":
+        u = "a" if "in radii" in SPEC[parameter][3] else None
+    return f"{parameter} [{u}]" if u else parameter
 
 
 # ---- the rule ------------------------------------------------------------------------
@@ -279,7 +279,7 @@ def describe(base):
             f"H0 {base['H0'] / 1e3:g} kA/m, k_rep {base['k_rep']:g}, R_c {base['cutoff']:g}a, {base['dipole_model']} "
             f"dipoles ({base['dipole_iterations']} {base['moment_init']} sweep(s)), Q {base['repulsion_Q']}, "
             + (f"far field every {base['far_every']} steps beyond {base['r_split']:g}a, "
-               if base.get("far_every", 1) > 1 else "")
+               if base["far_every"] > 1 else "")
             + f"dt {base['dt']:g} s, {base['t_end'] * 1e3:g} ms")
 
 
