@@ -89,7 +89,7 @@ def main(argv=None):
     variants = [BASE] + [v for v in acc["variants"] if v.startswith(BASE + "_f")]
     t_traj, frac, long = acc["trajectory_time"], acc["steady_fraction"], acc["spans"]["long"]
     rows = []
-    cache = dict(np.load(args.reference_cache)) if args.reference_cache and os.path.exists(args.reference_cache) else {}
+    cache = dict(np.load(args.reference_cache, allow_pickle=False)) if args.reference_cache and os.path.exists(args.reference_cache) else {}
     for case in CASES:
         if case not in cache:
             ref = simcore.run(run_config(acc, case, acc["reference_variant"], acc["spans"]["short"]), progress=False)

@@ -20,21 +20,20 @@ The public API, what the studies, the bench scripts and users call:
     >>> float(ds.c_over_c0[-1])
 """
 
-__version__ = "0.1.0"
-
+from ._version import NUMERICS_ID, __version__  # noqa: E402
 from .errors import SimulationError  # noqa: E402
 from .evaluation import Evaluation, evaluate  # noqa: E402
 from .geometry import minimum_image  # noqa: E402
-from .io import atomic_output, read_csv, write_csv, write_text  # noqa: E402
+from .files import atomic_output, read_csv, write_csv, write_text  # noqa: E402
 from .measure import METRICS  # noqa: E402
 from .params import SPEC, ConfigError, Params, make_params  # noqa: E402
 
 
-def run(config, initial=None, *, checkpoint=None, progress=False):
+def run(config, initial=None, *, checkpoint=None, progress=False, continue_from=None):
     """Run the model; see :func:`simcore.runner.run`. Returns an xarray.Dataset."""
     from .runner import run as _run
 
-    return _run(config, initial, checkpoint=checkpoint, progress=progress)
+    return _run(config, initial, checkpoint=checkpoint, progress=progress, continue_from=continue_from)
 
 
 def random_state(config):
@@ -51,4 +50,4 @@ def random_state(config):
 
 __all__ = ["run", "evaluate", "Evaluation", "make_params", "Params", "SPEC", "METRICS", "ConfigError",
            "SimulationError", "random_state", "minimum_image", "atomic_output", "write_csv", "write_text",
-           "read_csv", "__version__"]
+           "read_csv", "__version__", "NUMERICS_ID"]

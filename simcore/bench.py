@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from .io import write_csv
+from .files import write_csv
 
 PAPER_GTX480 = {1380: 0.011, 10480: 0.025, 103100: 0.179, 1000000: 1.69}
 DEFAULT_N = (1380, 10480)

@@ -1,10 +1,11 @@
 """The command line, a thin layer over :func:`simcore.run`.
 
-    python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc] --out RUN.nc
+    python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc | --continue OLD.nc] --out RUN.nc
     python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R] [--set KEY=VALUE ...]
     python -m simcore gpu-check OUT_DIR [--sim] [--budget SECONDS]
     python -m simcore export RUN.nc --out TRAJ.nc    (AMBER NetCDF, for OVITO and MDAnalysis)
     python -m simcore params [--markdown]            (every config key: default, units, range, meaning)
+    python -m simcore cache [--clear]                (the compiled-code cache: where, size, keys)
 
 The console script ``simcore`` is the same command.
 
@@ -61,10 +62,14 @@ def cmd_run(args) -> int:
         if not os.path.isdir(os.path.dirname(out)):
             raise ConfigError("--out", f"directory does not exist: {os.path.dirname(out)}")
         initial = None
+        if args.initial and args.continue_from:
+            raise ConfigError("--continue", "a continued run starts from the run it continues: give no --initial")
         if args.initial:
             from .io import read_initial
 
             initial = read_initial(args.initial, p)
+        if args.continue_from and not os.path.exists(args.continue_from):
+            raise ConfigError("--continue", f"no such file: {args.continue_from}")
         from .backend import select
         from .runner import run
 
@@ -76,7 +81,8 @@ def cmd_run(args) -> int:
 
     ckpt = out + ".ckpt" if p.checkpoint_every else None
     try:
-        ds = run(p, initial, checkpoint=ckpt, progress=not args.quiet, progress_every=args.progress_every)
+        ds = run(p, initial, checkpoint=ckpt, progress=not args.quiet, progress_every=args.progress_every,
+                 continue_from=args.continue_from)
         write_atomic(ds, out)
     except ConfigError as e:
         print(f"simcore: error: {e}", file=sys.stderr)
@@ -90,7 +96,7 @@ def cmd_run(args) -> int:
     except KeyboardInterrupt:  # a second signal, or one before the run took over SIGINT
         print("simcore: interrupted; no run file written", file=sys.stderr)
         return 130
-    except OSError as e:  # simcore.io.OutputError: a full disk, while writing the run file or a checkpoint
+    except OSError as e:  # simcore.files.OutputError: a full disk, while writing the run file or a checkpoint
         print(f"simcore: error: {e}", file=sys.stderr)
         return 1
     if ckpt and os.path.exists(ckpt):
@@ -139,8 +145,20 @@ def cmd_params(args) -> int:
     return 0
 
 
+def cmd_cache(args) -> int:
+    from . import cache
+
+    if args.clear:
+        removed, kept = cache.clear()
+        print(f"simcore: removed {len(removed)} key director{'y' if len(removed) == 1 else 'ies'} from "
+              f"{cache.cache_root()}" + (f"; kept {len(kept)} in use: {', '.join(kept)}" if kept else ""))
+        return 0
+    print(cache.describe())
+    return 0
+
+
 def main(argv=None) -> int:
-    from . import __version__
+    from ._version import __version__
 
     ap = argparse.ArgumentParser(prog="simcore", description=__doc__.split("\n")[0])
     ap.add_argument("--version", action="version", version=f"simcore {__version__}")
@@ -150,6 +168,8 @@ def main(argv=None) -> int:
     r.add_argument("config", metavar="CONFIG.yaml")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a config key")
     r.add_argument("--initial", metavar="STATE.nc", help="initial positions (and pinning)")
+    r.add_argument("--continue", dest="continue_from", metavar="OLD.nc",
+                   help="continue this finished run (same config, shorter t_end) to the config's t_end")
     r.add_argument("--out", required=True, metavar="RUN.nc")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r.add_argument("--progress-every", type=float, default=2.0, metavar="SECONDS",
@@ -176,5 +196,8 @@ def main(argv=None) -> int:
     k = sub.add_parser("params", help="list every config key with its default, units, range and meaning")
     k.add_argument("--markdown", action="store_true", help="as a Markdown table")
     k.set_defaults(func=cmd_params)
+    c = sub.add_parser("cache", help="the compiled-code cache: where it lives, its size and keys; --clear empties it")
+    c.add_argument("--clear", action="store_true", help="remove every key directory that no process is using")
+    c.set_defaults(func=cmd_cache)
     args = ap.parse_args(argv)
     return args.func(args)

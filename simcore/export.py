@@ -32,8 +32,9 @@ import os
 
 import numpy as np
 
-from . import __version__
-from .io import PINNED_FLAGS, atomic_output
+from ._version import __version__
+from .files import atomic_output
+from .io import PINNED_FLAGS
 from .measure import chain_labels, contact_pairs
 from .params import ConfigError
 
@@ -74,7 +75,7 @@ def write_trajectory(run_path: str, out_path: str) -> int:
 
     Returns the number of frames. Raises ConfigError naming ``RUN.nc`` when
     the run file has no frames or is not a simcore run file. The output is
-    written through :func:`simcore.io.atomic_output`, so a failure leaves none.
+    written through :func:`simcore.files.atomic_output`, so a failure leaves none.
     """
     import netCDF4
     import xarray as xr

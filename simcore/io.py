@@ -1,4 +1,4 @@
-"""Run files: the netCDF schema, atomic writes (of every output file), initial-state files, checkpoints.
+"""Run files: the netCDF schema and its writer, initial-state files.
 
 The run file (netCDF4, SI units) has dims ``time`` (samples), ``frame``
 (snapshots), ``particle`` and ``axis`` (x, y, z); see README "Run file".
@@ -6,16 +6,13 @@ The run file (netCDF4, SI units) has dims ``time`` (samples), ``frame``
 
 from __future__ import annotations
 
-import contextlib
-import csv
 import os
-import pickle
-import tempfile
 
 import numpy as np
 import xarray as xr
 
-from . import __version__
+from ._version import NUMERICS_ID, __version__
+from .files import atomic_output
 from .measure import METRICS
 from .params import ConfigError
 from .topology import size_bin_lower
@@ -132,13 +129,22 @@ def chain_size_variables(p, positions):
 
 
 def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
-    """Global attributes: every config key, the derived h, L0, c0 and provenance."""
+    """Global attributes: every config key, the derived h, L0, c0 and provenance.
+
+    Provenance: ``simcore_version``; ``simcore_source_hash``, the hash of the
+    compiling modules' source the kernels were compiled from (:mod:`simcore.cache`);
+    ``numerics_id``, the floating-point behaviour (docs/numerics.md).
+    """
+    from .cache import active
+
     attrs = {k: v for k, v in p.as_dict().items()}
     attrs.update(backend=backend, precision=precision)
     attrs.update(
         h=p.h, L0=p.L0, c0=p.c0, n_steps=p.n_steps,
         seconds_per_step=float(seconds_per_step),  # wall time per step after the first
         simcore_version=__version__,
+        simcore_source_hash=active().source_hash,
+        numerics_id=NUMERICS_ID,
         title="MR-fluid discrete-particle run (Sherman, Paley & Wereley, SMASIS 2011 model)",
     )
     if extra:
@@ -146,90 +152,11 @@ def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
     return attrs
 
 
-class OutputError(OSError):
-    """A file could not be written; ``path`` kept its previous content (or stays absent).
-
-    ``str(e)``: "cannot write PATH: reason (the previous file, if any, is unchanged)".
-    """
-
-    def __init__(self, path, cause):
-        self.path = path
-        reason = cause.strerror or str(cause) if isinstance(cause, OSError) else str(cause)
-        super().__init__(getattr(cause, "errno", None),
-                         f"cannot write {path}: {reason} (the previous file, if any, is unchanged)")
-
-    def __str__(self):
-        return self.strerror
-
-
-@contextlib.contextmanager
-def atomic_output(path: str):
-    """Yield a temporary path beside ``path`` (same suffix) to write to; on success
-    it is flushed to disk and renamed onto ``path``.
-
-    The one guarantee of every file simcore and its studies write: a reader
-    sees the old file or the complete new one, never a half-written one (also
-    after a crash: the data is fsync'ed before the rename); the file gets the
-    permissions of a newly created one (umask applied); on failure the
-    temporary file is removed and ``path`` is untouched. An OSError while
-    writing (a full disk) comes out as :class:`OutputError`, naming ``path``.
-    """
-    folder, base = os.path.split(os.path.abspath(path))
-    root, ext = os.path.splitext(base)
-    fd, tmp = tempfile.mkstemp(prefix=f".{root}.", suffix=f".tmp{ext}", dir=folder)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    try:
-        try:
-            yield tmp
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; the result is not
-            os.replace(tmp, path)
-        except OutputError:
-            raise
-        except OSError as e:  # a full disk, a quota, an I/O error: say which file was not written
-            raise OutputError(path, e) from e
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
 def write_atomic(ds: xr.Dataset, path: str) -> None:
     """Write ``ds`` to ``path`` as CF-1.10 netCDF4 (:func:`cf_ready`) through
     :func:`atomic_output`."""
     with atomic_output(path) as tmp:
         cf_ready(ds).to_netcdf(tmp, engine="netcdf4")
-
-
-def write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` through :func:`atomic_output`."""
-    with atomic_output(path) as tmp:
-        with open(tmp, "w") as fh:
-            fh.write(text)
-
-
-def write_csv(path: str, rows, fieldnames=None) -> None:
-    """Write dicts ``rows`` as CSV (header: ``fieldnames``, default the first row's
-    keys) through :func:`atomic_output`, creating the folder."""
-    rows = list(rows)
-    if fieldnames is None:
-        if not rows:
-            raise ValueError(f"{path}: no rows to write and no field names")
-        fieldnames = list(rows[0])
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    with atomic_output(path) as tmp:
-        with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(fieldnames))
-            w.writeheader()
-            w.writerows(rows)
-
-
-def read_csv(path: str) -> list:
-    """The rows of a CSV file as dicts of strings."""
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
 
 
 def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
@@ -298,32 +225,3 @@ def _checked_initial(pos, pinned, p):
     pos[:, 0] = np.mod(pos[:, 0], h)
     pos[:, 2] = np.mod(pos[:, 2], h)
     return pos, pinned
-
-
-CHECKPOINT_KEYS = ("key", "step", "backend", "samples", "frames")
-
-
-def save_checkpoint(path: str, state: dict) -> None:
-    """Pickle ``state`` to ``path`` through :func:`atomic_output`."""
-    with atomic_output(path) as tmp:
-        with open(tmp, "wb") as fh:
-            pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
-
-
-def load_checkpoint(path: str):
-    """(state, why not): the checkpoint dict at ``path`` and "", or None and the
-    reason it cannot be used ("" when there is no file).
-
-    A file that does not unpickle (truncated, overwritten, not a checkpoint) or
-    unpickles to something without the keys :data:`CHECKPOINT_KEYS` is not used.
-    """
-    if not os.path.exists(path):
-        return None, ""
-    try:
-        with open(path, "rb") as fh:
-            state = pickle.load(fh)
-    except Exception as e:  # noqa: BLE001 - any unreadable checkpoint means starting afresh
-        return None, f"it cannot be read ({type(e).__name__}: {e})"
-    if not isinstance(state, dict) or any(k not in state for k in CHECKPOINT_KEYS):
-        return None, "it is not a simcore checkpoint (keys missing)"
-    return state, ""

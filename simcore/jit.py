@@ -4,10 +4,17 @@
 the small serial helpers, and :func:`shared` a pair formula that both the
 CPU loops and the CUDA kernels call (numba compiles the same Python
 function once per target). Everything is cached on disk, so that only the
-first run on a machine pays the compile time.
+first run on a machine pays the compile time, in a directory keyed on the
+source it was compiled from (:mod:`simcore.cache`: an edit of any compiling
+module, of these options or of numba's code-generation settings gives a new
+key, so a stale kernel is never loaded).
 """
 
 import numba
+
+from . import cache
+
+cache.activate()  # before the first cached function is defined
 
 CPU_KERNEL = dict(cache=True, parallel=True, nogil=True, error_model="numpy")
 CPU_FUNC = dict(cache=True, nogil=True, error_model="numpy")

@@ -32,19 +32,31 @@ import time
 
 import numpy as np
 
-from . import __version__
 from . import backend as backends
+from . import continuation
+from ._version import NUMERICS_ID, __version__
+from .cache import active
+from .checkpoint import load as load_checkpoint
+from .checkpoint import save as save_checkpoint
 from .errors import Interrupted
 from .initial import random_state
-from .io import load_checkpoint, make_dataset, read_initial, run_attrs, save_checkpoint
+from .io import make_dataset, read_initial, run_attrs
 from .measure import sample
 from .params import ConfigError, Params, make_params
 from .resources import check_memory
 from .units import Scales, make_consts
 
 
-def _config_key(p: Params, initial_digest: str) -> str:
-    blob = json.dumps([p.as_dict(), initial_digest, __version__], sort_keys=True)
+def run_key(p: Params, initial_digest: str) -> str:
+    """The key of a run's trajectory: what a checkpoint or a continuation must match.
+
+    The config without ``t_end`` (a longer run passes through the same states)
+    and ``checkpoint_every`` (checkpoints change nothing), the initial state,
+    simcore's version, the numerics id and the source hash of the compiled
+    kernels (:mod:`simcore.cache`).
+    """
+    cfg = {k: v for k, v in p.as_dict().items() if k not in ("t_end", "checkpoint_every")}
+    blob = json.dumps([cfg, initial_digest, __version__, NUMERICS_ID, active().source_hash], sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -93,7 +105,7 @@ def _stop_requests():
             signal.signal(s, h)
 
 
-def run(config, initial=None, *, checkpoint=None, progress=True, progress_every=2.0):
+def run(config, initial=None, *, checkpoint=None, progress=True, progress_every=2.0, continue_from=None):
     """Run the model and return the run Dataset (schema: README "Run file").
 
     ``config``: a flat mapping of parameters (or a :class:`Params`); missing
@@ -101,9 +113,13 @@ def run(config, initial=None, *, checkpoint=None, progress=True, progress_every=
     a path to a netCDF state, or a ``(positions (N, 3) [m], pinned (N,))``
     pair. ``checkpoint``: path of a checkpoint file to write every
     ``checkpoint_every`` steps and to resume from when it matches this run.
-    Attributes of the result: ``resumed_from_step``, the step it resumed at (0
-    for a fresh run), and ``neighbour_list_rebuilds``, the list builds of this
-    call (since the resume). ``progress``: print steps done, steps/s and the
+    ``continue_from``: a finished run (its run file's path, or its Dataset)
+    of the same config, initial state and numerics with a shorter ``t_end``:
+    this run continues it and returns what a run made this long from the
+    start returns, bit for bit on the CPU (``initial`` must then be None).
+    Attributes of the result: ``resumed_from_step``, the step it resumed or
+    continued at (0 for a fresh run), and ``neighbour_list_rebuilds``, the
+    list builds of this call. ``progress``: print steps done, steps/s and the
     ETA on stderr, at most every ``progress_every`` seconds [s].
     """
     if not progress_every > 0:
@@ -112,36 +128,68 @@ def run(config, initial=None, *, checkpoint=None, progress=True, progress_every=
     backend_name, cuda_reason = backends.select(p)
     precision = p.resolved_precision(backend_name)
     check_memory(p, backend_name, precision)
+    if continue_from is not None and initial is not None:
+        raise ConfigError("initial", "a continued run starts from the run it continues: give no initial state")
     with _stop_requests() as stop:
-        return _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop)
+        return _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop,
+                    continue_from)
 
 
-def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop):
-    s = Scales(p)
-
+def _initial(p, initial):
+    """(positions (N, 3) [m] or None, pinned (N,) or None, digest) of the initial state."""
     if initial is None:
-        pos0_si, pinned0, digest = None, None, "random"
+        return None, None, "random"
+    if isinstance(initial, (str, bytes)) or hasattr(initial, "__fspath__"):
+        pos0_si, pinned0 = read_initial(str(initial), p)
     else:
-        if isinstance(initial, (str, bytes)) or hasattr(initial, "__fspath__"):
-            pos0_si, pinned0 = read_initial(str(initial), p)
-        else:
-            pos0_si = np.asarray(initial[0], np.float64)
-            pinned0 = np.asarray(initial[1], np.int8)
-            if pos0_si.shape != (p.N, 3) or pinned0.shape != (p.N,):
-                raise ConfigError("initial", f"expected positions ({p.N}, 3) and pinned ({p.N},)")
-        digest = hashlib.sha256(pos0_si.tobytes() + pinned0.tobytes()).hexdigest()
-    key = _config_key(p, digest)
+        pos0_si = np.asarray(initial[0], np.float64)
+        pinned0 = np.asarray(initial[1], np.int8)
+        if pos0_si.shape != (p.N, 3) or pinned0.shape != (p.N,):
+            raise ConfigError("initial", f"expected positions ({p.N}, 3) and pinned ({p.N},)")
+    return pos0_si, pinned0, hashlib.sha256(pos0_si.tobytes() + pinned0.tobytes()).hexdigest()
 
-    state, why = load_checkpoint(checkpoint) if checkpoint else (None, "")
-    if state is not None and state["key"] != key:
-        state, why = None, "it belongs to another run (another config, initial state or simcore version)"
-    if why:
-        print(f"simcore: checkpoint {checkpoint} not used: {why}; starting afresh", file=sys.stderr)
+
+def _usable(state, key, backend_name, precision, n_steps):
+    """The reason a checkpoint state cannot continue this run, or ""."""
+    if state["backend_name"] != backend_name or state["precision"] != precision:
+        return (f"it was written by the {state['backend_name']} backend in {state['precision']}, "
+                f"this run uses {backend_name} in {precision}")
+    if state["key"] != key:
+        return "it belongs to another run (another config, initial state, simcore version or source)"
+    if state["step"] > n_steps:
+        return f"it is at step {state['step']}, past this run's last step {n_steps}"
+    return ""
+
+
+def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop,
+         continue_from=None):
+    s = Scales(p)
+    if continue_from is not None:
+        state, digest = continuation.read(continue_from, p)
+        pos0_si = pinned0 = None
+    else:
+        pos0_si, pinned0, digest = _initial(p, initial)
+    key = run_key(p, digest)
+    if continue_from is not None:
+        why = _usable(state, key, backend_name, precision, p.n_steps)
+        if why:
+            raise ConfigError("continue", f"{continuation.describe(continue_from)} cannot be continued: {why}")
+        source = continuation.describe(continue_from)
+        print(f"simcore: continuing {source} from step {state['step']}", file=sys.stderr)
+    else:
+        state, why = load_checkpoint(checkpoint) if checkpoint else (None, "")
+        if state is not None:
+            why = _usable(state, key, backend_name, precision, p.n_steps)
+            state = None if why else state
+        if why:
+            print(f"simcore: checkpoint {checkpoint} not used: {why}; starting afresh", file=sys.stderr)
+        source = checkpoint
     if state is not None:
         start_step = state["step"]
         samples, frames = state["samples"], state["frames"]
         backend = backends.restore(backend_name, p, state["backend"])
-        print(f"simcore: resuming from {checkpoint} at step {start_step}", file=sys.stderr)
+        if continue_from is None:
+            print(f"simcore: resuming from {checkpoint} at step {start_step}", file=sys.stderr)
     else:
         start_step, samples, frames = 0, [], []
         if pos0_si is None:
@@ -151,33 +199,46 @@ def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress,
             pos = pos0_si / s.length
         backend = backends.create(backend_name, p, pos, pinned0)
     backend.step_index = start_step
+    info = {"key": key, "backend_name": backend_name, "precision": precision}
 
     n_steps = p.n_steps
     bar = Progress(n_steps, start_step, progress, every=progress_every)
-    _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop)
+    final = _loop(p, backend, s, info, checkpoint, start_step, samples, frames, bar, stop)
     elapsed = time.perf_counter() - bar.t_loop
     steps_done = max(n_steps - start_step - 1, 1)
     bar.update(n_steps, force=True)
     extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
     extra.update(backend.provenance())
     extra["resumed_from_step"] = start_step
+    extra["initial_state"] = digest
+    if continue_from is not None:
+        extra["continued_from"] = str(source)
     extra["neighbour_list_rebuilds"] = backend.neighbour_list_rebuilds()  # in this process (since the resume)
     attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
-    return make_dataset(p, samples, frames, attrs)
+    ds = make_dataset(p, samples, frames, attrs)
+    continuation.attach(ds, final)
+    return ds
 
 
-def _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop):
-    """Steps start_step ... n_steps (samples and frames appended in place)."""
+def _loop(p, backend, s, info, checkpoint, start_step, samples, frames, bar, stop):
+    """Steps start_step ... n_steps (samples and frames appended in place).
+
+    Returns the backend's state at the start of the last step, before its
+    evaluation: what a continuation of the run starts from.
+    """
     n_steps = p.n_steps
     bar.t_loop = time.perf_counter()
+    final = None
     for n in range(start_step, n_steps + 1):
         if stop["signal"] is not None:
             if checkpoint:
-                save_checkpoint(checkpoint, _checkpoint_state(backend, key, n, samples, frames))
+                save_checkpoint(checkpoint, _checkpoint_state(backend, info, n, samples, frames))
             print(f"simcore: {stop['signal']} at step {n}", file=sys.stderr, flush=True)
             raise Interrupted(n, checkpoint)
         if checkpoint and p.checkpoint_every and n % p.checkpoint_every == 0 and n > start_step:
-            save_checkpoint(checkpoint, _checkpoint_state(backend, key, n, samples, frames))
+            save_checkpoint(checkpoint, _checkpoint_state(backend, info, n, samples, frames))
+        if n == n_steps:
+            final = _checkpoint_state(backend, info, n, [], [])
         want_metrics = n % p.metrics_every == 0 or n == n_steps
         want_frame = p.snapshot_every > 0 and (n % p.snapshot_every == 0 or n == n_steps)
         backend.begin_step()
@@ -192,11 +253,11 @@ def _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop
         if n == start_step:  # the first step pays the compile (or cache load): not timed
             bar.t_loop = time.perf_counter()
         bar.update(n + 1)
+    return final
 
 
-def _checkpoint_state(backend, key, step, samples, frames):
-    return {"key": key, "step": step, "backend": backend.checkpoint_state(), "samples": list(samples),
-            "frames": list(frames)}
+def _checkpoint_state(backend, info, step, samples, frames):
+    return dict(info, step=step, backend=backend.checkpoint_state(), samples=list(samples), frames=list(frames))
 
 
-__all__ = ["run"]
+__all__ = ["run", "run_key"]

@@ -22,8 +22,12 @@ import xarray as xr
 import yaml
 
 import simcore
+import simcore.checkpoint
+import simcore.files
 import simcore.io
-from simcore.io import OutputError, load_checkpoint, write_atomic
+from simcore.checkpoint import load as load_checkpoint
+from simcore.files import OutputError
+from simcore.io import write_atomic
 from simcore.resources import HOST_BASE_BYTES, HOST_BYTES_PER_PARTICLE, check_memory, host_bytes
 from studies import common, paper, paper_figures
 
@@ -212,8 +216,8 @@ def _foreign_checkpoint(path):
 
 @pytest.mark.parametrize("kind, reason", [
     ("truncated", "it cannot be read ("),
-    ("garbage", "it cannot be read ("),
-    ("not_a_checkpoint", "it is not a simcore checkpoint"),
+    ("garbage", "it is not a simcore checkpoint"),
+    ("not_a_checkpoint", "it is a pickle"),
     ("foreign", "it belongs to another run"),
 ])
 def test_an_unusable_checkpoint_is_reported_and_the_run_starts_fresh(tmp_path, capsys, kind, reason):
@@ -241,6 +245,77 @@ def test_an_unusable_checkpoint_is_reported_and_the_run_starts_fresh(tmp_path, c
     assert f"resuming from {ckpt} at step 4" in capsys.readouterr().err
 
 
+class _Exploit:
+    """Pickles to a call of os.system: unpickling it runs a shell command."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+@pytest.mark.parametrize("where", ["checkpoint", "cli"])
+def test_a_malicious_pickle_checkpoint_runs_nothing_and_is_reported(tmp_path, capsys, where):
+    marker = tmp_path / "pwned"
+    payload = pickle.dumps({"key": _Exploit(str(marker)), "step": 2})
+    pickle.loads(payload)  # the payload works: unpickling it runs the command
+    assert marker.exists()
+    marker.unlink()
+    if where == "checkpoint":
+        ckpt = tmp_path / "run.nc.ckpt"
+        ckpt.write_bytes(payload)
+        state, why = load_checkpoint(str(ckpt))
+        assert state is None and why.startswith("it is a pickle") and not marker.exists()
+        capsys.readouterr()
+        got = simcore.run(dict(OK, checkpoint_every=2), checkpoint=str(ckpt))
+        err = capsys.readouterr().err
+        assert f"simcore: checkpoint {ckpt} not used: it is a pickle" in err and "starting afresh" in err, err
+        assert got.attrs["resumed_from_step"] == 0
+    else:  # the command line resumes from RUN.nc.ckpt when it finds one
+        out = tmp_path / "run.nc"
+        (tmp_path / "run.nc.ckpt").write_bytes(payload)
+        res = cli("run", write_config(tmp_path / "c.yaml", dict(OK, checkpoint_every=2)), "--out", str(out),
+                  "--quiet")
+        assert res.returncode == 0, res.stderr
+        assert f"checkpoint {out}.ckpt not used: it is a pickle" in res.stderr, res.stderr
+        assert out.exists()
+    assert not marker.exists()
+
+
+def test_a_checkpoint_is_plain_data_with_a_checksum(tmp_path):
+    ckpt = tmp_path / "run.nc.ckpt"
+    _foreign_checkpoint(ckpt)
+    with np.load(ckpt, allow_pickle=False) as z:  # no object arrays: loads without pickle
+        names = set(z.files)
+        assert str(z["format"]) == "simcore-checkpoint" and int(z["format_version"]) == 2
+    for name in ("key", "step", "backend", "precision", "checksum", "backend.pos", "backend.perm",
+                 "backend.moments", "backend.ref", "samples.step", "samples.stress", "frames.step"):
+        assert name in names, name
+    arrays, why = simcore.checkpoint.read_arrays(str(ckpt))
+    assert why == ""
+    arrays["backend.pos"] = arrays["backend.pos"].copy()
+    arrays["backend.pos"][0, 0] += 1e-12  # one edited value
+    with open(ckpt, "wb") as fh:
+        np.savez(fh, **arrays)
+    state, why = load_checkpoint(str(ckpt))
+    assert state is None and "checksum does not match" in why
+
+
+def test_a_checkpoint_of_another_backend_is_refused(tmp_path, capsys):
+    ckpt = tmp_path / "run.nc.ckpt"
+    cfg = dict(OK, checkpoint_every=2)
+    simcore.run(cfg, checkpoint=str(ckpt))
+    state, _ = load_checkpoint(str(ckpt))
+    state["backend_name"], state["precision"] = "cuda", "float32"
+    simcore.checkpoint.save(str(ckpt), state)
+    capsys.readouterr()
+    got = simcore.run(cfg, checkpoint=str(ckpt))
+    err = capsys.readouterr().err
+    assert "written by the cuda backend in float32, this run uses cpu in float64" in err, err
+    assert got.attrs["resumed_from_step"] == 0
+
+
 # ---- 5. nothing half-written when the disk fills --------------------------------------
 
 def _disk_full(monkeypatch, when=lambda path: True):
@@ -260,8 +335,8 @@ def _disk_full(monkeypatch, when=lambda path: True):
             raise OSError(errno.ENOSPC, "No space left on device")
         return real(fd)
 
-    monkeypatch.setattr(simcore.io, "open", fake_open, raising=False)
-    monkeypatch.setattr(simcore.io.os, "fsync", fsync)
+    monkeypatch.setattr(simcore.files, "open", fake_open, raising=False)
+    monkeypatch.setattr(simcore.files.os, "fsync", fsync)
 
 
 def _no_temporaries(folder):
@@ -287,7 +362,7 @@ def test_a_full_disk_leaves_the_previous_checkpoint(tmp_path, monkeypatch):
     ckpt = tmp_path / "run.nc.ckpt"
     cfg = dict(OK, t_end=8 * OK["dt"], checkpoint_every=2)
     saves = []
-    real = simcore.io.save_checkpoint
+    real = simcore.checkpoint.save
 
     def counted(path, state):
         saves.append(state["step"])

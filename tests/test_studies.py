@@ -26,7 +26,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import simcore
-from simcore.io import load_checkpoint
+from simcore.checkpoint import load as load_checkpoint
 from simcore.params import make_params
 from simcore.geometry import minimum_image
 

@@ -90,9 +90,9 @@ class CPUBackend(Backend):
 
     @classmethod
     def restore(cls, p, dtype, state):
-        be = cls(p, dtype, state["pos"], state["pinned"], state["moments"])
+        be = cls(p, dtype, state["pos"], state["pinned"], state.get("moments"))
         be.perm = np.array(state["perm"], np.int64)
-        if state["ref"] is not None:
+        if state.get("ref") is not None:
             be.nl.rebuild_in_place(np.ascontiguousarray(state["ref"], np.float64), be.c64)
             be._new_list()
         if state.get("far") is not None:

@@ -286,7 +286,7 @@ class CUDABackend(Backend):
 
     @classmethod
     def restore(cls, p, dtype, state):
-        return cls(p, dtype, state["pos"], state["pinned"], state["moments"])
+        return cls(p, dtype, state["pos"], state["pinned"], state.get("moments"))
 
     def neighbour_list_rebuilds(self):
         return int(self.nl.builds)

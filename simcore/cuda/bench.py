@@ -27,7 +27,7 @@ import numpy as np
 
 from ..bench import PAPER_GTX480, bench_config, time_steps
 from ..geometry import minimum_image
-from ..io import write_csv
+from ..files import write_csv
 
 DEFAULT_N = (1380, 10480, 103100, 1000000)
 CHECK_N = 1380

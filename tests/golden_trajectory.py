@@ -1,0 +1,37 @@
+"""The golden trajectory whose hash the numerics id stands for (docs/numerics.md).
+
+    python tests/golden_trajectory.py      # prints the CPU name and the hash on this machine
+
+The quick study's settings (dt = 4e-7 s, one warm sweep, the multirate far
+field) at N = 300 and 500 1/s over 24 steps (three far-field refreshes),
+float64 on the CPU. The hash covers the final positions and moments and
+every sample's plate stress and connectivity, as bytes.
+"""
+
+import hashlib
+
+import numpy as np
+
+CONFIG = {"N": 300, "shear_rate": 500.0, "dt": 4.0e-7, "t_end": 24 * 4.0e-7, "moment_init": "warm",
+          "dipole_iterations": 1, "far_every": 8, "r_split": 4.0, "metrics_every": 4, "snapshot_every": 24,
+          "backend": "cpu", "precision": "float64"}
+
+
+def golden_hash(ds) -> str:
+    h = hashlib.sha256()
+    for name in ("position", "moment", "stress", "c"):
+        h.update(np.ascontiguousarray(ds[name].values).tobytes())
+    return h.hexdigest()
+
+
+def cpu_name() -> str:
+    import llvmlite.binding as ll
+
+    return ll.get_host_cpu_name()
+
+
+if __name__ == "__main__":
+    import simcore
+
+    ds = simcore.run(CONFIG)
+    print(cpu_name(), golden_hash(ds))

@@ -1,0 +1,61 @@
+"""The numerics id: versions that share it give bit-identical runs on one machine
+(docs/numerics.md, docs/guarantees.md).
+
+The golden trajectory (tests/golden_trajectory.py) is hashed and compared with
+the hash recorded for this numerics id and this CPU in tests/golden/numerics.json.
+A change of the kernels' floating-point behaviour must change NUMERICS_ID,
+record the new hash and say why in docs/numerics.md.
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import simcore
+from golden_trajectory import CONFIG, cpu_name, golden_hash
+
+HERE = Path(__file__).resolve().parent
+TABLE = json.loads((HERE / "golden" / "numerics.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def golden():
+    return simcore.run(CONFIG)
+
+
+def test_every_run_file_names_its_numerics_and_source(golden):
+    assert golden.attrs["numerics_id"] == simcore.NUMERICS_ID
+    assert len(golden.attrs["simcore_source_hash"]) == 64
+    assert golden.attrs["simcore_version"] == simcore.__version__
+
+
+def test_the_numerics_id_has_a_changelog_entry():
+    log = (HERE.parent / "docs" / "numerics.md").read_text()
+    assert f"## {simcore.NUMERICS_ID}" in log
+    assert simcore.NUMERICS_ID in TABLE
+
+
+def test_the_golden_trajectory_matches_this_numerics_id(golden):
+    recorded = TABLE[simcore.NUMERICS_ID]
+    cpu = cpu_name()
+    if cpu not in recorded:
+        pytest.skip(f"no golden hash of numerics {simcore.NUMERICS_ID} recorded for CPU {cpu}: "
+                    "record `python tests/golden_trajectory.py` in tests/golden/numerics.json")
+    assert golden_hash(golden) == recorded[cpu]
+
+
+@pytest.mark.slow
+def test_a_cache_load_gives_the_bits_of_a_fresh_compile(tmp_path):
+    """The same hash in a process that compiled the kernels and in one that loaded them
+    from the cache (a non-inlined fastmath helper once bound differently in the two)."""
+    env = dict(os.environ, SIMCORE_CACHE_DIR=str(tmp_path / "c"))
+    code = "import simcore; from golden_trajectory import CONFIG, golden_hash; print(golden_hash(simcore.run(CONFIG)))"
+    out = [subprocess.run([sys.executable, "-c", code], cwd=HERE, env=env, capture_output=True, text=True,
+                          timeout=900) for _ in range(2)]
+    for res in out:
+        assert res.returncode == 0, res.stderr
+    assert out[0].stdout == out[1].stdout
