@@ -9,7 +9,8 @@ The public API, what the studies, the bench scripts and users call:
   :class:`simcore.bench.StepTimer`, :func:`simcore.bench.time_evaluations`;
 * :mod:`simcore.analysis` - spectral radius of C_p T, lattice clusters,
   the minimum image;
-* :func:`make_params`, :data:`SPEC`, :data:`METRICS`, :func:`random_state`,
+* :func:`make_params`, :data:`SPEC` (the parameter registry: name -> :class:`Param`),
+  :func:`parameter_group`, :data:`METRICS`, :func:`random_state`,
   and the atomic writers :func:`atomic_output`, :func:`write_csv`,
   :func:`write_text`;
 * the errors :class:`ConfigError` (bad input, naming the key) and
@@ -26,7 +27,7 @@ from .evaluation import Evaluation, evaluate  # noqa: E402
 from .geometry import minimum_image  # noqa: E402
 from .files import atomic_output, read_csv, write_csv, write_text  # noqa: E402
 from .measure import METRICS  # noqa: E402
-from .params import SPEC, ConfigError, Params, make_params  # noqa: E402
+from .params import SPEC, ConfigError, Param, Params, make_params, parameter_group  # noqa: E402
 
 
 def run(config, initial=None, *, checkpoint=None, progress=False, continue_from=None):
@@ -48,6 +49,6 @@ def random_state(config):
     return _random_state(p, make_consts(p, np.float64)) * p.a, np.zeros(p.N, np.int8)
 
 
-__all__ = ["run", "evaluate", "Evaluation", "make_params", "Params", "SPEC", "METRICS", "ConfigError",
+__all__ = ["run", "evaluate", "Evaluation", "make_params", "Params", "Param", "parameter_group", "SPEC", "METRICS", "ConfigError",
            "SimulationError", "random_state", "minimum_image", "atomic_output", "write_csv", "write_text",
            "read_csv", "__version__", "NUMERICS_ID"]

@@ -4,7 +4,7 @@
     python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R] [--set KEY=VALUE ...]
     python -m simcore gpu-check OUT_DIR [--sim] [--budget SECONDS]
     python -m simcore export RUN.nc --out TRAJ.nc    (AMBER NetCDF, for OVITO and MDAnalysis)
-    python -m simcore params [--markdown]            (every config key: default, units, range, meaning)
+    python -m simcore params [--markdown | --schema] (every config key: default, units, group, range, meaning)
     python -m simcore cache [--clear]                (the compiled-code cache: where, size, keys)
 
 The console script ``simcore`` is the same command.
@@ -139,9 +139,9 @@ def cmd_export(args) -> int:
 
 
 def cmd_params(args) -> int:
-    from .paramtable import format_table
+    from .paramtable import format_table, schema_text
 
-    print(format_table(markdown=args.markdown))
+    print(schema_text() if args.schema else format_table(markdown=args.markdown), end="\n" * (not args.schema))
     return 0
 
 
@@ -195,6 +195,8 @@ def main(argv=None) -> int:
     e.set_defaults(func=cmd_export)
     k = sub.add_parser("params", help="list every config key with its default, units, range and meaning")
     k.add_argument("--markdown", action="store_true", help="as a Markdown table")
+    k.add_argument("--schema", action="store_true",
+                   help="the JSON-schema definitions of workflow/schemas/params.schema.yaml (YAML)")
     k.set_defaults(func=cmd_params)
     c = sub.add_parser("cache", help="the compiled-code cache: where it lives, its size and keys; --clear empties it")
     c.add_argument("--clear", action="store_true", help="remove every key directory that no process is using")

@@ -9,7 +9,6 @@ Everything here is in SI units; :mod:`simcore.units` turns a validated
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, fields
 
 MU0 = 4.0e-7 * math.pi  # vacuum permeability [H/m]
@@ -23,51 +22,106 @@ class ConfigError(ValueError):
         super().__init__(f"{key}: {message}")
 
 
-# name: (default, kind, check, description). kind is "int", "float" or a tuple of choices.
-SPEC: dict = {
-    "N": (1380, "int", lambda v: v >= 2, "number of particles (>= 2)"),
-    "phi": (0.25, "float", lambda v: 0.0 < v < 0.6, "volume fraction, in (0, 0.6)"),
-    "a": (3.5e-6, "float", lambda v: v > 0, "particle radius [m], > 0"),
-    "mu_f": (MU0, "float", lambda v: v > 0, "fluid permeability [H/m], > 0"),
-    "mu_p": (2.513e-3, "float", lambda v: v > 0, "particle permeability [H/m], > 0"),
-    "H0": (1.0e5, "float", lambda v: v > 0, "applied field along +y [A/m], > 0"),
-    "eta": (0.25, "float", lambda v: v > 0, "carrier viscosity [Pa s], > 0"),
-    "shear_rate": (0.0, "float", lambda v: v >= 0, "imposed shear rate [1/s], >= 0"),
-    "dt": (5.0e-8, "float", lambda v: v > 0, "time step [s], > 0"),
-    "t_end": (2.0e-3, "float", lambda v: v > 0, "simulated time [s], > 0"),
-    "k_rep": (20.0, "float", lambda v: v > 0, "exponential repulsion constant, > 0"),
-    "cutoff": (8.0, "float", lambda v: v > 2.0, "interaction cutoff R_c in radii, > 2"),
-    "repulsion_cutoff": (0.0, "float", lambda v: v == 0 or v > 2.0,
-                         "range of the contact exponential in radii; 0 = where it exceeds the "
-                         "precision's rounding of its contact value (5.61a in float64 at k = 20); "
-                         ">= cutoff = every pair inside R_c"),
-    "contact": (2.2, "float", lambda v: v > 0, "connection threshold in radii, > 0"),
-    "dipole_model": ("mutual", ("mutual", "fixed"), None, "mutual (Eq. 12) or fixed (Eq. 11)"),
-    "dipole_iterations": (3, "int", lambda v: v >= 0,
-                          "Jacobi sweeps per force evaluation (the most sweeps or CG products "
-                          "when dipole_tolerance > 0), >= 0"),
-    "dipole_solver": ("jacobi", ("jacobi", "cg"), None,
-                      "mutual-dipole solver: Jacobi sweeps (Eq. 12) or conjugate gradients"),
-    "dipole_tolerance": (0.0, "float", lambda v: 0 <= v < 1,
-                         "relative change (jacobi) or residual (cg) to iterate to; 0 = exactly "
-                         "dipole_iterations sweeps"),
-    "repulsion_Q": ("contact", ("contact", "paper_eq15"), None, "repulsion strength Q_ij"),
-    "precision": ("auto", ("auto", "float32", "float64"), None,
-                  "arithmetic precision; auto = float64 on cpu, float32 on cuda"),
-    "seed": (0, "int", lambda v: v >= 0, "seed of the random initial state, >= 0"),
-    "moment_init": ("cold", ("cold", "warm"), None,
-                    "start of the dipole sweeps: cold (C_p H0) or warm (last moments)"),
-    "backend": ("auto", ("auto", "cpu", "cuda"), None, "compute backend"),
-    "far_every": (1, "int", lambda v: v >= 1,
-                  "steps between evaluations of the far field (pairs beyond r_split), held in "
-                  "between; 1 = every pair at every evaluation (the paper's method)"),
-    "r_split": (4.0, "float", lambda v: v > 2.0,
-                "radius in radii beyond which a pair is far (used when far_every > 1), "
-                "in (2, cutoff): touching pairs stay near"),
-    "metrics_every": (100, "int", lambda v: v >= 1, "steps between measurement samples, >= 1"),
-    "snapshot_every": (0, "int", lambda v: v >= 0, "steps between snapshots, 0 = none"),
-    "checkpoint_every": (0, "int", lambda v: v >= 0, "steps between checkpoints, 0 = none"),
-}
+INF = math.inf
+GROUPS = ("physics", "numerics", "device", "recording")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One config key, declared once: what ``make_params`` checks, what ``simcore params``
+    prints, what the workflow schema's ``$defs`` and the figures' axis labels are made from.
+
+    kind: "int", "float" or a tuple of choices; ranges: the allowed values of a
+    number, a union of intervals (low, low included, high, high included);
+    units: "1" dimensionless, "a" particle radii, "steps" time steps, else SI;
+    group: physics (the model; changes the physical result), numerics (how it
+    is computed; changes it only to within the method's error), device
+    (where; changes it to rounding), recording (what is kept; changes nothing).
+    """
+
+    name: str
+    default: object
+    kind: object
+    units: str
+    group: str
+    doc: str
+    ranges: tuple = ()
+
+    def check(self, value) -> bool:
+        """True when ``value`` (already of the right kind) is allowed."""
+        if isinstance(self.kind, tuple):
+            return value in self.kind
+        return any((lo < value or (lo_in and value == lo)) and (value < hi or (hi_in and value == hi))
+                   for lo, lo_in, hi, hi_in in self.ranges)
+
+    def label(self) -> str:
+        """An axis label: the name and its units ("N", "H0 [A/m]", "cutoff [a]")."""
+        return f"{self.name} [{self.units}]" if self.units not in ("1", "–") else self.name
+
+
+def _positive():
+    return ((0.0, False, INF, False),)
+
+
+def _at_least(x):
+    return ((x, True, INF, False),)
+
+
+_PARAMS = (
+    Param("N", 1380, "int", "1", "physics", "number of particles (>= 2)", _at_least(2)),
+    Param("phi", 0.25, "float", "1", "physics", "volume fraction, in (0, 0.6)", ((0.0, False, 0.6, False),)),
+    Param("a", 3.5e-6, "float", "m", "physics", "particle radius [m], > 0", _positive()),
+    Param("mu_f", MU0, "float", "H/m", "physics", "fluid permeability [H/m], > 0", _positive()),
+    Param("mu_p", 2.513e-3, "float", "H/m", "physics", "particle permeability [H/m], > 0", _positive()),
+    Param("H0", 1.0e5, "float", "A/m", "physics", "applied field along +y [A/m], > 0", _positive()),
+    Param("eta", 0.25, "float", "Pa s", "physics", "carrier viscosity [Pa s], > 0", _positive()),
+    Param("shear_rate", 0.0, "float", "1/s", "physics", "imposed shear rate [1/s], >= 0", _at_least(0.0)),
+    Param("dt", 5.0e-8, "float", "s", "numerics", "time step [s], > 0", _positive()),
+    Param("t_end", 2.0e-3, "float", "s", "physics", "simulated time [s], > 0", _positive()),
+    Param("k_rep", 20.0, "float", "1", "physics", "exponential repulsion constant, > 0", _positive()),
+    Param("cutoff", 8.0, "float", "a", "physics", "interaction cutoff R_c in radii, > 2",
+          ((2.0, False, INF, False),)),
+    Param("repulsion_cutoff", 0.0, "float", "a", "numerics",
+          "range of the contact exponential in radii; 0 = where it exceeds the precision's rounding of its "
+          "contact value (5.61a in float64 at k = 20); >= cutoff = every pair inside R_c",
+          ((0.0, True, 0.0, True), (2.0, False, INF, False))),
+    Param("contact", 2.2, "float", "a", "physics", "connection threshold in radii, > 0", _positive()),
+    Param("dipole_model", "mutual", ("mutual", "fixed"), "–", "physics", "mutual (Eq. 12) or fixed (Eq. 11)"),
+    Param("dipole_iterations", 3, "int", "1", "numerics",
+          "Jacobi sweeps per force evaluation (the most sweeps or CG products when dipole_tolerance > 0), >= 0",
+          _at_least(0)),
+    Param("dipole_solver", "jacobi", ("jacobi", "cg"), "–", "numerics",
+          "mutual-dipole solver: Jacobi sweeps (Eq. 12) or conjugate gradients"),
+    Param("dipole_tolerance", 0.0, "float", "1", "numerics",
+          "relative change (jacobi) or residual (cg) to iterate to; 0 = exactly dipole_iterations sweeps",
+          ((0.0, True, 1.0, False),)),
+    Param("repulsion_Q", "contact", ("contact", "paper_eq15"), "–", "physics", "repulsion strength Q_ij"),
+    Param("precision", "auto", ("auto", "float32", "float64"), "–", "device",
+          "arithmetic precision; auto = float64 on cpu, float32 on cuda"),
+    Param("seed", 0, "int", "1", "physics", "seed of the random initial state, >= 0", _at_least(0)),
+    Param("moment_init", "cold", ("cold", "warm"), "–", "numerics",
+          "start of the dipole sweeps: cold (C_p H0) or warm (last moments)"),
+    Param("backend", "auto", ("auto", "cpu", "cuda"), "–", "device", "compute backend"),
+    Param("far_every", 1, "int", "steps", "numerics",
+          "steps between evaluations of the far field (pairs beyond r_split), held in between; 1 = every "
+          "pair at every evaluation (the paper's method)", _at_least(1)),
+    Param("r_split", 4.0, "float", "a", "numerics",
+          "radius in radii beyond which a pair is far (used when far_every > 1), in (2, cutoff): touching "
+          "pairs stay near", ((2.0, False, INF, False),)),
+    Param("metrics_every", 100, "int", "steps", "recording", "steps between measurement samples, >= 1",
+          _at_least(1)),
+    Param("snapshot_every", 0, "int", "steps", "recording", "steps between snapshots, 0 = none", _at_least(0)),
+    Param("checkpoint_every", 0, "int", "steps", "recording", "steps between checkpoints, 0 = none",
+          _at_least(0)),
+)
+SPEC: dict = {prm.name: prm for prm in _PARAMS}  # the registry: name -> Param, in declaration order
+
+
+def parameter_group(group: str) -> tuple:
+    """The names of the parameters of one group (:data:`GROUPS`), in declaration order."""
+    if group not in GROUPS:
+        raise ValueError(f"unknown parameter group {group!r} (groups: {', '.join(GROUPS)})")
+    return tuple(k for k, prm in SPEC.items() if prm.group == group)
 
 
 def _coerce(key: str, value, kind):
@@ -103,7 +157,7 @@ class Params:
     parameters are declared once.
     """
 
-    __annotations__ = {key: _TYPES.get(spec[1], str) for key, spec in SPEC.items()}
+    __annotations__ = {key: _TYPES.get(prm.kind, str) for key, prm in SPEC.items()}
 
     # ---- derived quantities (MODEL.md "Derived") ----
     @property
@@ -175,13 +229,12 @@ Params = dataclass(frozen=True)(Params)
 
 def defaults() -> dict:
     """The default configuration (the paper's settings, N = 1380)."""
-    return {k: v[0] for k, v in SPEC.items()}
+    return {k: prm.default for k, prm in SPEC.items()}
 
 
 def units(key: str) -> str:
-    """Units of parameter ``key``: the [..] of its SPEC description ("1" if none)."""
-    m = re.search(r"\[([^\]]+)\]", SPEC[key][3])
-    return m.group(1) if m else "1"
+    """Units of parameter ``key`` (:attr:`Param.units`)."""
+    return SPEC[key].units
 
 
 def parse_assignment(text: str) -> tuple[str, object]:
@@ -212,10 +265,10 @@ def make_params(config: dict | None = None, **overrides) -> Params:
     for key, value in given.items():
         if key not in SPEC:
             raise ConfigError(str(key), f"unknown key (known keys: {', '.join(SPEC)})")
-        default, kind, check, desc = SPEC[key]
-        value = _coerce(key, value, kind)
-        if check is not None and not check(value):
-            raise ConfigError(key, f"out of range: {value!r} ({desc})")
+        prm = SPEC[key]
+        value = _coerce(key, value, prm.kind)
+        if not prm.check(value):
+            raise ConfigError(key, f"out of range: {value!r} ({prm.doc})")
         merged[key] = value
     p = Params(**merged)
     if p.n_steps < 1:

@@ -1,9 +1,9 @@
-"""The table of config keys that ``simcore params`` prints: default, units,
-allowed range and meaning of every key of :data:`simcore.params.SPEC`.
-
-Units and ranges are stated here as data; tests/test_cli_params.py checks
-each range against SPEC's own validator at its end points, so the table
-cannot drift from what ``make_params`` accepts.
+"""What ``simcore params`` prints, from the parameter registry
+(:data:`simcore.params.SPEC`): the table of every key (default, units,
+group, allowed values, meaning) and the workflow schema's parameter
+definitions (``simcore params --schema``, written to
+workflow/schemas/params.schema.yaml; tests check that the committed file is
+current).
 """
 
 from __future__ import annotations
@@ -14,41 +14,6 @@ from .params import SPEC
 
 INF = math.inf
 
-# key: units ("1": dimensionless; "a": in particle radii; "steps": time steps)
-UNITS = {
-    "N": "1", "phi": "1", "a": "m", "mu_f": "H/m", "mu_p": "H/m", "H0": "A/m", "eta": "Pa s",
-    "shear_rate": "1/s", "dt": "s", "t_end": "s", "k_rep": "1", "cutoff": "a", "repulsion_cutoff": "a",
-    "contact": "a", "dipole_iterations": "1", "dipole_tolerance": "1", "seed": "1",
-    "far_every": "steps", "r_split": "a",
-    "metrics_every": "steps", "snapshot_every": "steps", "checkpoint_every": "steps",
-}
-
-# key: allowed values of a numeric key, a union of intervals (low, low included, high, high included)
-RANGES = {
-    "N": [(2, True, INF, False)],
-    "phi": [(0.0, False, 0.6, False)],
-    "a": [(0.0, False, INF, False)],
-    "mu_f": [(0.0, False, INF, False)],
-    "mu_p": [(0.0, False, INF, False)],
-    "H0": [(0.0, False, INF, False)],
-    "eta": [(0.0, False, INF, False)],
-    "shear_rate": [(0.0, True, INF, False)],
-    "dt": [(0.0, False, INF, False)],
-    "t_end": [(0.0, False, INF, False)],
-    "k_rep": [(0.0, False, INF, False)],
-    "cutoff": [(2.0, False, INF, False)],
-    "repulsion_cutoff": [(0.0, True, 0.0, True), (2.0, False, INF, False)],
-    "contact": [(0.0, False, INF, False)],
-    "dipole_iterations": [(0, True, INF, False)],
-    "dipole_tolerance": [(0.0, True, 1.0, False)],
-    "seed": [(0, True, INF, False)],
-    "far_every": [(1, True, INF, False)],
-    "r_split": [(2.0, False, INF, False)],
-    "metrics_every": [(1, True, INF, False)],
-    "snapshot_every": [(0, True, INF, False)],
-    "checkpoint_every": [(0, True, INF, False)],
-}
-
 
 def _num(x) -> str:
     return "∞" if x == INF else f"{x:g}"
@@ -56,11 +21,11 @@ def _num(x) -> str:
 
 def range_text(key: str) -> str:
     """The allowed values of ``key``: 'cold | warm', 'integer in [2, ∞)', '(0, 0.6)', '{0} ∪ (2, ∞)'."""
-    kind = SPEC[key][1]
+    kind = SPEC[key].kind
     if isinstance(kind, tuple):
         return " | ".join(kind)
     parts = []
-    for lo, lo_in, hi, hi_in in RANGES[key]:
+    for lo, lo_in, hi, hi_in in SPEC[key].ranges:
         if lo == hi:
             parts.append(f"{{{_num(lo)}}}")
         else:
@@ -69,13 +34,13 @@ def range_text(key: str) -> str:
     return f"integer in {text}" if kind == "int" else text
 
 
-def rows() -> list[tuple[str, str, str, str, str]]:
-    """(key, default, units, allowed, meaning) for every key of SPEC, in SPEC's order."""
+def rows() -> list[tuple[str, str, str, str, str, str]]:
+    """(key, default, units, group, allowed, meaning) for every key of SPEC, in SPEC's order."""
     out = []
-    for key, (default, kind, _check, meaning) in SPEC.items():
-        units = "–" if isinstance(kind, tuple) else UNITS[key]
-        out.append((key, f"{default:.10g}" if isinstance(default, float) else str(default), units,
-                    range_text(key), meaning))
+    for key, prm in SPEC.items():
+        default = prm.default
+        out.append((key, f"{default:.10g}" if isinstance(default, float) else str(default), prm.units,
+                    prm.group, range_text(key), prm.doc))
     return out
 
 
@@ -90,15 +55,63 @@ JOINT = (
 
 def format_table(markdown: bool = False) -> str:
     """The rows as aligned text columns, or as a Markdown table; then the joint conditions."""
-    head = ("key", "default", "units", "allowed", "meaning")
+    head = ("key", "default", "units", "group", "allowed", "meaning")
     body = rows()
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
         lines += ["| " + " | ".join((f"`{r[0]}`",) + r[1:]) + " |" for r in body]
     else:
-        widths = [max(len(r[c]) for r in [head] + body) for c in range(4)]
+        widths = [max(len(r[c]) for r in [head] + body) for c in range(5)]
         fmt = "  ".join(f"{{:<{w}}}" for w in widths) + "  {}"
         lines = [fmt.format(*r) for r in [head] + body]
-    lines += ["", "Units: 1 = dimensionless, a = particle radii, steps = time steps. Also required:"]
+    lines += ["", "Units: 1 = dimensionless, a = particle radii, steps = time steps, – = a choice. Groups: "
+              "physics (the model), numerics (how it is computed), device (where), recording (what is kept). "
+              "Also required:"]
     lines += [f"- {c}" for c in JOINT]
     return "\n".join(lines)
+
+
+def _schema_entry(prm) -> dict:
+    """The JSON-schema definition of one parameter (type, default, range, description)."""
+    out = {"description": f"{prm.doc} ({prm.group}; units {prm.units})"}
+    if isinstance(prm.kind, tuple):
+        out.update(enum=list(prm.kind), default=prm.default)
+        return out
+    out["type"] = "integer" if prm.kind == "int" else "number"
+    out["default"] = prm.default
+    if len(prm.ranges) == 1:
+        lo, lo_in, hi, hi_in = prm.ranges[0]
+        if math.isfinite(lo):
+            out["minimum" if lo_in else "exclusiveMinimum"] = lo
+        if math.isfinite(hi):
+            out["maximum" if hi_in else "exclusiveMaximum"] = hi
+    else:  # a union of intervals: one alternative each
+        alts = []
+        for lo, lo_in, hi, hi_in in prm.ranges:
+            alt = {}
+            if lo == hi:
+                alt["const"] = lo
+            else:
+                if math.isfinite(lo):
+                    alt["minimum" if lo_in else "exclusiveMinimum"] = lo
+                if math.isfinite(hi):
+                    alt["maximum" if hi_in else "exclusiveMaximum"] = hi
+            alts.append(alt)
+        out["anyOf"] = alts
+    return out
+
+
+# parameters the workflow sets itself (from its own keys); not in the study schema
+WORKFLOW_SET = ("snapshot_every",)
+
+
+def schema_text() -> str:
+    """workflow/schemas/params.schema.yaml: every settable parameter's definition, generated."""
+    import yaml
+
+    defs = {k: _schema_entry(prm) for k, prm in SPEC.items() if k not in WORKFLOW_SET}
+    doc = {"$schema": "https://json-schema.org/draft/2020-12/schema",
+           "title": "simcore parameters (generated by `simcore params --schema`; do not edit)",
+           "$defs": defs}
+    head = "# Generated from simcore's parameter registry (simcore/params.py): `simcore params --schema`.\n"
+    return head + yaml.safe_dump(doc, sort_keys=False, allow_unicode=True, width=110)

@@ -1,5 +1,6 @@
-"""The packaged command line: `simcore --version`, `simcore params` and its
-table checked against the validator, the console script and the extras."""
+"""The packaged command line: `simcore --version`, `simcore params` and the
+parameter registry behind it (the table, the generated schema), the console
+script and the extras."""
 
 import importlib.metadata
 import math
@@ -11,12 +12,12 @@ from pathlib import Path
 import pytest
 
 import simcore
-from simcore.paramtable import RANGES, UNITS, range_text, rows
-from simcore.params import SPEC, ConfigError, make_params
+from simcore.paramtable import range_text, rows, schema_text
+from simcore.params import GROUPS, SPEC, ConfigError, parameter_group, make_params
 
 REPO = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())
-NUMERIC = [k for k, v in SPEC.items() if not isinstance(v[1], tuple)]
+NUMERIC = [k for k, v in SPEC.items() if not isinstance(v.kind, tuple)]
 
 
 def simcore_cli(*args):
@@ -26,7 +27,8 @@ def simcore_cli(*args):
 def test_version():
     res = simcore_cli("--version")
     assert res.returncode == 0 and res.stdout.strip() == f"simcore {simcore.__version__}"
-    assert PYPROJECT["project"]["version"] == simcore.__version__
+    assert PYPROJECT["project"]["dynamic"] == ["version"]  # from simcore/_version.py
+    assert importlib.metadata.version("simcore") == simcore.__version__
 
 
 def test_console_script_is_the_module_entry_point():
@@ -44,49 +46,69 @@ def test_params_lists_every_key():
     res = simcore_cli("params")
     assert res.returncode == 0, res.stderr
     lines = res.stdout.splitlines()
-    assert lines[0].split() == ["key", "default", "units", "allowed", "meaning"]
+    assert lines[0].split() == ["key", "default", "units", "group", "allowed", "meaning"]
     listed = {line.split()[0]: line for line in lines[1:len(SPEC) + 1]}
     assert list(listed) == list(SPEC)
-    for key, (default, kind, _, meaning) in SPEC.items():
-        assert meaning in listed[key], key
+    for key, prm in SPEC.items():
+        default = prm.default
+        assert prm.doc in listed[key] and f" {prm.group} " in listed[key], key
         shown = listed[key].split()[1]
         if isinstance(default, float):
             assert math.isclose(float(shown), default, rel_tol=1e-9), key
         else:
             assert shown == str(default), key
     md = simcore_cli("params", "--markdown").stdout.splitlines()
-    assert md[0] == "| key | default | units | allowed | meaning |"
+    assert md[0] == "| key | default | units | group | allowed | meaning |"
     assert sum(line.startswith("| `") for line in md) == len(SPEC)
 
 
-def test_every_numeric_key_has_units_and_a_range():
-    assert set(UNITS) == set(NUMERIC) and set(RANGES) == set(NUMERIC)
+def test_every_key_has_units_a_group_and_its_values():
+    for key, prm in SPEC.items():
+        assert prm.name == key and prm.units and prm.group in GROUPS and prm.doc, key
+        assert prm.check(prm.default), key  # the default is allowed
+        if key in NUMERIC:
+            assert prm.ranges, key
+        else:
+            assert prm.units == "–" and prm.default in prm.kind, key
     assert range_text("dipole_model") == "mutual | fixed"
     assert range_text("N") == "integer in [2, ∞)" and range_text("phi") == "(0, 0.6)"
     assert range_text("repulsion_cutoff") == "{0} ∪ (2, ∞)"
     assert [r[0] for r in rows()] == list(SPEC)
+    assert set(parameter_group("physics")) >= {"N", "phi", "H0", "shear_rate", "k_rep", "cutoff", "repulsion_Q"}
+    assert sum(len(parameter_group(g)) for g in GROUPS) == len(SPEC)
+    assert SPEC["cutoff"].label() == "cutoff [a]" and SPEC["N"].label() == "N"
+    assert SPEC["H0"].label() == "H0 [A/m]" and SPEC["dipole_model"].label() == "dipole_model"
 
 
-def _inside(key, value):
-    return any((lo < value or (lo_in and value == lo)) and (value < hi or (hi_in and value == hi))
-               for lo, lo_in, hi, hi_in in RANGES[key])
+def test_the_generated_schema_is_current():
+    """workflow/schemas/params.schema.yaml is `simcore params --schema`: regenerate it after a
+    change of the registry."""
+    committed = (REPO / "workflow" / "schemas" / "params.schema.yaml").read_text()
+    assert committed == schema_text(), "run: python -m simcore params --schema > workflow/schemas/params.schema.yaml"
+    res = simcore_cli("params", "--schema")
+    assert res.returncode == 0 and res.stdout == committed
 
 
 @pytest.mark.parametrize("key", NUMERIC)
-def test_range_agrees_with_the_validator(key):
-    """The stated range, probed at and beside each end point, against SPEC's check."""
-    kind, check = SPEC[key][1], SPEC[key][2]
-    probes = set()
-    for lo, _, hi, _ in RANGES[key]:
-        for end in (lo, hi):
-            if math.isfinite(end):
-                step = 1 if kind == "int" else max(abs(end), 1.0) * 1e-9
-                probes.update((end - step, end, end + step))
-        probes.add(lo + 1 if not math.isfinite(hi) else (lo + hi) / 2)
-    probes.add(1e12)
-    for v in sorted(probes):
-        v = int(v) if kind == "int" else float(v)
-        assert bool(check(v)) == _inside(key, v), (key, v)
+def test_make_params_refuses_just_outside_each_bound(key):
+    """At and beside every finite bound of the registry's ranges, make_params refuses exactly
+    the values outside them as out of range, naming the key (a value inside may still
+    fail a joint condition, such as the box size, but never as out of range)."""
+    prm = SPEC[key]
+    for lo, lo_in, hi, hi_in in prm.ranges:
+        for end, inside in ((lo, lo_in), (hi, hi_in)):
+            if not math.isfinite(end):
+                continue
+            step = 1 if prm.kind == "int" else max(abs(end), 1.0) * 1e-9
+            beyond = end - step if end == lo else end + step
+            for v, ok in ((end, inside), (beyond, prm.check(beyond))):
+                v = int(v) if prm.kind == "int" else float(v)
+                try:
+                    make_params({key: v})
+                    refused = ""
+                except ConfigError as e:
+                    refused = str(e)
+                assert refused.startswith(f"{key}: out of range") == (not ok), (key, v, refused)
 
 
 def test_a_value_outside_the_range_is_refused_naming_the_key():

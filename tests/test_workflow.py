@@ -232,31 +232,36 @@ def _accepts(schema, value):
 
 
 def test_schema_documents_simcore_parameters():
-    """The schema's parameter section and SPEC (simcore/params.py) declare the same parameters:
-    same names, kinds, choices, defaults, and the same range at every bound the schema states."""
+    """The study schema refers to the generated parameter definitions (params.schema.yaml,
+    `simcore params --schema`) for every settable parameter, and each definition agrees with
+    make_params at every bound it states."""
     import simcore
 
-    schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
-    documented = schema["$defs"]["param"]
+    schemas = REPO / "workflow" / "schemas"
+    schema = yaml.safe_load((schemas / "config.schema.yaml").read_text())
+    documented = yaml.safe_load((schemas / "params.schema.yaml").read_text())["$defs"]
     settable = set(simcore.SPEC) - {"snapshot_every"}  # set by the workflow's `snapshots`
     assert set(documented) == settable
-    assert set(schema["properties"]["fixed"]["properties"]) == settable
-    assert set(schema["properties"]["sweep"]["properties"]) == settable
+    for section, items in (("fixed", lambda d: d), ("sweep", lambda d: d["items"])):
+        props = schema["properties"][section]["properties"]
+        assert set(props) == settable
+        for key, d in props.items():
+            assert items(d) == {"$ref": f"params.schema.yaml#/$defs/{key}"}, (section, key)
     for key, doc in documented.items():
-        default, kind, check, _ = simcore.SPEC[key]
-        if isinstance(kind, tuple):
-            assert doc["enum"] == list(kind) and doc["default"] == default, key
+        prm = simcore.SPEC[key]
+        if isinstance(prm.kind, tuple):
+            assert doc["enum"] == list(prm.kind) and doc["default"] == prm.default, key
             continue
-        assert doc["type"] == {"int": "integer", "float": "number"}[kind], key
-        assert float(doc["default"]) == pytest.approx(default), key
-        for bound, inside in (("minimum", True), ("exclusiveMinimum", False),
-                              ("maximum", True), ("exclusiveMaximum", False)):
-            if bound in doc:
-                at = doc[bound]
-                assert _accepts(doc, at) == inside and check(at) == inside, (key, bound)
-                step = 1 if kind == "int" else 1e-9 * max(abs(at), 1.0)
-                beyond = at - step if "inimum" in bound else at + step
-                assert not _accepts(doc, beyond) and not check(beyond), (key, bound)
+        assert doc["type"] == {"int": "integer", "float": "number"}[prm.kind], key
+        assert float(doc["default"]) == pytest.approx(prm.default), key
+        bounds = [(alt, b) for alt in doc.get("anyOf", [doc]) for b in
+                  ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum") if b in alt]
+        for alt, bound in bounds:
+            at = alt[bound]
+            step = 1 if prm.kind == "int" else 1e-9 * max(abs(at), 1.0)
+            for v in (at, at - step, at + step):
+                v = int(v) if prm.kind == "int" else float(v)
+                assert _accepts(doc, v) == prm.check(v), (key, bound, v)
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -14,6 +14,7 @@ dependencies:
       - snakemake==9.27.1
       - snakemake-executor-plugin-slurm==2.8.0
       - numba==0.68.1
+      - llvmlite==0.50.0
       - numba-cuda==0.30.4
       - nvidia-nvvm==13.5.37
       - nvidia-cuda-nvrtc==13.5.37

@@ -13,7 +13,6 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from simcore import SPEC, ConfigError, make_params
-from simcore.params import units as parameter_units  # the [..] of a SPEC description
 
 # simcore parameters the workflow sets itself, with the key that sets them.
 WORKFLOW_SET = {"snapshot_every": "snapshots"}
@@ -67,7 +66,7 @@ def _fail(where, message):
 
 def _as_number(where, key, value):
     """YAML 1.1 reads 1.0e5 (no exponent sign) as a string: accept it as a number."""
-    kind = SPEC[key][1]
+    kind = SPEC[key].kind
     if kind in ("int", "float") and isinstance(value, str):
         try:
             return float(value)
@@ -121,7 +120,7 @@ def format_value(value):
 
 
 def _typed(key, value):
-    kind = SPEC[key][1]
+    kind = SPEC[key].kind
     if kind == "int":
         return int(value)
     if kind == "float":
@@ -174,7 +173,7 @@ def dataset_dims():
 
 def coordinate_attrs():
     return {
-        k: {"units": parameter_units(k), "long_name": SPEC[k][3]}
+        k: {"units": SPEC[k].units, "long_name": SPEC[k].doc}
         for k in dataset_dims()
     }
 

@@ -60,7 +60,7 @@ rule sensitivity_aggregate:
         points=lambda wildcards: [dict(c) for c in SENS_POINTS[wildcards.sub].values()],
         sweep=lambda wildcards: {k: list(v) for k, v in SENS_SUBS[wildcards.sub]["sweep"].items()},
         dims=lambda wildcards: sens_dims(SENS_SUBS[wildcards.sub]),
-        coord_attrs=lambda wildcards: {k: {"units": parameter_units(k), "long_name": SPEC[k][3]}
+        coord_attrs=lambda wildcards: {k: {"units": SPEC[k].units, "long_name": SPEC[k].doc}
                                        for k in sens_dims(SENS_SUBS[wildcards.sub])},
         fixed=lambda wildcards: sens_fixed(SENS_PARAMS[wildcards.sub]),
         steady_fraction=SENS["steady_fraction"],

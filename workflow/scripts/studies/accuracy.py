@@ -68,8 +68,8 @@ def grid_index(times, every):
     return np.rint(np.asarray(times) / every).astype(np.int64)
 
 
-PHYSICAL = ("N", "phi", "a", "mu_f", "mu_p", "H0", "eta", "shear_rate", "k_rep", "cutoff",
-            "repulsion_cutoff", "contact", "repulsion_Q", "seed")
+# the run's physics (the registry's physics group) and the range of its contact exponential
+PHYSICAL = simcore.parameter_group("physics") + ("repulsion_cutoff",)
 
 
 def physical_params(ds, **changes):

@@ -28,7 +28,6 @@ import xarray as xr  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from simcore import SPEC  # noqa: E402
-from simcore.params import units  # noqa: E402
 
 from .common import save_figure, write_csv, write_text  # noqa: E402
 from .stability import read_trials, summarise  # noqa: E402
@@ -263,12 +262,9 @@ def knob_figure(rows, parameter, paper_peak, where, out):
 
 
 def axis_label(parameter):
-    """A knob's axis label: its name and its units (simcore.params.units), [a] for
-    lengths in radii, none for dimensionless and named choices."""
-    u = units(parameter)
-    if u == "1":
-        u = "a" if "in radii" in SPEC[parameter][3] else None
-    return f"{parameter} [{u}]" if u else parameter
+    """A knob's axis label from the parameter registry: its name and its units ([a] for
+    lengths in radii), none for dimensionless and named choices."""
+    return SPEC[parameter].label()
 
 
 # ---- the rule ------------------------------------------------------------------------

@@ -34,7 +34,9 @@ from simcore.analysis import cluster_state, minimum_image, spectral_radius  # no
 
 from .common import save_figure, write_csv, write_text  # noqa: E402
 
-PHYSICAL = ("phi", "a", "mu_f", "mu_p", "H0", "eta", "cutoff", "contact", "k_rep", "repulsion_Q", "seed")
+# the material's physics (the registry's physics group without what a cluster sets itself)
+PHYSICAL = tuple(k for k in simcore.parameter_group("physics")
+                 if k not in ("N", "shear_rate", "t_end", "dipole_model"))
 
 
 def run_params(attrs):
