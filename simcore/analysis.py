@@ -108,4 +108,142 @@ def cluster_state(lattice, radius, size, physics):
 
 
 __all__ = ["spectral_radius", "lattice_sites", "cluster_state", "minimum_image", "distances", "LATTICES",
-           "ChainLattice", "chain_lattice_stress", "point_dipole_stress", "point_dipole_prefactor"]
+           "ChainLattice", "chain_lattice_stress", "point_dipole_stress", "point_dipole_prefactor",
+           "TIME_QUANTUM", "steady_mask", "steady", "strain", "strain_window_mask", "windowed_peak",
+           "formation_time", "fit_power_law", "local_exponents"]
+
+
+# ---- time series: steady windows, strain, peaks, formation times, power laws -------------------
+#
+# The one place these are defined; the studies (paper, accuracy, sensitivity,
+# reproduction) and the GPU check call them. Times t are sample times [s]
+# (ascending), x the sampled values.
+
+TIME_QUANTUM = 1e-12  # [s]: sample times closer than this are the same time
+
+
+def steady_mask(t, fraction):
+    """Samples in the last ``fraction`` of the span [t_0, t_end] (the steady window), (n,) bool."""
+    t = np.asarray(t, np.float64)
+    start = t[-1] - fraction * (t[-1] - t[0])
+    return t >= start - 0.5 * TIME_QUANTUM
+
+
+def steady(t, x, fraction):
+    """(mean, std) of ``x`` over the last ``fraction`` of the span of ``t``; NaN samples ignored."""
+    x = np.asarray(x, np.float64)[steady_mask(t, fraction)]
+    x = x[np.isfinite(x)]
+    return (float(np.mean(x)), float(np.std(x))) if x.size else (math.nan, math.nan)
+
+
+def strain(t, shear_rate):
+    """Nominal strain gamma = shear_rate t [1] of the plates (the x-period is h, so their
+    relative alignment repeats every unit of strain)."""
+    return shear_rate * np.asarray(t, np.float64)
+
+
+def strain_window_mask(t, shear_rate, fraction):
+    """The steady window in whole units of strain, and whether it is one.
+
+    With gamma_end = shear_rate t_end and k = floor(fraction gamma_end + 1e-9):
+    if k >= 1, the last k units of strain, t >= t_end - k / shear_rate (so
+    the average spans whole periods of the plates' alignment); otherwise (a
+    run shorter than 1/fraction units of strain, or no shear) the last
+    ``fraction`` of the span, as :func:`steady_mask`. Returns ((n,) bool, k).
+    """
+    t = np.asarray(t, np.float64)
+    g_end = shear_rate * (t[-1] - t[0])
+    k = int(math.floor(fraction * g_end + 1e-9)) if shear_rate > 0 else 0
+    if k < 1:
+        return steady_mask(t, fraction), 0
+    return t >= t[-1] - k / shear_rate - 0.5 * TIME_QUANTUM, k
+
+
+def windowed_peak(t, x, shear_rate, width=0.05, zero_rate_window=1e-4):
+    """The largest mean of ``x`` over a window of ``width`` units of strain, and its centre time.
+
+    A robust peak: the largest single sample grows with noise and with run
+    length, the mean over a strain window of 0.05 does not. Windows start at
+    each sample and must end inside the run ([t_i, t_i + width / shear_rate]);
+    without shear (no strain) the window is ``zero_rate_window`` seconds. A
+    window holds at least one sample. Returns (peak, time of the window's
+    centre); (NaN, NaN) without finite samples.
+    """
+    t = np.asarray(t, np.float64)
+    x = np.asarray(x, np.float64)
+    span = width / shear_rate if shear_rate > 0 else zero_rate_window
+    best, best_t = -math.inf, math.nan
+    ok = np.isfinite(x)
+    csum = np.concatenate([[0.0], np.cumsum(np.where(ok, x, 0.0))])
+    ccount = np.concatenate([[0], np.cumsum(ok)])
+    ends = np.searchsorted(t, t + span + 0.5 * TIME_QUANTUM, side="right")
+    for i in range(t.size):
+        if t[i] + span > t[-1] + 0.5 * TIME_QUANTUM and i > 0:
+            break  # this window and every later one would run past the end
+        j = ends[i]
+        n = ccount[j] - ccount[i]
+        if n == 0:
+            continue
+        mean = (csum[j] - csum[i]) / n
+        if mean > best:
+            best, best_t = mean, 0.5 * (t[i] + t[j - 1])
+    return (float(best), float(best_t)) if math.isfinite(best) else (math.nan, math.nan)
+
+
+def formation_time(t, c, reference_time=4e-4, level=0.9):
+    """The chain-formation time: the first time after its early minimum that c/c0 has
+    recovered ``level`` of its rise to its value at ``reference_time``.
+
+    c/c0 first falls (the initial push-off leaves touching pairs that
+    separate), reaches a minimum c_min at t_min, then rises as chains form.
+    With c_ref the value at ``reference_time`` (linear interpolation), the
+    formation time is the first t > t_min with c(t) >= c_min + level
+    (c_ref - c_min). NaN when the run ends before ``reference_time`` or c/c0
+    does not rise.
+    """
+    t = np.asarray(t, np.float64)
+    c = np.asarray(c, np.float64)
+    if t[-1] < reference_time - 0.5 * TIME_QUANTUM:
+        return math.nan
+    c_ref = float(np.interp(reference_time, t, c))
+    early = t <= reference_time + 0.5 * TIME_QUANTUM
+    i_min = int(np.argmin(np.where(early, c, np.inf)))
+    c_min = float(c[i_min])
+    if not c_ref > c_min:
+        return math.nan
+    target = c_min + level * (c_ref - c_min)
+    after = np.flatnonzero((np.arange(t.size) > i_min) & (c >= target))
+    if not after.size:
+        return math.nan
+    j = int(after[0])
+    # interpolate between the last sample below and the first at or above the target
+    t0, t1, c0_, c1 = t[j - 1], t[j], c[j - 1], c[j]
+    return float(t0 + (target - c0_) * (t1 - t0) / (c1 - c0_)) if c1 > c0_ else float(t1)
+
+
+def fit_power_law(x, y):
+    """Least-squares fit of y = A x^alpha on the logs: (alpha, stderr of alpha, A).
+
+    ``x``, ``y``: 1-d arrays of positive values (repeated x allowed: seeds).
+    stderr = sqrt(sum r^2 / (n - 2) / sum (log x - mean)^2), the standard error of
+    the slope from the residuals r; NaN when n = 2.
+    """
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(x > 0) and np.all(y > 0)):
+        raise ValueError("a power-law fit needs positive, finite x and y")
+    lx, ly = np.log(x), np.log(y)
+    if lx.size < 2 or np.ptp(lx) == 0:
+        raise ValueError("a power-law fit needs at least two distinct x values")
+    sxx = float(((lx - lx.mean()) ** 2).sum())
+    alpha = float(((lx - lx.mean()) * (ly - ly.mean())).sum() / sxx)
+    intercept = float(ly.mean() - alpha * lx.mean())
+    n = lx.size
+    stderr = math.sqrt(float(((ly - (intercept + alpha * lx)) ** 2).sum()) / (n - 2) / sxx) if n > 2 else math.nan
+    return alpha, stderr, math.exp(intercept)
+
+
+def local_exponents(x, y):
+    """d log y / d log x between successive distinct x (y averaged over repeats)."""
+    xs = np.unique(np.asarray(x, float))
+    ym = np.array([np.mean(np.asarray(y, float)[np.asarray(x, float) == v]) for v in xs])
+    return [float(np.log(ym[i + 1] / ym[i]) / np.log(xs[i + 1] / xs[i])) for i in range(len(xs) - 1)]

@@ -227,8 +227,8 @@ def test_two_first_runs_at_once_on_an_empty_cache(tmp_path):
     (wd / "study.yaml").write_text(yaml.safe_dump(study))
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "empty"))
     env.pop("SIMCORE_CACHE_DIR", None)
-    res = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", "study.yaml",
-                          "results/twice/summary.nc"], cwd=wd, env=env, capture_output=True, text=True, timeout=1200)
+    res = subprocess.run([sys.executable, "-m", "snakemake", "results/twice/summary.nc", "--cores", "2",
+                          "--configfile", "study.yaml"], cwd=wd, env=env, capture_output=True, text=True, timeout=1200)
     assert res.returncode == 0, res.stdout + res.stderr
     import xarray as xr
 

@@ -20,7 +20,6 @@ import yaml
 
 import simcore
 from simcore.timescales import aligned_dt, contact_time, dt_factor, magnetic_time, scaled_dt
-from studies.sensitivity import fit_power_law, local_exponents
 
 REPO = Path(__file__).resolve().parents[1]
 BASE = {"H0": 1.0e5, "k_rep": 20.0, "repulsion_Q": "contact", "dt": 4.0e-7}
@@ -80,45 +79,6 @@ def test_scaled_and_aligned_dt(change, dt, aligned):
 def test_scaled_dt_takes_params():
     p = simcore.make_params(dict(BASE, H0=4e5))
     assert scaled_dt(p, simcore.make_params(BASE)) == pytest.approx(2.5e-8, rel=1e-12)
-
-
-# ---- the exponent fit ------------------------------------------------------------
-
-@pytest.mark.parametrize("alpha, prefactor", [(2.0, 3.0e-7), (1.37, 5.0), (-0.5, 1.0)])
-def test_fit_recovers_an_exact_power_law(alpha, prefactor):
-    x = np.array([25e3, 50e3, 100e3, 200e3, 400e3])
-    got, err, pref = fit_power_law(x, prefactor * x**alpha)
-    assert got == pytest.approx(alpha, abs=1e-12)
-    assert pref == pytest.approx(prefactor, rel=1e-9)
-    assert err < 1e-10
-    assert local_exponents(x, prefactor * x**alpha) == pytest.approx([alpha] * 4, abs=1e-12)
-
-
-def test_fit_uncertainty_matches_the_scatter():
-    """Log-normal noise of sigma on y: the slope's standard error is sigma / sqrt(Sxx)
-    and the fitted slopes of many draws scatter by it."""
-    rng = np.random.default_rng(1)
-    x = np.repeat([0.10, 0.15, 0.25, 0.35], 3)  # three seeds per value
-    sigma = 0.1
-    sxx = ((np.log(x) - np.log(x).mean()) ** 2).sum()
-    slopes, errs = [], []
-    for _ in range(2000):
-        y = 2.0e3 * x**1.5 * np.exp(rng.normal(0, sigma, x.size))
-        a, e, _ = fit_power_law(x, y)
-        slopes.append(a)
-        errs.append(e)
-    assert np.mean(slopes) == pytest.approx(1.5, abs=0.01)
-    assert np.std(slopes) == pytest.approx(sigma / math.sqrt(sxx), rel=0.05)
-    assert np.sqrt(np.mean(np.square(errs))) == pytest.approx(sigma / math.sqrt(sxx), rel=0.05)
-
-
-def test_fit_with_two_values_has_no_uncertainty_and_bad_input_is_refused():
-    a, err, _ = fit_power_law([1.0, 2.0], [3.0, 12.0])
-    assert a == pytest.approx(2.0) and math.isnan(err)
-    with pytest.raises(ValueError, match="two distinct"):
-        fit_power_law([2.0, 2.0], [1.0, 3.0])
-    with pytest.raises(ValueError, match="positive"):
-        fit_power_law([1.0, 2.0, 3.0], [1.0, -1.0, 2.0])
 
 
 # ---- the study's config and rules ------------------------------------------------

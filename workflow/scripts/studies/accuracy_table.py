@@ -30,6 +30,9 @@ from types import SimpleNamespace
 import numpy as np
 import xarray as xr
 
+from simcore import analysis
+from simcore.analysis import TIME_QUANTUM
+
 from .common import read_csv, write_csv, write_text
 
 METRICS = ("c_over_c0", "L_over_L0", "stress")
@@ -37,8 +40,11 @@ SHORT = {"c_over_c0": "c", "L_over_L0": "L", "stress": "stress"}
 
 
 def steady(x, t, span, fraction):
-    ok = np.isfinite(x) & (t >= span * (1 - fraction) - 1e-12) & (t <= span + 1e-12)
-    return float(np.mean(x[ok])) if ok.any() else math.nan
+    """The steady mean of ``x`` over the run's first ``span`` seconds (simcore.analysis.steady)."""
+    inside = t <= span + 0.5 * TIME_QUANTUM
+    if not inside.any():
+        return math.nan
+    return analysis.steady(t[inside], x[inside], fraction)[0]
 
 
 def ts_error(x, ref, t):

@@ -28,6 +28,7 @@ import xarray as xr  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from simcore import SPEC  # noqa: E402
+from simcore.analysis import fit_power_law, local_exponents  # noqa: E402
 
 from .common import save_figure, write_csv, write_text  # noqa: E402
 from .stability import read_trials, summarise  # noqa: E402
@@ -41,38 +42,7 @@ EXPONENT_COLUMNS = ("knob", "parameter", "N", "quantity", "exponent", "exponent_
                     "value_min", "value_max", "local_exponents")
 
 
-# ---- fits ------------------------------------------------------------------------
-
-def fit_power_law(x, y):
-    """Least-squares fit of y = A x^alpha on the logs: (alpha, stderr of alpha, A).
-
-    ``x``, ``y``: 1-d arrays of positive values (repeated x allowed: seeds).
-    stderr = sqrt(sum r^2 / (n - 2) / sum (log x - mean)^2), the standard error of
-    the slope from the residuals r; NaN when n = 2 or all x are equal.
-    """
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)) and np.all(x > 0) and np.all(y > 0)):
-        raise ValueError("a power-law fit needs positive, finite x and y")
-    lx, ly = np.log(x), np.log(y)
-    if lx.size < 2 or np.ptp(lx) == 0:
-        raise ValueError("a power-law fit needs at least two distinct x values")
-    sxx = float(((lx - lx.mean()) ** 2).sum())
-    alpha = float(((lx - lx.mean()) * (ly - ly.mean())).sum() / sxx)
-    intercept = float(ly.mean() - alpha * lx.mean())
-    n = lx.size
-    if n > 2:
-        resid = ly - (intercept + alpha * lx)
-        stderr = math.sqrt(float((resid ** 2).sum()) / (n - 2) / sxx)
-    else:
-        stderr = math.nan
-    return alpha, stderr, math.exp(intercept)
-
-
-def local_exponents(x, y):
-    """d log y / d log x between successive distinct x (y averaged over repeats)."""
-    xs = np.unique(np.asarray(x, float))
-    ym = np.array([np.mean(np.asarray(y, float)[np.asarray(x, float) == v]) for v in xs])
-    return [float(np.log(ym[i + 1] / ym[i]) / np.log(xs[i + 1] / xs[i])) for i in range(len(xs) - 1)]
+# ---- fits: simcore.analysis.fit_power_law, local_exponents ----------------------------
 
 
 # ---- the table of every run --------------------------------------------------------
