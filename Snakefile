@@ -18,6 +18,17 @@ if not workflow.overwrite_configfiles:
     configfile: "config/config.yaml"
 
 
+# The side studies' configs, each under its study's key (accuracy:, stability:,
+# sensitivity:). Every config file is read here, before common.smk: Snakemake
+# applies the --configfile and --config values again at each configfile line,
+# so that a later one would bring back what common.smk normalised. common.smk
+# validates, normalises and freezes the result once (CONFIG); nothing reads
+# `config` after it.
+configfile: "config/accuracy.yaml"
+configfile: "config/stability.yaml"
+configfile: "config/sensitivity.yaml"
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/resources.smk"
 
@@ -53,7 +64,10 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
 
 
-
 include: "workflow/rules/accuracy.smk"
 include: "workflow/rules/stability.smk"
 include: "workflow/rules/sensitivity.smk"
+
+
+# Nothing changed `config` after common.smk froze it (no configfile line below it).
+check_config_unchanged(config)

@@ -1,10 +1,7 @@
-# The accuracy study's config: read (configfile), checked (the validator of
-# common.smk, workflow/schemas/accuracy.schema.yaml) and expanded into the
-# parameters of every job, when Snakemake reads the workflow. Included by
-# accuracy.smk.
-
-
-configfile: "config/accuracy.yaml"
+# The accuracy study's config: read by the Snakefile (configfile), normalised
+# and checked against workflow/schemas/accuracy.schema.yaml by common.smk
+# (CONFIG["accuracy"]), checked further here and expanded into the parameters
+# of every job, when Snakemake reads the workflow. Included by accuracy.smk.
 
 
 ACC_SOURCE = "config/accuracy.yaml: accuracy"
@@ -24,8 +21,7 @@ def _multiple(big, small, tol=1e-9):
 
 
 def acc_check(cfg):
-    """The checks beyond the schema: parameter names, references between the sections."""
-    check_schema(ACC_SOURCE, cfg, "../schemas/accuracy.schema.yaml")
+    """The checks beyond the schema (common.smk): parameter names, references between the sections."""
     check_names(ACC_SOURCE, "paper", cfg["paper"], ACC_STUDY_SET)
     for name, v in cfg["variants"].items():
         check_names(ACC_SOURCE, f"variants.{name}.set", v["set"], ACC_STUDY_SET)
@@ -137,10 +133,8 @@ def acc_figure_inputs(fig):
     return {"collected": f"{ACC_RESULTS}/accuracy.nc"}
 
 
-# ---- validate, then derive (all before any job; nothing is written back into the config) ----
-if not isinstance(config.get("accuracy"), dict):
-    fail("config/accuracy.yaml", "accuracy", "the accuracy study's keys must sit under `accuracy:`")
-ACC = config["accuracy"]
+# ---- validate, then derive (all before any job; CONFIG is read-only) ----
+ACC = CONFIG["accuracy"]
 acc_check(ACC)
 ACC_RESULTS = f"results/{ACC['study']}"
 ACC_REF = ACC["reference_variant"]

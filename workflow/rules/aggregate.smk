@@ -14,11 +14,11 @@ rule aggregate:
         summary=f"{RESULTS}/summary.nc",
     params:
         points=lambda wildcards: [dict(POINTS[p]) for p in POINTS],
-        sweep=lambda wildcards: {k: list(v) for k, v in config["sweep"].items()},
+        sweep=lambda wildcards: {k: list(v) for k, v in CONFIG["sweep"].items()},
         dims=dataset_dims(),
         coord_attrs=coordinate_attrs(),
         fixed=fixed_parameters(),
-        steady_fraction=config["steady_fraction"],
+        steady_fraction=CONFIG["steady_fraction"],
         study=STUDY,
     log:
         f"{RESULTS}/logs/aggregate.log",
@@ -54,8 +54,8 @@ rule table1:
     output:
         f"{RESULTS}/table1.csv",
     params:
-        steps=config["bench"]["steps"],
-        repeats=config["bench"]["repeats"],
+        steps=CONFIG["bench"]["steps"],
+        repeats=CONFIG["bench"]["repeats"],
     log:
         f"{RESULTS}/logs/table1.log",
     benchmark:

@@ -2,12 +2,21 @@
 # expansion and the lists of targets of the paper study.
 #
 # Everything here runs when Snakemake reads the workflow, before any job: a
-# bad key or value stops the workflow with a message that names it.
+# bad key or value stops the workflow with a message that names it. The
+# Snakefile reads every config file before it includes this file; here the
+# global config is validated, its numbers normalised, and the result frozen
+# into CONFIG, which every rule, function and side-study module reads
+# (never `config`: Snakemake puts the raw --configfile values back into it
+# at every configfile line).
 
+import copy
 import difflib
 import itertools
+import math
 import re
-from pathlib import PurePosixPath
+from pathlib import Path, PurePosixPath
+
+import yaml
 
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
@@ -65,14 +74,97 @@ def _fail(where, message):
     fail("config", where, message)
 
 
-def _as_number(where, key, value):
-    """YAML 1.1 reads 1.0e5 (no exponent sign) as a string: accept it as a number."""
-    kind = SPEC[key][1]
-    if kind in ("int", "float") and isinstance(value, str):
-        try:
-            return float(value)
-        except ValueError:
-            _fail(where, f"must be a number, got {value!r}")
+# A decimal number as users write it: 50000, 5.0e4, 1e5, 5.0e+4, -1.5E-3, .5
+NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def spelled_number(text):
+    """The number a string spells (an int for digits only), or None.
+
+    YAML 1.1 (PyYAML) reads 5.0e4 and 1e5 (no sign in the exponent) as strings."""
+    text = text.strip()
+    if not NUMBER.fullmatch(text):
+        return None
+    return int(text) if text.lstrip("+-").isdigit() else float(text)
+
+
+def as_number(source, where, value, kind):
+    """``value`` as a finite number of ``kind`` ("int" or "float"), or stop, naming the key.
+
+    A string spelled as a decimal number is that number; a whole float is an
+    int where an int is wanted (N: 1e4)."""
+    number = spelled_number(value) if isinstance(value, str) else value
+    if isinstance(number, bool) or not isinstance(number, (int, float)):
+        fail(source, where, f"must be a number, got {value!r}")
+    if not math.isfinite(number):
+        fail(source, where, f"must be a finite number, got {value!r}")
+    if kind == "int":
+        if number != int(number):
+            fail(source, where, f"must be an integer, got {value!r}")
+        return int(number)
+    return float(number)
+
+
+def parameter_value(source, where, key, value):
+    """A value of simcore parameter ``key``, numbers typed by SPEC (ints and floats);
+    a choice (dipole_model: mutual) or an unknown key is left to later checks."""
+    kind = SPEC[key][1] if key in SPEC else None
+    return as_number(source, where, value, kind) if kind in ("int", "float") else value
+
+
+def _resolve(schema, root):
+    while isinstance(schema, dict) and "$ref" in schema:
+        node = root
+        for part in schema["$ref"].removeprefix("#/").split("/"):
+            node = node[part]
+        schema = node
+    return schema if isinstance(schema, dict) else {}
+
+
+def _branches(schema, root):
+    """The alternatives of a schema (its oneOf/anyOf branches, or itself), resolved."""
+    alternatives = schema.get("oneOf") or schema.get("anyOf") or [schema]
+    return [_resolve(s, root) for s in alternatives]
+
+
+def _types(schema):
+    t = schema.get("type", [])
+    return set([t] if isinstance(t, str) else t)
+
+
+def normalise(source, where, value, schema, root, key=None):
+    """A copy of ``value`` with every number typed: in a slot the schema types as
+    integer or number, as that (and anything else refused, naming the key); in a
+    slot left open to numbers and strings, as SPEC types simcore parameter ``key``
+    (the nearest mapping key), or, for any other key, a string spelled as a number
+    as that number. ``where``: the key path so far, for messages."""
+    branches = _branches(_resolve(schema, root), root)
+    if isinstance(value, dict):
+        for b in branches:
+            if "object" in _types(b) or "properties" in b or "additionalProperties" in b:
+                props, extra = b.get("properties", {}), b.get("additionalProperties")
+                return {k: normalise(source, f"{where}.{k}" if where else str(k), v,
+                                     props.get(k, extra if isinstance(extra, dict) else {}), root, k)
+                        for k, v in value.items()}
+        return copy.deepcopy(value)
+    if isinstance(value, list):
+        for b in branches:
+            if "array" in _types(b) or "items" in b:
+                return [normalise(source, f"{where}[{i}]", v, b.get("items", {}), root, key)
+                        for i, v in enumerate(value)]
+        return copy.deepcopy(value)
+    if value is None or any(value == b.get("const") or value in b.get("enum", ()) for b in branches):
+        return value
+    types = set().union(*(_types(b) for b in branches))
+    if "string" in types and types & {"number", "integer"}:  # a simcore parameter's slot
+        if key in SPEC:
+            return parameter_value(source, where, key, value)
+        number = spelled_number(value) if isinstance(value, str) else None
+        return value if number is None else number
+    if "number" in types:
+        return as_number(source, where, value, "float")
+    if "integer" in types:
+        return as_number(source, where, value, "int")
     return value
 
 
@@ -93,14 +185,10 @@ def check_parameter_names(cfg):
         if not isinstance(block, dict):
             _fail(section, f"must be a mapping of simcore parameters, got {block!r}")
         check_names("config", section, block, set_elsewhere)
-        for key, value in block.items():
-            where = f"{section}.{key}"
-            if section == "sweep":
+        if section == "sweep":
+            for key, value in block.items():
                 if not isinstance(value, list) or not value:
-                    _fail(where, f"a sweep needs a non-empty list of values, got {value!r}")
-                block[key] = [_as_number(f"{where}[{i}]", key, v) for i, v in enumerate(value)]
-            else:
-                block[key] = _as_number(where, key, value)
+                    _fail(f"sweep.{key}", f"a sweep needs a non-empty list of values, got {value!r}")
     both = set(cfg.get("sweep") or {}) & set(cfg.get("fixed") or {})
     if both:
         key = sorted(both)[0]
@@ -148,28 +236,28 @@ def expand_sweep(cfg):
 
 def run_parameters(point):
     """The complete simcore configuration of one run (every parameter, simcore-validated)."""
-    merged = dict(config["fixed"])
+    merged = dict(CONFIG["fixed"])
     merged.update(POINTS[point])
     try:
         p = make_params(merged)
     except ConfigError as e:
-        where = f"sweep.{e.key}" if e.key in config["sweep"] else f"fixed.{e.key}"
+        where = f"sweep.{e.key}" if e.key in CONFIG["sweep"] else f"fixed.{e.key}"
         _fail(where, f"{e} (run {point})")
     params = p.as_dict()
-    snapshots = config["snapshots"]
+    snapshots = CONFIG["snapshots"]
     params["snapshot_every"] = p.n_steps if snapshots == "first_last" else int(snapshots)
     return params
 
 
 def bench_options():
-    b = config["bench"]
+    b = CONFIG["bench"]
     opts = f"--backend {b['backend']} --steps {b['steps']} --repeats {b['repeats']}"
     return opts + (f" --precision {b['precision']}" if b["precision"] else "")
 
 
 def dataset_dims():
     """Dimensions of the aggregated datasets: the sweep keys, then N and shear_rate if fixed."""
-    return list(config["sweep"]) + [d for d in ALWAYS_DIMS if d not in config["sweep"]]
+    return list(CONFIG["sweep"]) + [d for d in ALWAYS_DIMS if d not in CONFIG["sweep"]]
 
 
 def coordinate_attrs():
@@ -182,7 +270,7 @@ def coordinate_attrs():
 def fixed_parameters():
     """Parameters that are the same in every run (those not swept), as full values."""
     first = RUN_PARAMETERS[next(iter(POINTS))]
-    return {k: v for k, v in first.items() if k not in config["sweep"]}
+    return {k: v for k, v in first.items() if k not in CONFIG["sweep"]}
 
 
 def study_N_values():
@@ -190,7 +278,7 @@ def study_N_values():
 
 
 def bench_N_values():
-    return config["bench"]["N"] or study_N_values()
+    return CONFIG["bench"]["N"] or study_N_values()
 
 
 def final_state_points():
@@ -198,7 +286,7 @@ def final_state_points():
     500 1/s, the first of any other value. The first one that did not fail is shown."""
     def key(point):
         prm = RUN_PARAMETERS[point]
-        order = [config["sweep"][k].index(POINTS[point][k]) for k in config["sweep"]
+        order = [CONFIG["sweep"][k].index(POINTS[point][k]) for k in CONFIG["sweep"]
                  if k not in ALWAYS_DIMS]
         return (-prm["N"], abs(prm["shear_rate"] - 500.0), prm["shear_rate"], order)
 
@@ -271,20 +359,97 @@ def dataset_files():
     return [f"{RESULTS}/timeseries.nc", f"{RESULTS}/summary.nc", f"{RESULTS}/final_state.nc"]
 
 
-# ---- validate, then expand (all before any job) ----
-if not isinstance(config, dict):
-    raise WorkflowError("config: the study config must be a mapping")
-if "from_datasets" in config:
-    config["from_datasets"] = _as_bool(config["from_datasets"])
-check_parameter_names(config)
-check_schema("config", config, "../schemas/config.schema.yaml")
+# ---- the one normalised, read-only copy of the config ------------------------------
 
-STUDY = config["study"]
+# The side studies: their key in the config -> (config file, schema). The
+# Snakefile reads each file; each keeps its keys under its study's name.
+SIDE_STUDIES = {
+    "accuracy": ("config/accuracy.yaml", "accuracy.schema.yaml"),
+    "stability": ("config/stability.yaml", "stability.schema.yaml"),
+    "sensitivity": ("config/sensitivity.yaml", "sensitivity.schema.yaml"),
+}
+SCHEMAS = Path(workflow.basedir) / "workflow" / "schemas"
+
+
+class ReadOnlyDict(dict):
+    """A dict that refuses changes. It copies and pickles (into a rule's script) as a
+    plain dict, and its repr is a dict's, so that rule params compare as before."""
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("CONFIG is read-only (common.smk); change a copy: dict(CONFIG[...])")
+
+    __setitem__ = __delitem__ = __ior__ = clear = pop = popitem = setdefault = update = _refuse
+
+    def __reduce__(self):
+        return (dict, (dict(self),))
+
+
+class ReadOnlyList(list):
+    """A list that refuses changes; it copies and pickles as a plain list."""
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("CONFIG is read-only (common.smk); change a copy: list(CONFIG[...])")
+
+    __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse
+    append = clear = extend = insert = pop = remove = reverse = sort = _refuse
+
+    def __reduce__(self):
+        return (list, (list(self),))
+
+
+def read_only(value):
+    if isinstance(value, dict):
+        return ReadOnlyDict({k: read_only(v) for k, v in value.items()})
+    if isinstance(value, list):
+        return ReadOnlyList(read_only(v) for v in value)
+    return value
+
+
+def _schema(name):
+    return yaml.safe_load((SCHEMAS / name).read_text())
+
+
+def frozen_config(raw):
+    """The global config validated, its numbers normalised (``normalise``) and its
+    defaults filled in, as one read-only copy; ``raw`` is left as it is.
+
+    The paper study's keys are checked against config.schema.yaml, each side
+    study's (under its key) against its own schema, naming file and key."""
+    if not isinstance(raw, dict):
+        raise WorkflowError("config: the study config must be a mapping")
+    cfg = copy.deepcopy(raw)
+    if "from_datasets" in cfg:
+        cfg["from_datasets"] = _as_bool(cfg["from_datasets"])
+    check_parameter_names(cfg)
+    schema = _schema("config.schema.yaml")
+    cfg = normalise("config", "", cfg, schema, schema)
+    check_schema("config", cfg, "../schemas/config.schema.yaml")
+    for key, (path, name) in SIDE_STUDIES.items():
+        if not isinstance(cfg.get(key), dict):
+            fail(path, key, f"the {key} study's keys must sit under `{key}:`")
+        source = f"{path}: {key}"
+        schema = _schema(name)
+        cfg[key] = normalise(source, "", cfg[key], schema, schema)
+        check_schema(source, cfg[key], f"../schemas/{name}")
+    return read_only(cfg)
+
+
+def check_config_unchanged(raw):
+    """At the end of the Snakefile: ``config`` is what CONFIG was made from."""
+    if raw != _RAW_CONFIG:
+        raise WorkflowError("config: changed after common.smk froze it into CONFIG; read every "
+                            "config file (configfile:) in the Snakefile, before common.smk")
+
+
+# ---- validate, then expand (all before any job) ----
+_RAW_CONFIG = copy.deepcopy(config)
+CONFIG = frozen_config(config)
+STUDY = CONFIG["study"]
 RESULTS = f"results/{STUDY}"
-FROM_DATASETS = config["from_datasets"]
-POINTS = expand_sweep(config)
+FROM_DATASETS = CONFIG["from_datasets"]
+POINTS = expand_sweep(CONFIG)
 RUN_PARAMETERS = {point: run_parameters(point) for point in POINTS}
-for _n in config["bench"]["N"] or []:
+for _n in CONFIG["bench"]["N"] or []:
     try:
         make_params({"N": _n})
     except ConfigError as _e:

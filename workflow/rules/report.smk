@@ -9,7 +9,8 @@ rule study_config:
     output:
         report(f"{RESULTS}/config.yaml", caption="../report/config.rst", category="Study"),
     params:
-        config={k: v for k, v in config.items() if k != "from_datasets"},
+        # the paper study's keys (normalised, defaults filled in), not the side studies'
+        config={k: v for k, v in CONFIG.items() if k not in ("from_datasets", *SIDE_STUDIES)},
     log:
         f"{RESULTS}/logs/study_config.log",
     benchmark:

@@ -1,15 +1,13 @@
-# The sensitivity study's config: read (configfile), checked (the validator of
-# common.smk: workflow/schemas/sensitivity.schema.yaml for the study, then
-# config.schema.yaml for every sub-study, which is an ordinary study config)
-# and expanded into the parameters of every run, when Snakemake reads the
-# workflow. Included by sensitivity.smk.
+# The sensitivity study's config: read by the Snakefile (configfile),
+# normalised and checked against workflow/schemas/sensitivity.schema.yaml by
+# common.smk (CONFIG["sensitivity"]); here every sub-study, an ordinary study
+# config, is checked against config.schema.yaml and expanded into the
+# parameters of every run, when Snakemake reads the workflow. Included by
+# sensitivity.smk.
 
 import posixpath
 
 from simcore.timescales import aligned_dt
-
-
-configfile: "config/sensitivity.yaml"
 
 
 SENS_SOURCE = "config/sensitivity.yaml: sensitivity"
@@ -38,7 +36,9 @@ def sens_substudies(cfg):
             sens_fail(f"{where}.set.{parameter}", "is the knob itself; give its values in `values`")
         fixed = dict(cfg["base"], **knob.get("set", {}))
         fixed.pop(parameter, None)
-        out[name] = {"sweep": {parameter: [_as_number(f"{where}.values", parameter, v) for v in knob["values"]],
+        values = [parameter_value(SENS_SOURCE, f"{where}.values[{i}]", parameter, v)
+                  for i, v in enumerate(knob["values"])]
+        out[name] = {"sweep": {parameter: values,
                                "seed": list(knob["seeds"])},
                      "fixed": fixed}
     for name, sub in out.items():
@@ -126,11 +126,8 @@ def sens_stab_settings(cfg):
     return out
 
 
-# ---- validate, then derive (all before any job; nothing is written back into the config) ----
-if not isinstance(config.get("sensitivity"), dict):
-    fail("config/sensitivity.yaml", "sensitivity", "the sensitivity study's keys must sit under `sensitivity:`")
-SENS = config["sensitivity"]
-check_schema(SENS_SOURCE, SENS, "../schemas/sensitivity.schema.yaml")
+# ---- validate, then derive (all before any job; CONFIG is read-only) ----
+SENS = CONFIG["sensitivity"]
 check_names(SENS_SOURCE, "base", SENS["base"], SENS_STUDY_SET)
 SENS_RESULTS = f"results/{SENS['study']}"
 SENS_SUBS = sens_substudies(SENS)

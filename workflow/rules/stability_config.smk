@@ -1,12 +1,9 @@
-# The stability study's config: read (configfile), checked (the validator of
-# common.smk, workflow/schemas/stability.schema.yaml) and expanded into the
-# parameters of every job, when Snakemake reads the workflow. Included by
-# stability.smk.
+# The stability study's config: read by the Snakefile (configfile), normalised
+# and checked against workflow/schemas/stability.schema.yaml by common.smk
+# (CONFIG["stability"]), checked further here and expanded into the parameters
+# of every job, when Snakemake reads the workflow. Included by stability.smk.
 
 import posixpath
-
-
-configfile: "config/stability.yaml"
 
 
 STAB_SOURCE = "config/stability.yaml: stability"
@@ -28,8 +25,7 @@ def value_text(value):
 
 
 def stab_check(cfg):
-    """The checks beyond the schema: parameter names, one place for each parameter."""
-    check_schema(STAB_SOURCE, cfg, "../schemas/stability.schema.yaml")
+    """The checks beyond the schema (common.smk): parameter names, one place for each parameter."""
     check_names(STAB_SOURCE, "base", cfg["base"], STAB_STUDY_SET)
     for axis, values in cfg["settings"].items():
         if isinstance(values, dict):
@@ -86,10 +82,8 @@ def stab_chain_runs(cfg):
     return out
 
 
-# ---- validate, then derive (all before any job; nothing is written back into the config) ----
-if not isinstance(config.get("stability"), dict):
-    fail("config/stability.yaml", "stability", "the stability study's keys must sit under `stability:`")
-STAB = config["stability"]
+# ---- validate, then derive (all before any job; CONFIG is read-only) ----
+STAB = CONFIG["stability"]
 stab_check(STAB)
 STAB_RESULTS = f"results/{STAB['study']}"
 STAB_SETTINGS = stab_settings(STAB)
