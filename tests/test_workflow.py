@@ -1,5 +1,6 @@
-"""The Snakemake workflow: a tiny study end to end, sweep dimensions, the
-figures-only target, lint, the paper grid's dry run and bad configs.
+"""The Snakemake workflow: a tiny study end to end, sweep dimensions, numbers
+as users write them in YAML, the figures-only target, lint, the paper grid's
+dry run and bad configs.
 
 Each pipeline test copies Snakefile, workflow/ and config/ into a temporary
 directory and runs Snakemake there (a few dozen steps of N = 300).
@@ -177,6 +178,112 @@ def test_extra_sweep_dimensions(tmp_path):
     assert "no 200 1/s" in fig5 and "500 1/s" in fig5
 
 
+# A study config as users write it: PyYAML (YAML 1.1) reads 5.0e4 and 1e5, with
+# no sign in the exponent, as strings.
+NEW_DIMENSION = """\
+study: newdim
+sweep:
+  N: [300]
+  shear_rate: [100.0, 500.0]
+  H0: [5.0e4, 1.0e5]            # a new dimension [A/m]
+fixed:
+  dt: 5.0e-8
+  t_end: 2.0e-6                 # 40 steps
+  metrics_every: 1e1
+  backend: cpu
+bench: {N: [300], steps: 3, repeats: 2}
+"""
+
+
+@pytest.mark.slow
+def test_new_dimension_written_as_users_write_yaml(tmp_path):
+    """H0 given as 5.0e4 and 1.0e5: the whole study runs, and the datasets have an
+    H0 dimension of floats (issue 19: the strings came back at each configfile
+    line, and Fig. 3's choice of run stopped with "50000.0 is not in list")."""
+    assert yaml.safe_load(NEW_DIMENSION)["sweep"]["H0"] == ["5.0e4", "1.0e5"]
+    wd = workdir(tmp_path)
+    (wd / "study.yaml").write_text(NEW_DIMENSION)
+    targets = [f"results/newdim/{name}" for name in ("timeseries.nc", "summary.nc", "final_state.nc",
+                                                      "figures/fig4.txt", "config.yaml")]
+    snakemake(wd, *targets, "--cores", "2", "--configfile", "study.yaml")
+    results = wd / "results" / "newdim"
+    for shear_rate in (100, 500):
+        for h0 in (50000, 100000):
+            assert (results / "runs" / "N~300" / f"shear_rate~{shear_rate}" / f"H0~{h0}" / "run.nc").exists()
+    for name in ("timeseries.nc", "summary.nc"):
+        ds = xr.open_dataset(results / name)
+        assert list(ds.sizes)[:3] == ["N", "shear_rate", "H0"]
+        assert ds["H0"].dtype == np.float64
+        assert ds["H0"].values.tolist() == [50000.0, 100000.0]
+        assert ds["H0"].attrs["units"] == "A/m"
+    assert xr.open_dataset(results / "timeseries.nc").sizes["time"] == 5  # steps 0, 10, ..., 40
+    summary = xr.open_dataset(results / "summary.nc")
+    assert summary["stress_peak"].dims == ("N", "shear_rate", "H0")
+    assert xr.open_dataset(results / "final_state.nc").attrs["point"] == "N~300/shear_rate~500/H0~50000"
+    assert "Line style: H0" in (results / "figures" / "fig4.txt").read_text()
+    written = yaml.safe_load((results / "config.yaml").read_text())  # the normalised config
+    assert written["sweep"]["H0"] == [50000.0, 100000.0] and written["fixed"]["metrics_every"] == 10
+
+
+SPELLINGS = """\
+study: spellings
+sweep:
+  N: [3e2]
+  shear_rate: [1e2, 5.0e+2]
+  H0: [5.0e4, 1e5, 1.5e+5, 200000, 2.5E5, "3.0e5"]
+fixed:
+  dt: 5e-8
+  t_end: 2.0E-6
+  dipole_tolerance: 1.5E-3
+  metrics_every: 1.0e1
+  seed: +1
+snapshots: 2e1
+steady_fraction: 5e-1
+bench: {N: [3e2], steps: 2e0}
+"""
+
+
+def test_number_spellings_dry_run(tmp_path):
+    """Every spelling of a number is that number: one run directory per H0, and
+    Fig. 3's run found among them."""
+    wd = workdir(tmp_path)
+    (wd / "study.yaml").write_text(SPELLINGS)
+    out = snakemake(wd, "-n", "--configfile", "study.yaml")
+    assert job_counts(out.stdout)["simulate"] == 12
+    for h0 in (50000, 100000, 150000, 200000, 250000, 300000):
+        assert f"results/spellings/runs/N~300/shear_rate~500/H0~{h0}/run.nc" in out.stdout, h0
+    assert "rule final_state:" in out.stdout
+
+
+@pytest.mark.slow
+def test_number_spellings_are_typed(tmp_path):
+    """... typed as SPEC types the parameter (N, metrics_every, seed: int; the
+    others float), as the config written beside the results shows."""
+    wd = workdir(tmp_path)
+    (wd / "study.yaml").write_text(SPELLINGS)
+    snakemake(wd, "results/spellings/config.yaml", "--cores", "1", "--configfile", "study.yaml")
+    written = yaml.safe_load((wd / "results" / "spellings" / "config.yaml").read_text())
+    assert written["sweep"] == {"N": [300], "shear_rate": [100.0, 500.0],
+                                "H0": [50000.0, 100000.0, 150000.0, 200000.0, 250000.0, 300000.0]}
+    assert written["fixed"] == {"dt": 5e-8, "t_end": 2e-6, "dipole_tolerance": 1.5e-3, "metrics_every": 10, "seed": 1}
+    for key, value in written["fixed"].items():
+        assert type(value) is (int if key in ("metrics_every", "seed") else float), key
+    assert written["snapshots"] == 20 and written["steady_fraction"] == 0.5
+    assert written["bench"]["N"] == [300] and written["bench"]["steps"] == 2
+
+
+@pytest.mark.slow
+def test_a_config_file_read_after_the_freeze_is_refused(tmp_path):
+    """common.smk freezes the config once; a configfile line below it would be ignored."""
+    wd = workdir(tmp_path)
+    (wd / "config" / "extra.yaml").write_text("extra: {}\n")
+    with open(wd / "workflow" / "rules" / "figures.smk", "a") as f:
+        f.write('\n\nconfigfile: "config/extra.yaml"\n')
+    out = snakemake(wd, "-n", check=False)
+    assert out.returncode != 0
+    assert "changed after common.smk froze it" in out.stdout + out.stderr
+
+
 def test_lint_is_clean():
     out = snakemake(REPO, "--lint")
     assert "Congratulations" in out.stdout + out.stderr
@@ -208,6 +315,13 @@ def test_quick_config(tmp_path):
 @pytest.mark.parametrize("config, names", [
     ({"sweep": {"N": [300], "shear_rat": [1, 2]}}, ["sweep.shear_rat", "did you mean shear_rate"]),
     ({"fixed": {"H0": -5.0}}, ["fixed.H0"]),
+    ({"sweep": {"N": [300], "H0": ["5.0e4", "abc"]}}, ["config: sweep.H0[1]: must be a number, got 'abc'"]),
+    pytest.param({"fixed": {"dipole_tolerance": "-1.5E-3"}}, ["fixed.dipole_tolerance", "-0.0015"],
+                 marks=pytest.mark.slow),
+    pytest.param({"fixed": {"N": "1.5e2x"}}, ["fixed.N: must be a number"], marks=pytest.mark.slow),
+    pytest.param({"fixed": {"N": 300.5}}, ["fixed.N: must be an integer"], marks=pytest.mark.slow),
+    pytest.param({"sensitivity": {"base": {"H0": "1e5x"}}},
+                 ["config/sensitivity.yaml: sensitivity: base.H0: must be a number, got '1e5x'"], marks=pytest.mark.slow),
     pytest.param({"fixed": {"N": 100}}, ["fixed.N", "N >= 245"], marks=pytest.mark.slow),
     pytest.param({"fixed": {"dipole_model": "mutal"}}, ["fixed.dipole_model"], marks=pytest.mark.slow),
     pytest.param({"sweep": {"seed": [0, 1]}, "fixed": {"seed": 2}}, ["fixed.seed", "also swept"], marks=pytest.mark.slow),
