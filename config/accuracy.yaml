@@ -2,7 +2,7 @@
 #   snakemake accuracy --cores 2          (docs/accuracy.md)
 # Every run is the paper's settings (`paper`) changed by one variant's `set`,
 # compared with a reference run of the same case. Results: results/accuracy/.
-# Read by workflow/rules/accuracy.smk (configfile) and checked against
+# Read by the Snakefile (configfile) and checked against
 # workflow/schemas/accuracy.schema.yaml; the study's keys sit under `accuracy:` so that
 # they never mix with the paper study's config.
 accuracy:

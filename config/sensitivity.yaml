@@ -3,7 +3,7 @@
 # aggregate rules' scripts, the sweep expansion of common.smk) with the knob
 # as a sweep dimension.
 #   snakemake sensitivity --cores 2          (docs/pipeline.md, "The sensitivity study")
-# Read by workflow/rules/sensitivity_config.smk (configfile) and checked against
+# Read by the Snakefile (configfile) and checked against
 # workflow/schemas/sensitivity.schema.yaml, then every sub-study against the
 # main study schema (config.schema.yaml); the keys sit under `sensitivity:` so
 # that they never mix with the paper study's config.

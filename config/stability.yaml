@@ -2,7 +2,7 @@
 # and the spectral radius of the mutual-dipole iteration on chain states and
 # close-packed clusters.
 #   snakemake stability --cores 2          (docs/stability.md)
-# Read by workflow/rules/stability.smk (configfile) and checked against
+# Read by the Snakefile (configfile) and checked against
 # workflow/schemas/stability.schema.yaml; the study's keys sit under `stability:` so that
 # they never mix with the paper study's config.
 stability:
