@@ -19,11 +19,10 @@ if not workflow.overwrite_configfiles:
 
 
 # The side studies' configs, each under its study's key (accuracy:, stability:,
-# sensitivity:). Every config file is read here, before common.smk: Snakemake
-# applies the --configfile and --config values again at each configfile line,
-# so that a later one would bring back what common.smk normalised. common.smk
-# validates, normalises and freezes the result once (CONFIG); nothing reads
-# `config` after it.
+# sensitivity:). Every config file is read here, before common.smk, which
+# validates, normalises and freezes the config once into CONFIG, the copy that
+# everything after it reads (Snakemake puts the raw --configfile and --config
+# values back into `config` at every configfile line).
 configfile: "config/accuracy.yaml"
 configfile: "config/stability.yaml"
 configfile: "config/sensitivity.yaml"
