@@ -257,14 +257,15 @@ def test_number_spellings_dry_run(tmp_path):
 
 @pytest.mark.slow
 def test_number_spellings_are_typed(tmp_path):
-    """... typed as SPEC types the parameter (N, metrics_every, seed: int; the
-    others float), as the config written beside the results shows."""
+    """... an int where simcore wants one (N, metrics_every, seed; a whole float
+    too), as the config written beside the results shows."""
     wd = workdir(tmp_path)
     (wd / "study.yaml").write_text(SPELLINGS)
     snakemake(wd, "results/spellings/config.yaml", "--cores", "1", "--configfile", "study.yaml")
     written = yaml.safe_load((wd / "results" / "spellings" / "config.yaml").read_text())
     assert written["sweep"] == {"N": [300], "shear_rate": [100.0, 500.0],
                                 "H0": [50000.0, 100000.0, 150000.0, 200000.0, 250000.0, 300000.0]}
+    assert type(written["sweep"]["N"][0]) is int
     assert written["fixed"] == {"dt": 5e-8, "t_end": 2e-6, "dipole_tolerance": 1.5e-3, "metrics_every": 10, "seed": 1}
     for key, value in written["fixed"].items():
         assert type(value) is (int if key in ("metrics_every", "seed") else float), key

@@ -89,10 +89,12 @@ def spelled_number(text):
 
 
 def as_number(source, where, value, kind):
-    """``value`` as a finite number of ``kind`` ("int" or "float"), or stop, naming the key.
+    """``value`` as a finite number, or stop, naming the key.
 
-    A string spelled as a decimal number is that number; a whole float is an
-    int where an int is wanted (N: 1e4)."""
+    A string spelled as a decimal number is that number. Where ``kind`` is
+    "int", a whole float is that int (N: 1e4); a "float" number stays as
+    written (an int is a float's value already, and keeping it keeps rule
+    params, and so Snakemake's rerun triggers, as they were)."""
     number = spelled_number(value) if isinstance(value, str) else value
     if isinstance(number, bool) or not isinstance(number, (int, float)):
         fail(source, where, f"must be a number, got {value!r}")
@@ -102,7 +104,7 @@ def as_number(source, where, value, kind):
         if number != int(number):
             fail(source, where, f"must be an integer, got {value!r}")
         return int(number)
-    return float(number)
+    return number
 
 
 def parameter_value(source, where, key, value):
@@ -133,11 +135,11 @@ def _types(schema):
 
 
 def normalise(source, where, value, schema, root, key=None):
-    """A copy of ``value`` with every number typed: in a slot the schema types as
-    integer or number, as that (and anything else refused, naming the key); in a
-    slot left open to numbers and strings, as SPEC types simcore parameter ``key``
-    (the nearest mapping key), or, for any other key, a string spelled as a number
-    as that number. ``where``: the key path so far, for messages."""
+    """A copy of ``value`` with every number a number (``as_number``): in a slot the
+    schema types as integer or number, as that (anything else refused, naming the
+    key); in a slot left open to numbers and strings, as SPEC types simcore
+    parameter ``key`` (the nearest mapping key), or, for any other key, a string
+    spelled as a number as that number. ``where``: the key path so far, for messages."""
     branches = _branches(_resolve(schema, root), root)
     if isinstance(value, dict):
         for b in branches:
