@@ -108,8 +108,9 @@ def as_number(source, where, value, kind):
 
 
 def parameter_value(source, where, key, value):
-    """A value of simcore parameter ``key``, numbers typed by SPEC (ints and floats);
-    a choice (dipole_model: mutual) or an unknown key is left to later checks."""
+    """A value of simcore parameter ``key``: a number where SPEC wants one (an int for
+    an int parameter); a choice (dipole_model: mutual) or an unknown key is left to
+    later checks."""
     kind = SPEC[key][1] if key in SPEC else None
     return as_number(source, where, value, kind) if kind in ("int", "float") else value
 
