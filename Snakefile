@@ -18,6 +18,16 @@ if not workflow.overwrite_configfiles:
     configfile: "config/config.yaml"
 
 
+# The side studies' configs, each under its study's key (accuracy:, stability:,
+# sensitivity:). Every config file is read here, before common.smk, which
+# validates, normalises and freezes the config once into CONFIG, the copy that
+# everything after it reads (Snakemake puts the raw --configfile and --config
+# values back into `config` at every configfile line).
+configfile: "config/accuracy.yaml"
+configfile: "config/stability.yaml"
+configfile: "config/sensitivity.yaml"
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/resources.smk"
 
@@ -53,7 +63,10 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
 
 
-
 include: "workflow/rules/accuracy.smk"
 include: "workflow/rules/stability.smk"
 include: "workflow/rules/sensitivity.smk"
+
+
+# Nothing changed `config` after common.smk froze it (no configfile line below it).
+check_config_unchanged(config)
