@@ -35,6 +35,11 @@ sum_s s / s^4 = zeta(3); per chain area d^2 = V_p / (2 a phi):
 dg/dtheta = cos^3 (35 cos^4 - 35 cos^2 + 4) vanishes at
 cos^2(theta) = (35 + sqrt(665)) / 70 (theta = 0.3712, strain tan(theta) =
 0.3893), where g = 0.914269: tau_max = 1.23638 beta^2 phi mu_f H0^2.
+
+Both follow the run's ``force_convention``: under ``paper`` every force,
+and so every stress here, is 4 pi larger (the lattice through the force
+unit of :class:`simcore.units.Scales`, the scaling by
+:attr:`simcore.params.Params.force_factor`); the moments are the same.
 """
 
 from __future__ import annotations
@@ -219,7 +224,8 @@ def point_dipole_prefactor():
 
 
 def point_dipole_stress(config):
-    """Classical point-dipole yield stress [Pa]: 1.23638 beta^2 phi mu_f H0^2, beta = chi_eff / 3."""
+    """Classical point-dipole yield stress [Pa]: f 1.23638 beta^2 phi mu_f H0^2, beta = chi_eff / 3,
+    f = 1 (force_convention si) or 4 pi (paper)."""
     p = config if isinstance(config, Params) else make_params(config)
     beta = p.chi_eff / 3.0
-    return point_dipole_prefactor() * beta**2 * p.phi * p.mu_f * p.H0**2
+    return p.force_factor * point_dipole_prefactor() * beta**2 * p.phi * p.mu_f * p.H0**2

@@ -52,6 +52,9 @@ SPEC: dict = {
                          "relative change (jacobi) or residual (cg) to iterate to; 0 = exactly "
                          "dipole_iterations sweeps"),
     "repulsion_Q": ("contact", ("contact", "paper_eq15"), None, "repulsion strength Q_ij"),
+    "force_convention": ("si", ("si", "paper"), None,
+                         "force prefactors: si (MODEL.md) or paper (every magnetic and contact force "
+                         "x 4 pi, moments and field unchanged; a hypothesis, docs/MODEL.md)"),
     "precision": ("auto", ("auto", "float32", "float64"), None,
                   "arithmetic precision; auto = float64 on cpu, float32 on cuda"),
     "seed": (0, "int", lambda v: v >= 0, "seed of the random initial state, >= 0"),
@@ -137,9 +140,15 @@ class Params:
         return self.C_p * self.H0
 
     @property
+    def force_factor(self) -> float:
+        """The factor on every magnetic and contact force: 1 (force_convention si) or
+        4 pi (paper). The moments and the field of Eq. 12 do not carry it."""
+        return 4.0 * math.pi if self.force_convention == "paper" else 1.0
+
+    @property
     def F0(self) -> float:
-        """Head-to-tail contact force scale 3 mu_f m0^2 / (4 pi (2a)^4) [N]."""
-        return 3.0 * self.mu_f * self.m0**2 / (4.0 * math.pi * (2.0 * self.a) ** 4)
+        """Head-to-tail contact force scale force_factor 3 mu_f m0^2 / (4 pi (2a)^4) [N]."""
+        return self.force_factor * 3.0 * self.mu_f * self.m0**2 / (4.0 * math.pi * (2.0 * self.a) ** 4)
 
     @property
     def h(self) -> float:
@@ -225,6 +234,10 @@ def make_params(config: dict | None = None, **overrides) -> Params:
     if p.far_every > 1 and p.r_split >= p.cutoff:
         raise ConfigError("r_split", f"r_split={p.r_split} must be below cutoff={p.cutoff} "
                           "when far_every > 1 (beyond R_c there is no far field)")
+    if p.force_convention == "paper" and p.repulsion_Q == "paper_eq15":
+        raise ConfigError("force_convention", "paper with repulsion_Q: paper_eq15 would "
+                          "apply the factor 4 pi twice to the contact repulsion (the printed Eq. 15 is "
+                          "the contact value times 4 pi); use repulsion_Q: contact")
     if p.contact > p.cutoff:
         raise ConfigError("contact", f"contact={p.contact} must not exceed cutoff={p.cutoff}")
     rc = p.cutoff * p.a

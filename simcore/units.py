@@ -7,8 +7,17 @@ accuracy:
 * length        ``a``                                   (particle radius)
 * moment        ``m0 = C_p H0``                         (isolated moment)
 * field         ``H0``
-* force         ``F_u = 3 mu_f m0^2 / (4 pi a^4)``      (= 16 F0)
+* force         ``F_u = f 3 mu_f m0^2 / (4 pi a^4)``    (= 16 F0)
 * time          ``t_u = C_d a / F_u``
+
+with f = ``Params.force_factor``: 1 (``force_convention: si``) or 4 pi
+(``paper``). Every magnetic and contact force is bilinear in the moments
+with one common prefactor, so multiplying all of them by f is a change of
+the force unit alone: the kernel formulas below carry no f, and both
+backends get the convention from here, with no kernel change. Since t_u =
+C_d a / F_u, the time unit shrinks by f, so a run's dt and shear rate are
+f times larger in kernel units. The moments (unit m0) and the field of
+Eq. 12 (unit H0, the dipole sweep's beta) do not change.
 
 In these units the model of docs/MODEL.md reads (tilde dropped):
 
@@ -58,7 +67,8 @@ class Scales:
     def __init__(self, p: Params):
         self.length = p.a  # [m]
         self.moment = p.m0  # [A m^2]
-        self.force = 3.0 * p.mu_f * p.m0**2 / (4.0 * math.pi * p.a**4)  # [N]
+        # the one place the force convention enters the kernels (module docstring)
+        self.force = p.force_factor * 3.0 * p.mu_f * p.m0**2 / (4.0 * math.pi * p.a**4)  # [N]
         self.time = p.C_d * p.a / self.force  # [s]
         self.velocity = self.length / self.time  # [m/s]
         self.stress = self.force / self.length**2  # [Pa] per (force unit / a^2)

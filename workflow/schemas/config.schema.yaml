@@ -47,6 +47,7 @@ properties:
       dipole_solver: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/dipole_solver"}}
       dipole_tolerance: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/dipole_tolerance"}}
       repulsion_Q: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/repulsion_Q"}}
+      force_convention: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/force_convention"}}
       precision: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/precision"}}
       seed: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/seed"}}
       moment_init: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/param/moment_init"}}
@@ -80,6 +81,7 @@ properties:
       dipole_solver: {$ref: "#/$defs/param/dipole_solver"}
       dipole_tolerance: {$ref: "#/$defs/param/dipole_tolerance"}
       repulsion_Q: {$ref: "#/$defs/param/repulsion_Q"}
+      force_convention: {$ref: "#/$defs/param/force_convention"}
       precision: {$ref: "#/$defs/param/precision"}
       seed: {$ref: "#/$defs/param/seed"}
       moment_init: {$ref: "#/$defs/param/moment_init"}
@@ -177,6 +179,7 @@ $defs:
     dipole_solver: {enum: [jacobi, cg], default: jacobi, description: "mutual-dipole solver: Jacobi sweeps (Eq. 12) or conjugate gradients"}
     dipole_tolerance: {type: number, minimum: 0, default: 0.0, description: "relative change (jacobi) or residual (cg) to iterate to [1]; 0 = exactly dipole_iterations sweeps"}
     repulsion_Q: {enum: [contact, paper_eq15], default: contact, description: "repulsion strength Q_ij: head-to-tail attraction at contact, or the paper's printed Eq. 15"}
+    force_convention: {enum: [si, paper], default: si, description: "force prefactors: si (docs/MODEL.md) or paper (every magnetic and contact force x 4 pi, the moments and the field unchanged: the hypothesis that the paper's forces carry no 1/(4 pi)); paper refuses repulsion_Q paper_eq15"}
     precision: {enum: [auto, float32, float64], default: auto, description: "arithmetic precision; auto = float64 on cpu, float32 on cuda"}
     seed: {type: integer, minimum: 0, default: 0, description: "seed of the random initial state [1]"}
     moment_init: {enum: [cold, warm], default: cold, description: "start of the dipole sweeps: cold (C_p H0) or warm (last step's moments)"}

@@ -69,12 +69,15 @@ def grid_index(times, every):
 
 
 PHYSICAL = ("N", "phi", "a", "mu_f", "mu_p", "H0", "eta", "shear_rate", "k_rep", "cutoff",
-            "repulsion_cutoff", "contact", "repulsion_Q", "seed")
+            "repulsion_cutoff", "contact", "repulsion_Q", "force_convention", "seed")
+# keys that run files written before them lack: such a run had the default
+SINCE = {"force_convention"}
 
 
 def physical_params(ds, **changes):
     """simcore Params of run ``ds``'s physics (its attributes), with ``changes``."""
-    prm = {k: np.asarray(ds.attrs[k]).item() for k in PHYSICAL}  # netCDF gives numpy scalars
+    prm = {k: np.asarray(ds.attrs[k]).item() for k in PHYSICAL  # netCDF gives numpy scalars
+           if k in ds.attrs or k not in SINCE}
     prm.update(changes)
     return simcore.make_params(prm)
 
