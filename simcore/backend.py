@@ -59,6 +59,16 @@ class Backend(abc.ABC):
         of the first evaluation of the current step."""
 
     @abc.abstractmethod
+    def stress_sums(self):
+        """(sum F_x over the top-pinned, sum F_x over the bottom-pinned, sum F_y over the
+        top-pinned particles [F_u], sum_i y_i F_i,x over every particle [F_u a]) of the
+        first evaluation of the current step, at x_n (:func:`simcore.measure.force_sums`).
+
+        The forces are those forces() returns: every pair's, held far ones included
+        in a multirate run, no drag.
+        """
+
+    @abc.abstractmethod
     def contact_pairs(self):
         """Connected pairs (n, 2) int64, i < j, rows ascending, at x_n."""
 

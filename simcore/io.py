@@ -23,6 +23,12 @@ from .topology import size_bin_lower
 METRIC_ATTRS = {
     "stress": ("Pa", "shear stress on the top plate, -sum F_x(top pinned) / h^2"),
     "stress_bottom": ("Pa", "shear stress on the bottom plate, +sum F_x(bottom pinned) / h^2"),
+    "stress_bulk": ("Pa", "bulk shear stress sigma_yx of the particles, the Irving-Kirkwood virial "
+                          "-sum_i y_i F_i,x / (h^2 (h - 2a)) of the pair forces (pinned particles "
+                          "included, drag excluded; the carrier's eta * shear_rate not included)"),
+    "stress_normal": ("Pa", "normal stress on the top plate, +sum F_y(top pinned) / h^2: positive when "
+                            "the particles push the top plate outward (+y), negative when they pull it "
+                            "toward the bottom plate"),
     "c": ("1", "connectivity: pairs closer than contact*a"),
     "c_over_c0": ("1", "connectivity over c0 = N (1 - 2a/h)"),
     "L": ("1", "mean particles per chain (0 without chains)"),
@@ -61,12 +67,38 @@ def cf_ready(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
-def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
+# the profile across the gap at the final step (simcore.measure.gap_profile): {name: (key, units, long_name)}
+PROFILE_ATTRS = {
+    "gap_y": ("centre", "m", "centre of the profile's bin across the gap (equal bins across [a, h - a])"),
+    "gap_y_lower": ("lower", "m", "lower edge of the profile's bin"),
+    "gap_y_upper": ("upper", "m", "upper edge of the profile's bin"),
+    "profile_particles": ("particles", "1", "particles whose centre lies in the bin, at the final step"),
+    "profile_velocity_x": ("velocity_x", "m/s", "mean x-velocity of the particles in the bin at the final step "
+                           "(overdamped model: shear_rate y + F_x / C_d free, 0 bottom-pinned, "
+                           "shear_rate h top-pinned; NaN for an empty bin)"),
+    "profile_stress": ("stress", "Pa", "shear stress carried across the planes y0 in the bin at the final step, "
+                       "the mean over the bin of -sum_{y_i > y0} F_i,x / h^2 (method of planes; its mean over "
+                       "the bins is stress_bulk)"),
+}
+
+
+def profile_variables(profile):
+    """The run file's variables of :func:`simcore.measure.gap_profile`'s dict, on ``gap_bin``."""
+    data = {}
+    for name, (key, units, long_name) in PROFILE_ATTRS.items():
+        values = np.asarray(profile[key], np.int64 if key == "particles" else np.float64)
+        data[name] = xr.Variable(("gap_bin",), values, {"units": units, "long_name": long_name})
+    return data
+
+
+def make_dataset(p, samples, frames, attrs, profile=None) -> xr.Dataset:
     """Build the run Dataset.
 
     ``samples``: list of (step, metrics dict); ``frames``: list of
-    (step, position (N, 3) [m], moment (N, 3) [A m^2], pinned (N,) int8).
-    Each frame also gets its chain size distribution (:func:`chain_size_variables`).
+    (step, position (N, 3) [m], moment (N, 3) [A m^2], pinned (N,) int8);
+    ``profile``: :func:`simcore.measure.gap_profile`'s dict at the final step,
+    or None. Each frame also gets its chain size distribution
+    (:func:`chain_size_variables`); the run also gets ``stress_carrier``.
     """
     steps = np.array([s for s, _ in samples], np.int64)
     data = {}
@@ -90,6 +122,11 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
         {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)", **PINNED_FLAGS},
     )
     data.update(chain_size_variables(p, pos))
+    data["stress_carrier"] = xr.Variable((), np.float64(p.eta * p.shear_rate), {
+        "units": "Pa", "long_name": "shear stress of the carrier fluid alone, eta * shear_rate (in no "
+                                    "particle stress; a rheometer sees it beside them)"})
+    if profile is not None:
+        data.update(profile_variables(profile))
     coords = {
         "chain_size": xr.Variable(("chain_size",), size_bin_lower(), {
             "units": "1", "long_name": "smallest component size of the bin (bins [2^k, 2^(k+1)) particles)"}),
@@ -98,6 +135,8 @@ def make_dataset(p, samples, frames, attrs) -> xr.Dataset:
         "frame_time": xr.Variable(("frame",), fsteps * p.dt, {"units": "s", "long_name": "simulated time of the snapshot"}),
         "frame_step": xr.Variable(("frame",), fsteps, {"long_name": "time step index of the snapshot"}),
         "particle": np.arange(n, dtype=np.int64),
+        **({"gap_bin": xr.Variable(("gap_bin",), np.arange(len(profile["centre"]), dtype=np.int64), {
+            "units": "1", "long_name": "bin across the gap, from the bottom plate up"})} if profile is not None else {}),
         "axis": np.array(["x", "y", "z"]),
     }
     ds = xr.Dataset(data, coords=coords)

@@ -5,6 +5,10 @@ forces of the first Heun evaluation:
 
 * tau      = -(1/h^2) sum_{i pinned top} F_i,x      [Pa]
 * tau_bot  = +(1/h^2) sum_{i pinned bottom} F_i,x   [Pa]
+* sigma_yx = -(1/V) sum_i y_i F_i,x, V = h^2 (h - 2a)  [Pa]: the bulk shear
+  stress of the particles, the Irving-Kirkwood virial (see below)
+* sigma_n  = +(1/h^2) sum_{i pinned top} F_i,y      [Pa]: the normal stress on
+  the top plate, positive when the particles push it outward (+y)
 * c        = number of pairs with r_ij < contact a;  c0 = N (1 - 2a/h)
 * chains   = connected components of >= 2 particles; L = mean particles per
   chain (0 when there is none); L0 = h / (2a)
@@ -16,6 +20,22 @@ forces of the first Heun evaluation:
 
 The graph work is a union-find over the contact pairs, O(N + c), and a
 max flow (Dinic), compiled.
+
+The virial. F_i is the pair force on particle i (dipole and contact terms,
+pinned particles included, the carrier's drag not). The pair virial
+-(1/V) sum_{i<j} y_ij F_ij,x equals -(1/V) sum_i y_i F_i,x because the pair
+forces are antisymmetric (F_ji = -F_ij) and y is not periodic (y_ij = y_i -
+y_j is the plain difference, no image); the minimum image in x and z does
+not enter. The sum is over forces already computed, O(N), and is not
+symmetrised: the dipole force is not central, and sigma_xy differs from
+sigma_yx. V = h^2 (h - 2a) is the volume between the centres of the two
+pinned layers (y = a and y = h - a). Method of planes: the x-force carried
+across the plane y = y0 per area is sigma(y0) = -(1/h^2) sum_{i: y_i > y0}
+F_i,x (the pairs with both partners above the plane cancel); just below
+the top layer it is tau, and its mean over y0 in [a, h - a] is sigma_yx
+(each particle contributes over y0 < y_i, a length y_i - a, and sum_i F_i,x
+= 0). When the free particles carry no pair force, sigma_yx = tau.
+:func:`gap_profile` records sigma(y0) and the x-velocity across the gap.
 """
 
 import numpy as np
@@ -23,7 +43,7 @@ import numpy as np
 from .jit import cpu_func
 from .topology import chain_labels, topology
 
-METRICS = ("stress", "stress_bottom", "c", "c_over_c0", "L", "L_over_L0",
+METRICS = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c", "c_over_c0", "L", "L_over_L0",
            "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom",
            "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
 
@@ -67,16 +87,38 @@ def host_chain_counts(pairs, pinned):
             int((pinned > 0).sum()), int((pinned < 0).sum()))
 
 
-def assemble(p, plate_forces_si, counts, topo):
+def gap_volume(p):
+    """V = h^2 (h - 2a) [m^3]: the volume between the centres of the pinned layers."""
+    return p.h**2 * (p.h - 2.0 * p.a)
+
+
+def force_sums(forces, positions, pinned):
+    """(sum F_x over top-pinned, sum F_x over bottom-pinned, sum F_y over top-pinned,
+    sum_i y_i F_i,x over every particle), in float64 in the given order.
+
+    ``forces`` (N, 3), ``positions`` (N, 3) in consistent units (kernel units
+    [F_u], [a] or SI [N], [m]); ``pinned`` (N,) int8. The last sum is in
+    force x length.
+    """
+    f = np.asarray(forces, np.float64)
+    y = np.asarray(positions, np.float64)[:, 1]
+    pinned = np.asarray(pinned)
+    top, bottom = pinned > 0, pinned < 0
+    return (float(np.sum(f[top, 0])), float(np.sum(f[bottom, 0])), float(np.sum(f[top, 1])),
+            float(np.sum(y * f[:, 0])))
+
+
+def assemble(p, sums_si, counts, topo):
     """The measurement dict of one sample, from its reductions (the one place it is built).
 
-    ``plate_forces_si``: (sum F_x over top-pinned, over bottom-pinned) [N];
+    ``sums_si``: :func:`force_sums` in SI, (sum F_x over top-pinned [N], over
+    bottom-pinned [N], sum F_y over top-pinned [N], sum_i y_i F_i,x [N m]);
     ``counts``: (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom);
     ``topo``: (n_branch_points, largest_chain, n_load_paths) of
     :func:`simcore.topology.topology`.
     Keys: :data:`METRICS`; values Python scalars in SI.
     """
-    top, bottom = plate_forces_si
+    top, bottom, top_y, virial = sums_si
     c, n_chains, members, spanning, n_top, n_bottom = counts
     n_branch, largest, n_paths = topo
     L = members / n_chains if n_chains else 0.0
@@ -84,6 +126,8 @@ def assemble(p, plate_forces_si, counts, topo):
     return {
         "stress": -float(top) / h**2,
         "stress_bottom": float(bottom) / h**2,
+        "stress_bulk": -float(virial) / gap_volume(p),
+        "stress_normal": float(top_y) / h**2,
         "c": int(c),
         "c_over_c0": c / p.c0,
         "L": L,
@@ -99,31 +143,96 @@ def assemble(p, plate_forces_si, counts, topo):
     }
 
 
+def sums_to_si(p, sums):
+    """:func:`force_sums` in kernel units ([F_u], [F_u a]) -> SI ([N], [N m])."""
+    from .units import Scales
+
+    s = Scales(p)
+    top, bottom, top_y, virial = sums
+    return top * s.force, bottom * s.force, top_y * s.force, virial * s.force * s.length
+
+
 def sample(p, backend):
     """The measurement sample of the backend's current step (after begin_step()).
 
-    The chain counts come from the backend (on the device for CUDA); the
-    topology from the contact pairs and the pinning copied to the host.
+    The force sums and the chain counts come from the backend (on the device
+    for CUDA); the topology from the contact pairs and the pinning copied to
+    the host.
     """
-    from .units import Scales
-
-    scale = Scales(p).force
-    top, bottom = backend.plate_forces()
     topo = topology(p.N, backend.contact_pairs(), backend.state()[1])
-    return assemble(p, (top * scale, bottom * scale), backend.chain_counts(), topo)
+    return assemble(p, sums_to_si(p, backend.stress_sums()), backend.chain_counts(), topo)
 
 
-def metrics(p, force_x_si, pinned, pairs):
+def metrics(p, forces_si, positions_si, pinned, pairs):
     """All measurement values of one sample from host arrays, as a dict of Python scalars.
 
-    ``force_x_si`` (N,) [N]: x-force on each particle; ``pinned`` (N,) int8;
-    ``pairs`` (n_pairs, 2) contact pairs i < j.
+    ``forces_si`` (N, 3) [N]: pair force on each particle; ``positions_si``
+    (N, 3) [m]; ``pinned`` (N,) int8; ``pairs`` (n_pairs, 2) contact pairs i < j.
     """
     pinned = np.asarray(pinned)
-    fx = np.asarray(force_x_si, np.float64)
-    plates = (float(np.sum(fx[pinned > 0])), float(np.sum(fx[pinned < 0])))
     pairs = np.asarray(pairs)
-    return assemble(p, plates, host_chain_counts(pairs, pinned), topology(pinned.shape[0], pairs, pinned))
+    return assemble(p, force_sums(forces_si, positions_si, pinned), host_chain_counts(pairs, pinned),
+                    topology(pinned.shape[0], pairs, pinned))
+
+
+PROFILE_BINS = 20  # equal bins across [a, h - a], the same for every N
+
+
+def gap_edges(p, bins=PROFILE_BINS):
+    """(lower, upper) edges (bins,) [m] of the profile's bins: ``bins`` equal bins across
+    [a, h - a], the range of the particle centres."""
+    a, h = p.a, p.h
+    width = (h - 2.0 * a) / bins
+    lower = a + width * np.arange(bins)
+    upper = np.append(lower[1:], h - a)
+    return lower, upper
+
+
+def plane_stress(p, positions_si, forces_si, y0):
+    """sigma(y0) = -(1/h^2) sum_{i: y_i > y0} F_i,x [Pa]: the x-force per area that the
+    particles above the plane y = y0 [m] feel from those below (method of planes).
+    ``positions_si`` (N, 3) [m], ``forces_si`` (N, 3) [N]; ``y0`` scalar or array [m]."""
+    y = np.asarray(positions_si, np.float64)[:, 1]
+    fx = np.asarray(forces_si, np.float64)[:, 0]
+    y0 = np.asarray(y0, np.float64)
+    above = y[None, :] > y0.reshape(-1, 1)
+    return (-(above * fx[None, :]).sum(axis=1) / p.h**2).reshape(y0.shape)
+
+
+def gap_profile(p, positions_si, forces_si, pinned, bins=PROFILE_BINS):
+    """The profile across the gap of one sample, on ``bins`` equal bins across [a, h - a].
+
+    ``positions_si`` (N, 3) [m], ``forces_si`` (N, 3) [N] (the pair forces of the
+    sample's evaluation), ``pinned`` (N,) int8. Returns a dict of (bins,) arrays:
+
+    * ``lower``, ``upper``, ``centre`` [m]: the bin edges and centres (a particle
+      at y = a or h - a is in the first or last bin);
+    * ``particles``: particles whose centre lies in the bin;
+    * ``velocity_x`` [m/s]: their mean x-velocity of the overdamped model
+      (Eq. 18: gamma y + F_x / C_d free, 0 bottom-pinned, gamma h top-pinned;
+      NaN for an empty bin);
+    * ``stress`` [Pa]: the mean of :func:`plane_stress` over the planes y0 in the
+      bin, -(1/(h^2 w)) sum_i F_i,x clip(y_i - lower, 0, w) for bin width w.
+      The mean over the bins is exactly the bulk stress sigma_yx (module
+      docstring): each particle contributes over the width y_i - a.
+    """
+    pos = np.asarray(positions_si, np.float64)
+    f = np.asarray(forces_si, np.float64)
+    pinned = np.asarray(pinned)
+    lower, upper = gap_edges(p, bins)
+    width = upper - lower
+    y = pos[:, 1]
+    k = np.clip(np.floor((y - p.a) / width[0]).astype(np.int64), 0, bins - 1)
+    vx = np.where(pinned == 0, p.shear_rate * y + f[:, 0] / p.C_d,
+                  np.where(pinned > 0, p.shear_rate * p.h, 0.0))
+    count = np.bincount(k, minlength=bins)
+    vsum = np.bincount(k, weights=vx, minlength=bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        velocity = np.where(count > 0, vsum / count, np.nan)
+    stress = np.array([-np.dot(np.clip(y - lo, 0.0, w), f[:, 0]) for lo, w in zip(lower, width)])
+    stress /= p.h**2 * width
+    return {"lower": lower, "upper": upper, "centre": 0.5 * (lower + upper), "particles": count,
+            "velocity_x": velocity, "stress": stress}
 
 
 def contact_pairs(positions, h, r):

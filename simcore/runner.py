@@ -7,7 +7,9 @@ Recording schedule (N steps = round(t_end / dt)):
 * snapshots, when snapshot_every > 0, at steps 0, snapshot_every, ... and
   always at step N;
 * checkpoints, when checkpoint_every > 0 and a checkpoint path is given, at
-  the start of every step that is a multiple of checkpoint_every.
+  the start of every step that is a multiple of checkpoint_every;
+* the profile across the gap (:func:`simcore.measure.gap_profile`) once, at
+  the final step N, from the evaluation of its last sample.
 
 Faults: the memory the run needs (:mod:`simcore.resources`) is checked before
 any work (ConfigError naming N). A checkpoint that cannot be used (unreadable,
@@ -37,7 +39,7 @@ from . import backend as backends
 from .errors import Interrupted
 from .initial import random_state
 from .io import load_checkpoint, make_dataset, read_initial, run_attrs, save_checkpoint
-from .measure import sample
+from .measure import gap_profile, sample
 from .params import ConfigError, Params, make_params
 from .resources import check_memory
 from .units import Scales, make_consts
@@ -154,7 +156,7 @@ def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress,
 
     n_steps = p.n_steps
     bar = Progress(n_steps, start_step, progress, every=progress_every)
-    _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop)
+    profile = _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop)
     elapsed = time.perf_counter() - bar.t_loop
     steps_done = max(n_steps - start_step - 1, 1)
     bar.update(n_steps, force=True)
@@ -163,11 +165,12 @@ def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress,
     extra["resumed_from_step"] = start_step
     extra["neighbour_list_rebuilds"] = backend.neighbour_list_rebuilds()  # in this process (since the resume)
     attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
-    return make_dataset(p, samples, frames, attrs)
+    return make_dataset(p, samples, frames, attrs, profile)
 
 
 def _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop):
-    """Steps start_step ... n_steps (samples and frames appended in place)."""
+    """Steps start_step ... n_steps (samples and frames appended in place); returns the
+    profile across the gap at step n_steps."""
     n_steps = p.n_steps
     bar.t_loop = time.perf_counter()
     for n in range(start_step, n_steps + 1):
@@ -187,7 +190,8 @@ def _loop(p, backend, s, key, checkpoint, start_step, samples, frames, bar, stop
             pos_now, pin_now = backend.state()
             frames.append((n, pos_now * s.length, backend.moments() * s.moment, pin_now.copy()))
         if n == n_steps:
-            break
+            pos_now, pin_now = backend.state()
+            return gap_profile(p, pos_now * s.length, backend.forces() * s.force, pin_now)
         backend.finish_step()
         if n == start_step:  # the first step pays the compile (or cache load): not timed
             bar.t_loop = time.perf_counter()

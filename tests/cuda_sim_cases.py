@@ -99,7 +99,7 @@ def test_steps_match_cpu(paper300, precision):
         assert len(a) > 300
         assert len(a ^ b) <= (0 if precision == "float64" else 2), step
         pinned = cpu.state()[1]
-        want = metrics(p, fc[:, 0] * Scales(p).force, pinned, cpu.contact_pairs())
+        want = metrics(p, fc * Scales(p).force, cpu.state()[0] * p.a, pinned, cpu.contact_pairs())
         got = sample(p, gpu)
         assert got.keys() == want.keys()
         for key in want:

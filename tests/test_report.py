@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "topology", "chain_sizes")
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "profile", "topology", "chain_sizes")
 DATASETS = ("timeseries.nc", "summary.nc", "final_state.nc", "table1.csv")
 PNG = b"\x89PNG\r\n\x1a\n"
 

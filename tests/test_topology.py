@@ -53,7 +53,7 @@ def core(n, pairs, pinned):
     p = make_params({"N": max(n, 245)})  # N only scales largest_chain_fraction
     pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
     pinned = np.asarray(pinned, np.int8)
-    m = metrics(p, np.zeros(n), pinned, pairs)
+    m = metrics(p, np.zeros((n, 3)), np.zeros((n, 3)), pinned, pairs)
     c, n_chains, members, *_ = host_chain_counts(pairs, pinned)
     assert m["cycle_rank"] == c - members + n_chains
     largest = topology(n, pairs, pinned)[1]

@@ -20,7 +20,7 @@ from studies.chains import contact_pairs, contact_pairs_brute, label_chains
 
 REPO = Path(__file__).resolve().parents[1]
 
-FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "topology", "chain_sizes")
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "profile", "topology", "chain_sizes")
 TINY = {
     "study": "tiny",
     "sweep": {"N": [300], "shear_rate": [200, 500]},

@@ -32,7 +32,7 @@ from .. import guard
 from ..backend import Backend
 from ..errors import SimulationError
 from ..geometry import minimum_image
-from ..measure import host_chain_counts
+from ..measure import force_sums, host_chain_counts
 from ..units import make_consts, repulsion_inv_range
 from . import dipoles, integrate, kernels
 from .neighbors import VerletList, max_displacement2, scatter_windows
@@ -322,6 +322,12 @@ class CPUBackend(Backend):
         fx = self.forces()[:, 0]
         pinned = self._original(self.pinned)
         return float(np.sum(fx[pinned > 0])), float(np.sum(fx[pinned < 0]))
+
+    def stress_sums(self):
+        """The plate and virial sums of :func:`simcore.measure.force_sums` [F_u], [F_u a],
+        in float64 in original order, from forces() and x_n."""
+        pos, pinned = self.state()
+        return force_sums(self.forces(), pos, pinned)
 
     def contact_pairs(self):
         """Connected pairs (n, 2) int64, i < j, rows ascending, original indices, at x_n."""

@@ -23,8 +23,8 @@ from ..units import make_consts, repulsion_inv_range
 from . import chains, device_name, scan
 from .cells import DeviceNeighbourList, fill
 from .device import BLOCK, REDUCE_BLOCK, grid
-from .kernels import (BAD_FORCE, BAD_POS, CLOSE, REBUILD, SWEEP, for_precision, plate_sums, report_size,
-                      reset_report)
+from .kernels import (BAD_FORCE, BAD_POS, CLOSE, REBUILD, SWEEP, bulk_sums, for_precision, plate_sums,
+                      report_size, reset_report)
 
 SKIN = 0.5  # Verlet skin [a], as on the CPU; any skin gives the same sums (sorted rows)
 
@@ -68,6 +68,7 @@ class CUDABackend(Backend):
         self.contact_offsets = cuda.device_array(n + 1, np.int32)
         self.contact_out = cuda.device_array((max(n, 1), 2), np.int32)
         self.plates = cuda.device_array(2, np.float64)
+        self.sums = cuda.device_array(4, np.float64)  # plates, virial, top F_y
         self.parent = cuda.device_array(n, np.int32)  # chains at sample steps
         self.chain_size = cuda.device_array(n, np.int32)
         self.chain_top = cuda.device_array(n, np.int8)
@@ -242,6 +243,15 @@ class CUDABackend(Backend):
         plate_sums[grid(self.n, REDUCE_BLOCK), REDUCE_BLOCK](self.force, self.pinned, self.plates)
         top, bottom = self.plates.copy_to_host()
         return float(top), float(bottom)
+
+    def stress_sums(self):
+        """(top F_x, bottom F_x, top F_y [F_u], sum_i y_i F_i,x [F_u a]) of the first
+        evaluation of the step at x_n, reduced on the device; four numbers cross to the host."""
+        fill[1, 4](self.sums, 0.0)
+        plate_sums[grid(self.n, REDUCE_BLOCK), REDUCE_BLOCK](self.force, self.pinned, self.sums)
+        bulk_sums[grid(self.n, REDUCE_BLOCK), REDUCE_BLOCK](self.force, self.pos, self.pinned, self.sums, 2)
+        top, bottom, virial, top_y = self.sums.copy_to_host()
+        return float(top), float(bottom), float(top_y), float(virial)
 
     def pair_count_within_cutoff(self):
         """Unordered pairs closer than R_c at the current positions."""

@@ -113,8 +113,9 @@ def time_sample(p, be):
 
     be.begin_step()
     t0 = time.perf_counter()
-    fx = be.forces()[:, 0] * Scales(p).force
-    host = metrics(p, fx, be.state()[1], be.contact_pairs())
+    s = Scales(p)
+    pos, pinned = be.state()
+    host = metrics(p, be.forces() * s.force, pos * s.length, pinned, be.contact_pairs())
     t1 = time.perf_counter()
     dev = sample(p, be)
     t2 = time.perf_counter()

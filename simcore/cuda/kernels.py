@@ -118,6 +118,26 @@ def plate_sums(force, pinned, out):
     block_add2(sa, sb, a, b, out, 0)
 
 
+@kernel
+def bulk_sums(force, pos, pinned, out, k):
+    """out[k] += sum_i y_i F_i,x over every particle [a F_u], out[k + 1] += sum of F_y over
+    the top-pinned particles [F_u] (float64).
+
+    ``force`` (3, N), ``pos`` (N, 3); launch with REDUCE_BLOCK threads per block;
+    ``out[k:k + 2]`` zeroed first.
+    """
+    sa = cuda.shared.array(REDUCE_BLOCK, float64)
+    sb = cuda.shared.array(REDUCE_BLOCK, float64)
+    i = cuda.grid(1)
+    a = 0.0
+    b = 0.0
+    if i < pinned.shape[0]:
+        a = pos[i, 1] * np.float64(force[0, i])
+        if pinned[i] > 0:
+            b = np.float64(force[1, i])
+    block_add2(sa, sb, a, b, out, k)
+
+
 @functools.lru_cache(maxsize=None)
 def for_precision(name):
     """The kernels whose pair arithmetic runs in ``name`` ('float32' or 'float64')."""

@@ -20,7 +20,7 @@ WORKFLOW_SET = {"snapshot_every": "snapshots"}
 # Parameters that are always dimensions of the aggregated datasets, because
 # the figures are organised by them (length 1 when fixed).
 ALWAYS_DIMS = ("N", "shear_rate")
-FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "topology", "chain_sizes")
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "profile", "topology", "chain_sizes")
 
 
 # ---- the one validator of every study config ------------------------------------
@@ -230,7 +230,7 @@ def figure_inputs(fig):
     """The one aggregated dataset a figure reads."""
     if fig == "fig3":
         return {"final_state": f"{RESULTS}/final_state.nc"}
-    if fig in ("fig4", "fig6", "fig8"):
+    if fig in ("fig4", "fig6", "fig8", "profile"):
         return {"summary": f"{RESULTS}/summary.nc"}
     return {"timeseries": f"{RESULTS}/timeseries.nc"}
 

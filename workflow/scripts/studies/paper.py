@@ -17,6 +17,13 @@ on the snapshot times snapped like the sample times.
 
 Steady values: the mean over the last ``steady_fraction`` of each run's time
 span, their spread the standard deviation (ddof = 0) over the same samples.
+Peaks: the largest sample of the plate and the bulk shear stress, and the
+normal stress's sample of largest magnitude (with its sign).
+
+The carrier's stress ``stress_carrier`` (eta * shear_rate, one number per
+run) joins both datasets; the profile across the gap at each run's final
+step (``gap_y``, ``profile_*`` on ``gap_bin``, the same 20 bins across
+[a, h - a] for every N) joins summary.nc.
 
 Failed points (a run that stopped with a SimulationError leaves a failure
 record, :mod:`.common`): both datasets carry ``failed`` (int8 over the sweep
@@ -37,9 +44,14 @@ from simcore.io import PINNED_FLAGS, cf_ready
 from .chains import contact_pairs, label_chains
 from .common import atomic_output, failure_error, read_csv, remove_checkpoint, run_point, write_csv, write_text
 
-STEADY = ("stress", "stress_bottom", "c_over_c0", "L_over_L0", "n_chains", "n_spanning",
+STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "n_chains", "n_spanning",
           "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
 SNAPSHOT_VARS = ("chain_count", "chain_particles")  # on (frame, chain_size) in the run file
+PROFILE_VARS = ("gap_y", "gap_y_lower", "gap_y_upper", "profile_particles", "profile_velocity_x",
+                "profile_stress")  # on gap_bin in the run file: the final step's profile -> summary.nc
+RUN_SCALARS = ("stress_carrier",)  # one number per run file
+# the peaks of summary.nc: (variable, how: "max" = largest sample, "abs" = sample of largest magnitude)
+PEAKS = (("stress", "max"), ("stress_bulk", "max"), ("stress_normal", "abs"))
 TIME_QUANTUM = 1e-12  # s
 RUN_STRINGS = ("backend", "precision", "device")
 
@@ -94,8 +106,9 @@ def _snap(seconds):
 
 def read_run(path, coords, log):
     """The run's time series (time-snapped, ``step`` dropped), with its snapshots' chain
-    size distributions on ``frame_time`` (snapped), and its attributes; (None,
-    attributes) for a failed run (its failure record, :mod:`.common`)."""
+    size distributions on ``frame_time`` (snapped), its ``stress_carrier`` and its
+    final profile (on ``gap_bin``), and its attributes; (None, attributes) for a
+    failed run (its failure record, :mod:`.common`)."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
         attrs = dict(ds.attrs)
         for key, want in coords.items():
@@ -110,10 +123,10 @@ def read_run(path, coords, log):
         missing = [m for m in METRICS if m not in ds]
         if missing:
             raise ValueError(f"{path}: no variable {missing[0]!r}; not a simcore run file")
-        missing = [m for m in SNAPSHOT_VARS if m not in ds]
+        missing = [m for m in SNAPSHOT_VARS + PROFILE_VARS + RUN_SCALARS if m not in ds]
         if missing:
             raise ValueError(f"{path}: no variable {missing[0]!r}; a run file of an older simcore? (rerun it)")
-        ts = ds[list(METRICS)].load()
+        ts = ds[list(METRICS) + list(RUN_SCALARS) + list(PROFILE_VARS)].load()
         snaps = ds[list(SNAPSHOT_VARS)].load()
     ts = ts.drop_vars([v for v in ("step",) if v in ts.coords])
     snapped = _snap(ts["time"].values)
@@ -139,12 +152,17 @@ def run_summary(ts, attrs, steady_fraction):
             float(window[m].mean()), attrs={"units": units, "long_name": f"steady mean of {name}"})
         out[f"{m}_steady_std"] = xr.DataArray(
             float(window[m].std()), attrs={"units": units, "long_name": f"standard deviation over the steady window of {name}"})
-    stress = ts["stress"]
-    i_peak = int(stress.argmax())
-    out["stress_peak"] = xr.DataArray(
-        float(stress[i_peak]), attrs={"units": "Pa", "long_name": "peak (largest) top-plate shear stress of the run"})
-    out["stress_peak_time"] = xr.DataArray(
-        float(t[i_peak]), attrs={"units": "s", "long_name": "time of the peak shear stress"})
+    for m, how in PEAKS:
+        series = ts[m]
+        i_peak = int(series.argmax() if how == "max" else abs(series).argmax())
+        name = series.attrs.get("long_name", m).split(",")[0]
+        what = "peak (largest sample)" if how == "max" else "peak (sample of largest magnitude, signed)"
+        out[f"{m}_peak"] = xr.DataArray(
+            float(series[i_peak]), attrs={"units": "Pa", "long_name": f"{what} of the {name} of the run"})
+        out[f"{m}_peak_time"] = xr.DataArray(
+            float(t[i_peak]), attrs={"units": "s", "long_name": f"time of the peak of the {name}"})
+    for m in RUN_SCALARS + PROFILE_VARS:
+        out[m] = ts[m]
     out["steady_start"] = xr.DataArray(
         float(t_start), attrs={"units": "s", "long_name": "start of the steady window"})
     out["steady_samples"] = xr.DataArray(
@@ -240,8 +258,10 @@ def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fractio
         for d in dims:  # N or shear_rate when they are fixed
             full.setdefault(d, attrs[d])
         full_points.append(full)
-        series.append(ts)
         summaries.append(None if ts is None else run_summary(ts, attrs, steady_fraction))
+        if ts is not None:  # the profile goes to summary.nc only
+            ts = ts.drop_vars(list(PROFILE_VARS) + ["gap_bin"])
+        series.append(ts)
         attrs_list.append(attrs)
     ok = [k for k, ts in enumerate(series) if ts is not None]
     if not ok:

@@ -241,69 +241,142 @@ def theory(ds, sel):
     return _theory(tuple(sorted(theory_config(ds, sel).items())))
 
 
+# the two shear stresses of Figs. 8 and 9, side by side: (variable, panel title)
+STRESSES = (("stress", "top plate: τ = −Σ F_x(top pinned) / h²"),
+            ("stress_bulk", "bulk: σ_yx = −Σ y_i F_i,x / (h² (h − 2a))"))
+NO_BULK = ("no bulk stress in this dataset\n(written before simcore recorded it;\nrerun the study)")
+
+
+def stress_axes(lay):
+    """A (plate, bulk) pair of panels per facet: (figure, [(ax_plate, ax_bulk), ...])."""
+    n = len(lay.facets)
+    fig, axes = plt.subplots(n, 2, figsize=(10.4, 3.9 * n), squeeze=False, sharex=True, sharey=True,
+                             layout="constrained")
+    return fig, [tuple(row) for row in axes]
+
+
+def no_data(ax, text):
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=9, color="0.4")
+
+
+def stress_sentence():
+    return ("Left: the shear stress on the top plate, the model's measurement (MODEL.md); right: the bulk "
+            "shear stress of the particles, the Irving-Kirkwood virial σ_yx = −Σ_i y_i F_i,x / (h² (h − 2a)) "
+            "of the pair forces (pinned particles included, drag excluded), the stress a rheometer's "
+            "torque sees from the particles; the carrier's own η γ̇ comes on top of it (grey, dashed, "
+            "on the right). The plate sums only the pinned layer's forces: the imposed flow's drag on "
+            "the free particles carries the rest of the load past it.")
+
+
 def fig8(ds):
     lay = Layout(ds, ds["stress_steady"])
-    fig, axes = lay.figure()
+    fig, pairs = stress_axes(lay)
     seeds = n_seeds(ds) > 1
     rate = ds["shear_rate"].values.astype(float)
     fits, lattice_notes, dipole_notes = [], [], []
-    for ax, facet in zip(axes, lay.facets):
+    for (ax_plate, ax_bulk), facet in zip(pairs, lay.facets):
         drawn_dipole = set()
+        where_facet = f" ({lay.title(facet)})" if facet else ""
+        for var, title in STRESSES:
+            ax = ax_plate if var == "stress" else ax_bulk
+            ax.set_title(f"{title}{', ' + lay.title(facet) if facet else ''}", fontsize=9)
+            if f"{var}_steady" not in ds:
+                no_data(ax, NO_BULK)
+                continue
+            for sel, style, label in lay.lines(facet):
+                peak, peak_sd, _ = over_seeds(ds[f"{var}_peak"].sel(sel))
+                steady, steady_sd, _ = over_seeds(ds[f"{var}_steady"].sel(sel))
+                if not seeds:
+                    steady_sd = over_seeds(ds[f"{var}_steady_std"].sel(sel))[0]
+                ax.errorbar(rate, peak.values / 1e3, yerr=None if peak_sd is None else peak_sd.values / 1e3,
+                            capsize=3, label=f"peak, {label}", **style)
+                ax.errorbar(rate, steady.values / 1e3, yerr=steady_sd.values / 1e3, capsize=3,
+                            markerfacecolor="none", label=f"steady, {label}",
+                            **dict(style, linestyle="none"))
+                fit = bingham_fit(rate, steady.values)
+                if fit:
+                    tau_y, eta_eff = fit
+                    xs = np.linspace(0.0, rate.max(), 50)
+                    ax.plot(xs, (tau_y + eta_eff * xs) / 1e3, color=style["color"], lw=0.9, linestyle="-.",
+                            label=f"Bingham fit, {label}: τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
+                    fits.append(f"{'plate' if var == 'stress' else 'bulk'}, {label}{where_facet}: "
+                                f"τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
+            if var == "stress_bulk" and "stress_carrier" in ds:
+                first_sel = next(lay.lines(facet))[0]
+                carrier, _, _ = over_seeds(ds["stress_carrier"].sel(first_sel))
+                ax.plot(rate, np.broadcast_to(carrier.values, rate.shape) / 1e3, color="0.45", lw=0.9,
+                        linestyle="--", label="carrier η γ̇")
         for sel, style, label in lay.lines(facet):
-            peak, peak_sd, _ = over_seeds(ds["stress_peak"].sel(sel))
-            steady, steady_sd, _ = over_seeds(ds["stress_steady"].sel(sel))
-            if not seeds:
-                steady_sd = over_seeds(ds["stress_steady_std"].sel(sel))[0]
-            ax.errorbar(rate, peak.values / 1e3, yerr=None if peak_sd is None else peak_sd.values / 1e3,
-                        capsize=3, label=f"peak, {label}", **style)
-            ax.errorbar(rate, steady.values / 1e3, yerr=steady_sd.values / 1e3, capsize=3,
-                        markerfacecolor="none", label=f"steady, {label}",
-                        **dict(style, linestyle="none"))
-            fit = bingham_fit(rate, steady.values)
-            if fit:
-                tau_y, eta_eff = fit
-                xs = np.linspace(0.0, rate.max(), 50)
-                ax.plot(xs, (tau_y + eta_eff * xs) / 1e3, color=style["color"], lw=0.9, linestyle="-.",
-                        label=f"Bingham fit, {label}: τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
-                fits.append(f"{label}{' (' + lay.title(facet) + ')' if facet else ''}: "
-                            f"τ_y = {tau_y:.3g} Pa, η_eff = {eta_eff:.3g} Pa s")
             th = theory(ds, sel)
             tau_lat, strain, n_chain, tau_pd = th["stress_max"], th["strain_at_max"], th["n"], th["point_dipole_stress"]
-            where = f"{label}{' (' + lay.title(facet) + ')' if facet else ''}"
-            ax.axhline(tau_lat / 1e3, color=style["color"], lw=1.4, linestyle=(0, (1, 1)),
-                       label=f"ideal chain lattice, {label}: {tau_lat / 1e3:.3g} kPa")
-            lattice_notes.append(f"{where}: {tau_lat:.4g} Pa at strain {strain:.3g} ({n_chain} spheres per chain)")
-            if round(tau_pd, 6) not in drawn_dipole:
+            lattice_notes.append(f"{label}{where_facet}: {tau_lat:.4g} Pa at strain {strain:.3g} "
+                                 f"({n_chain} spheres per chain)")
+            new_dipole = round(tau_pd, 6) not in drawn_dipole
+            if new_dipole:
                 drawn_dipole.add(round(tau_pd, 6))
-                ax.axhline(tau_pd / 1e3, color="0.55", lw=1.2, linestyle=(0, (5, 2, 1, 2)),
-                           label=f"point dipoles, 1.236 β² φ μ0 H0² = {tau_pd / 1e3:.3g} kPa")
-                dipole_notes.append(f"{tau_pd:.4g} Pa{' (' + lay.title(facet) + ')' if facet else ''}")
-        ax.axhline(PAPER_STRESS_PEAK / 1e3, linestyle="--", label="paper peak ≈ 6 kPa" if ax is axes[0] else None, **REF)
-        ax.axhline(EXPERIMENT_STRESS / 1e3, linestyle=":", label="experiments ≈ 5 kPa" if ax is axes[0] else None, **REF)
-        ax.set_xlabel("shear rate [1/s]")
-        ax.set_ylabel("shear stress [kPa]")
-        if facet:
-            ax.set_title(lay.title(facet), fontsize=9)
-    legend(axes)
+                dipole_notes.append(f"{tau_pd:.4g} Pa{where_facet}")
+            for ax in (ax_plate, ax_bulk):
+                ax.axhline(tau_lat / 1e3, color=style["color"], lw=1.4, linestyle=(0, (1, 1)),
+                           label=f"ideal chain lattice, {label}: {tau_lat / 1e3:.3g} kPa" if ax is ax_plate else None)
+                if new_dipole:
+                    ax.axhline(tau_pd / 1e3, color="0.55", lw=1.2, linestyle=(0, (5, 2, 1, 2)),
+                               label=(f"point dipoles, {dipole_formula(ds, sel)} = {tau_pd / 1e3:.3g} kPa"
+                                      if ax is ax_plate else None))
+        first = ax_plate is pairs[0][0]
+        for ax in (ax_plate, ax_bulk):
+            ax.axhline(PAPER_STRESS_PEAK / 1e3, linestyle="--",
+                       label="paper peak ≈ 6 kPa" if first and ax is ax_plate else None, **REF)
+            ax.axhline(EXPERIMENT_STRESS / 1e3, linestyle=":",
+                       label="experiments ≈ 5 kPa" if first and ax is ax_plate else None, **REF)
+            ax.set_xlabel("shear rate [1/s]")
+        ax_plate.set_ylabel("shear stress [kPa]")
+    legend([pairs[0][0]])
+    if "stress_steady" in ds and "stress_bulk_steady" in ds:
+        handles, labels = pairs[0][1].get_legend_handles_labels()
+        if handles:
+            pairs[0][1].legend(handles, labels, fontsize=7, loc="best")
     bars = ("standard deviation over seeds" if seeds
             else "standard deviation of the stress over the steady window (peak: none)")
     caption = join([
-        "Fig. 8: peak (filled, joined) and steady (open) top-plate shear stress against shear rate,",
+        "Fig. 8: peak (filled, joined) and steady (open) shear stress against shear rate,",
         "with a Bingham fit τ = τ_y + η_eff γ̇ to the steady stress (least squares, numpy polyfit; dash-dot).",
+        stress_sentence() if "stress_bulk_steady" in ds else
+        "Left: the top-plate shear stress; right: empty, the dataset predates the bulk stress (rerun the study).",
         study_sentence(ds), lay.mapping_sentence(), steady_sentence(ds),
         "Peak: the largest stress sample of each run.", f"Error bars: {bars}.", spread_sentence(ds),
         ("Fits: " + "; ".join(fits) + ".") if fits else "No fit: fewer than two shear rates.",
-        "Dotted, in each line's colour: the yield stress of an ideal lattice of straight single-width "
-        "chains of touching spheres spanning the gap, at the study's φ and H0, with converged mutual "
-        "moments, the model's dipole and contact forces within R_c, tilted by an affine shear and "
+        "Dotted, in each line's colour, in both panels: the yield stress of an ideal lattice of straight "
+        "single-width chains of touching spheres spanning the gap, at the study's φ and H0, with converged "
+        "mutual moments, the model's dipole and contact forces within R_c, tilted by an affine shear and "
         "maximised over the strain (simcore.analysis.chain_lattice_stress): " + "; ".join(lattice_notes) + ".",
         "Dash-dotted grey: the classical point-dipole scaling τ = (9/8) ζ(3) g_max β² φ μ0 H0² = "
         "1.236 β² φ μ0 H0² (β = χ_eff/3; infinite chains of fixed point dipoles, every pair along the "
         "chain, no repulsion, affine tilt, g = cos⁴θ sinθ (5 cos²θ − 1) maximal at θ = 0.371, strain 0.389): "
         + "; ".join(dipole_notes) + ".",
+        convention_sentence(ds),
         "Grey: the paper's peak stress ≈ 6 kPa (dashed) and the experimental yield stress ≈ 5 kPa (dotted).",
     ])
     return fig, caption
+
+
+def conventions(ds):
+    """The force conventions of the study's runs (a sweep dimension, a fixed parameter, or the default)."""
+    if "force_convention" in ds.dims:
+        return [str(v) for v in ds["force_convention"].values]
+    return [str(ds.attrs.get("force_convention", "si"))]
+
+
+def dipole_formula(ds, sel):
+    conv = sel.get("force_convention", conventions(ds)[0])
+    return "4π × 1.236 β² φ μ0 H0²" if conv == "paper" else "1.236 β² φ μ0 H0²"
+
+
+def convention_sentence(ds):
+    """The caption's note on force_convention paper ("" when every run is si)."""
+    if "paper" not in conventions(ds):
+        return ""
+    return ("force_convention paper (every magnetic and contact force × 4π, docs/MODEL.md): the chain "
+            "lattice and the point-dipole scaling of those runs carry the same 4π.")
 
 
 def fig_time(ds, fig_name, var, scale, ylabel, refs, what, extra=None):
@@ -360,9 +433,103 @@ def fig7(ds):
 
 
 def fig9(ds):
-    return fig_time(ds, "fig9", "stress", 1e3, "shear stress [kPa]",
-                    [(PAPER_STRESS_PEAK / 1e3, "paper peak stress ≈ 6 kPa", "--")],
-                    "Fig. 9: top-plate shear stress")
+    rate, rate_note = nearest_rate(ds, TIME_FIGURE_RATE["fig9"])
+    sub = ds.sel(shear_rate=rate)
+    lay = Layout(sub, sub["stress"])
+    fig, pairs = stress_axes(lay)
+    for (ax_plate, ax_bulk), facet in zip(pairs, lay.facets):
+        for var, title in STRESSES:
+            ax = ax_plate if var == "stress" else ax_bulk
+            ax.set_title(f"{title}{', ' + lay.title(facet) if facet else ''}", fontsize=9)
+            ax.axhline(PAPER_STRESS_PEAK / 1e3, linestyle="--",
+                       label="paper peak stress ≈ 6 kPa" if ax is pairs[0][0] else None, **REF)
+            ax.xaxis.set_major_locator(MaxNLocator(6))
+            ax.set_xlabel("time [ms]")
+            if var not in sub:
+                no_data(ax, NO_BULK)
+                continue
+            for sel, style, label in lay.lines(facet):
+                mean, sd, _ = over_seeds(sub[var].sel(sel))
+                t = mean["time"].values * 1e3
+                y = mean.values / 1e3
+                ok = np.isfinite(y)
+                ax.plot(t[ok], y[ok], label=label, color=style["color"], linestyle=style["linestyle"], lw=1.2)
+                if sd is not None:
+                    band = sd.values[ok] / 1e3
+                    ax.fill_between(t[ok], y[ok] - band, y[ok] + band, color=style["color"], alpha=0.2, lw=0)
+            if var == "stress_bulk" and "stress_carrier" in sub:
+                carrier = float(np.nanmax(sub["stress_carrier"].values))
+                ax.axhline(carrier / 1e3, color="0.45", lw=0.9, linestyle="--", label="carrier η γ̇")
+        ax_plate.set_ylabel("shear stress [kPa]")
+    legend([pairs[0][0]])
+    handles, labels = pairs[0][1].get_legend_handles_labels()
+    if handles:
+        pairs[0][1].legend(handles, labels, fontsize=7, loc="best")
+    caption = join([
+        f"Fig. 9: shear stress against time, {rate_note}.",
+        stress_sentence() if "stress_bulk" in ds else
+        "Left: the top-plate shear stress; right: empty, the dataset predates the bulk stress (rerun the study).",
+        study_sentence(ds), lay.mapping_sentence(), spread_sentence(ds),
+        "Grey: the paper's peak stress ≈ 6 kPa (dashed).",
+    ])
+    return fig, caption
+
+
+def profile(ds):
+    """The profile across the gap at each run's final step (summary.nc): mean x-velocity
+    and the stress carried across planes of constant y, against y / h."""
+    rate, rate_note = nearest_rate(ds, TIME_FIGURE_RATE["fig9"])
+    fig, (ax_v, ax_s) = plt.subplots(1, 2, figsize=(10.4, 4.6), sharey=True, layout="constrained")
+    if "profile_stress" not in ds:
+        for ax in (ax_v, ax_s):
+            no_data(ax, "no profile in this dataset\n(written before simcore recorded it;\nrerun the study)")
+        return fig, join([
+            f"Profile across the gap at the final step, {rate_note}: this dataset predates the profile "
+            "(simcore records it in every run file since; rerun the study).", study_sentence(ds)])
+    sub = ds.sel(shear_rate=rate)
+    lay = Layout(sub, sub["stress_steady"])  # the sweep's dimensions, without gap_bin
+    fixed = {d: sub[d].values[0].item() for d in lay.facet_dims}
+    notes = []
+    for sel, style, label in lay.lines(fixed):
+        run = sub.sel(sel)
+        h = float(run["h"].values.ravel()[0]) if "h" in run else float(ds.attrs["h"])
+        y, _, _ = over_seeds(run["gap_y"])
+        yh = y.values / h
+        scale = rate * h if rate > 0 else 1.0
+        vel, vel_sd, _ = over_seeds(run["profile_velocity_x"])
+        sig, sig_sd, _ = over_seeds(run["profile_stress"])
+        kw = {"color": style["color"], "linestyle": style["linestyle"], "marker": style["marker"], "ms": 3.5}
+        ax_v.errorbar(vel.values / scale, yh, xerr=None if vel_sd is None else vel_sd.values / scale,
+                      label=label, lw=1.1, **kw)
+        ax_s.errorbar(sig.values / 1e3, yh, xerr=None if sig_sd is None else sig_sd.values / 1e3,
+                      label=label, lw=1.1, **kw)
+        plate, _, _ = over_seeds(run["stress_steady"])
+        ax_s.axvline(float(plate) / 1e3, color=style["color"], lw=0.9, linestyle=(0, (1, 1)))
+        mean = float(np.nanmean(sig.values))
+        ax_s.axvline(mean / 1e3, color=style["color"], lw=0.9, linestyle="--")
+        notes.append(f"{label}: mean over the planes {mean:.4g} Pa (the bulk stress at the final step), "
+                     f"steady plate stress {float(plate):.4g} Pa")
+    ax_v.plot([0.0, 1.0], [0.0, 1.0], linestyle="--", label="affine shear γ̇ y", **REF)
+    ax_v.set_xlabel("mean x-velocity / (γ̇ h)" if rate > 0 else "mean x-velocity [m/s]")
+    ax_s.set_xlabel("stress across the plane σ(y0) [kPa]")
+    ax_v.set_ylabel("y / h")
+    ax_v.set_ylim(0.0, 1.0)
+    ax_v.legend(fontsize=7, loc="best")
+    fixed_note = ("Shown at " + ", ".join(describe(ds, d, v) for d, v in fixed.items()) + " only.") if fixed else ""
+    caption = join([
+        f"Profile across the gap at each run's final step, {rate_note}, on 20 equal bins across "
+        "[a, h − a] (the range of the particle centres). Left: the mean x-velocity of the particles "
+        "whose centre lies in the bin, from the overdamped model at that step (γ̇ y + F_x / C_d free, 0 "
+        "bottom-pinned, γ̇ h top-pinned), over γ̇ h; grey dashed: the affine shear of the carrier. "
+        "Right: the x-force per area carried across planes y = y0, σ(y0) = −Σ_{y_i > y0} F_i,x / h² "
+        "(method of planes from the per-particle pair forces; the pairs above the plane cancel), "
+        "averaged over the planes in each bin: just below the top layer it is the plate stress, and "
+        "its mean over the gap is the bulk stress σ_yx. In each line's colour, dashed: that mean (the "
+        "bulk stress at the final step); dotted: the run's steady top-plate stress.", "; ".join(notes) + ".",
+        study_sentence(ds), lay.mapping_sentence().replace(" Panels: " + ", ".join(lay.facet_dims) + ".", ""),
+        fixed_note, spread_sentence(ds),
+    ])
+    return fig, caption
 
 
 def fig3(ds):
@@ -422,11 +589,12 @@ def fig3(ds):
     return fig, caption
 
 
-FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8, "fig9": fig9}
+FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8, "fig9": fig9,
+           "profile": profile}
 
 
 def figure(name, path, out, log):
-    """Figure ``name`` (fig3 ... fig9, or topology and chain_sizes of :mod:`.topology_figures`)
+    """Figure ``name`` (fig3 ... fig9, profile, or topology and chain_sizes of :mod:`.topology_figures`)
     from the dataset at ``path`` -> ``out`` png, pdf, caption."""
     from .topology_figures import FIGURES as TOPOLOGY_FIGURES
 
