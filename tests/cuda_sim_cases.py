@@ -30,7 +30,7 @@ from simcore.cuda.cells import DeviceNeighbourList  # noqa: E402
 from simcore.errors import SimulationError  # noqa: E402
 from simcore.initial import random_state  # noqa: E402
 from simcore.geometry import minimum_image  # noqa: E402
-from simcore.measure import chain_labels, chain_statistics, metrics, sample  # noqa: E402
+from simcore.measure import chain_labels, chain_statistics, force_sums, metrics, sample  # noqa: E402
 from simcore.params import make_params  # noqa: E402
 from simcore.units import Scales, make_consts  # noqa: E402
 
@@ -110,6 +110,7 @@ def test_steps_match_cpu(paper300, precision):
         top, bottom = gpu.plate_forces()
         ref = np.array([fc[pinned > 0, 0].sum(), fc[pinned < 0, 0].sum()])
         assert rel_err([top, bottom], ref) <= tol["plate"], step
+        assert rel_err(gpu.stress_sums(), cpu.stress_sums()) <= tol["plate"], step
         cpu.finish_step()
         gpu.finish_step()
         xc, pc = cpu.state()
@@ -300,6 +301,44 @@ def test_plate_force_reduction(precision):
     top, bottom = gpu.plate_forces()
     assert top == float(synth[0][pin > 0].sum()) and bottom == float(synth[0][pin < 0].sum())
     assert top == sum(range(49, 65)) and bottom == sum(range(1, 17))
+    # the virial and normal sums of the same synthetic forces, F_y = 2 (i + 1)
+    synth[1] = 2 * synth[0]
+    gpu.force = cuda.to_device(synth)
+    y = gpu.state()[0][:, 1]
+    s_top, s_bottom, s_top_y, s_virial = gpu.stress_sums()
+    assert (s_top, s_bottom) == (top, bottom)
+    assert s_top_y == 2 * top
+    assert s_virial == pytest.approx(float(np.sum(y * synth[0])), rel=1e-13)
+    # and the device's sums of the real forces equal the host's (only the order of the sums differs)
+    gpu.begin_step()
+    x, pin_now = gpu.state()
+    assert rel_err(gpu.stress_sums(), force_sums(gpu.forces(), x, pin_now)) <= 1e-10
+
+
+def test_force_convention_is_a_change_of_units():
+    """force_convention paper at H0 is si at H0 sqrt(4 pi) (tests/test_force_convention.py
+    derives why), on the cuda backend: 12 steps of the 64-particle lattice, float64."""
+    import math
+
+    p0, pos, pinned = lattice(seed=4)
+    base = {"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate}
+    runs = {}
+    for name, cfg in (("paper", {"force_convention": "paper"}), ("si", {"H0": 1.0e5 * math.sqrt(4 * math.pi)})):
+        p = make_params({**base, **cfg})
+        gpu = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
+        for _ in range(12):
+            gpu.begin_step()
+            gpu.finish_step()
+        gpu.begin_step()
+        runs[name] = (p, gpu.state()[0].copy(), sample(p, gpu), gpu.moments())
+    (pp, xp, sp, mp), (ps, xs, ss, ms) = runs["paper"], runs["si"]
+    h = pp.h / pp.a
+    assert np.abs(folded(xp - xs, h)).max() <= 1e-10
+    assert np.abs(folded(xp - pos, h)).max() > 1e-3  # it moved
+    for key in ("stress", "stress_bottom", "stress_bulk", "stress_normal"):
+        assert sp[key] == pytest.approx(ss[key], rel=1e-9, abs=1e-300), key
+    assert sp["stress"] != 0 and sp["stress_bulk"] != 0
+    assert rel_err(mp, ms) <= 1e-12  # kernel units: the same moments [m0]
 
 
 @pytest.mark.parametrize("cfg", [
@@ -385,9 +424,13 @@ def test_runner_records_cuda_and_matches_cpu():
     assert ds_gpu.attrs["device"] == "numba CUDA simulator"
     assert "cuda_unavailable_reason" not in ds_gpu.attrs
     assert ds_gpu.sizes["frame"] == 4
-    for name in ("position", "moment", "stress", "stress_bottom"):
+    for name in ("position", "moment", "stress", "stress_bottom", "stress_bulk", "stress_normal",
+                 "profile_stress", "gap_y"):
         assert rel_err(ds_gpu[name].values, ds_cpu[name].values) <= 1e-10, name
-    for name in ("pinned", "c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom", "L"):
+    np.testing.assert_allclose(ds_gpu["profile_velocity_x"].values, ds_cpu["profile_velocity_x"].values,
+                               rtol=1e-10, equal_nan=True)  # NaN: bins the lattice leaves empty
+    for name in ("pinned", "c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom", "L",
+                 "profile_particles"):
         np.testing.assert_array_equal(ds_gpu[name].values, ds_cpu[name].values, err_msg=name)
     assert (ds_gpu.stress.values[1:] != 0).all()
     ds_auto = simcore.run({**cfg, "t_end": p.dt, "precision": "auto", "backend": "auto"},

@@ -63,6 +63,13 @@ def forces(p, pos, m, pairs=None):
 
     ``pairs`` (N, N) bool, optional: only these pairs are summed.
     """
+    return pair_forces(p, pos, m, pairs).sum(axis=1)
+
+
+def pair_forces(p, pos, m, pairs=None):
+    """F_ij (N, N, 3) [N]: the force on i from j (Eq. 6 plus the contact exponential)
+    inside R_c, zero on the diagonal and outside; ``pairs`` as in :func:`forces`.
+    Under force_convention paper every term carries 4 pi."""
     d = separations(pos, p.h)
     r = np.linalg.norm(d, axis=-1)
     np.fill_diagonal(r, np.inf)
@@ -81,4 +88,5 @@ def forces(p, pos, m, pairs=None):
     else:
         Q = 3 * p.mu_f * mi_mj / (8 * p.a**4)
     fc = Q * np.exp(-p.k_rep * (r[..., None] / (2 * p.a) - 1)) * u
-    return np.where(inside[..., None], fm + fc, 0.0).sum(axis=1)
+    factor = 4 * np.pi if p.force_convention == "paper" else 1.0
+    return np.where(inside[..., None], factor * (fm + fc), 0.0)

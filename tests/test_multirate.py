@@ -15,6 +15,7 @@ import pytest
 import reference
 from helpers import backend_for, first_evaluation, random_positions, rel_err
 from simcore.cpu.backend import CPUBackend
+from simcore.measure import gap_volume, sample
 from simcore.params import ConfigError, make_params
 from simcore.units import Scales
 
@@ -71,6 +72,13 @@ def test_near_evaluations_hold_the_far_part(cfg):
     # and the held part matters: the plain evaluation at x1 differs by far more than rounding
     plain = first_evaluation(backend_for(x1 / p.a, **{**cfg, "far_every": 1}))[1] * s.force
     assert rel_err(f1, plain) > 1e-8
+    # the bulk stress of the sample is the virial of these forces, the held far force included
+    V = gap_volume(p)
+    scale = np.sum(np.abs(x1[:, 1] * f1_ref[:, 0])) / V
+    bulk = sample(p, be)["stress_bulk"]
+    assert abs(bulk + np.sum(x1[:, 1] * f1_ref[:, 0]) / V) <= 1e-9 * scale
+    near_only = -np.sum(x1[:, 1] * reference.forces(p, x1, m1_ref, near)[:, 0]) / V
+    assert abs(bulk - near_only) > 1e-6 * scale
 
 
 def _predictor_moments(p, x0, m0, near, h_far):
