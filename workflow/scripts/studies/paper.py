@@ -154,7 +154,8 @@ def run_summary(ts, attrs, steady_fraction):
             float(window[m].std()), attrs={"units": units, "long_name": f"standard deviation over the steady window of {name}"})
     for m, how in PEAKS:
         series = ts[m]
-        i_peak = int(series.argmax() if how == "max" else abs(series).argmax())
+        values = series.values if how == "max" else np.abs(series.values)
+        i_peak = int(np.nanargmax(values))
         name = series.attrs.get("long_name", m).split(",")[0]
         what = "peak (largest sample)" if how == "max" else "peak (sample of largest magnitude, signed)"
         out[f"{m}_peak"] = xr.DataArray(
