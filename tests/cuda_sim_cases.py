@@ -331,7 +331,7 @@ def test_force_convention_is_a_change_of_units():
             gpu.finish_step()
         gpu.begin_step()
         runs[name] = (p, gpu.state()[0].copy(), sample(p, gpu), gpu.moments())
-    (pp, xp, sp, mp), (ps, xs, ss, ms) = runs["paper"], runs["si"]
+    (pp, xp, sp, mp), (_, xs, ss, ms) = runs["paper"], runs["si"]
     h = pp.h / pp.a
     assert np.abs(folded(xp - xs, h)).max() <= 1e-10
     assert np.abs(folded(xp - pos, h)).max() > 1e-3  # it moved

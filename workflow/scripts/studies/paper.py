@@ -44,8 +44,8 @@ from simcore.io import PINNED_FLAGS, cf_ready
 from .chains import contact_pairs, label_chains
 from .common import atomic_output, failure_error, read_csv, remove_checkpoint, run_point, write_csv, write_text
 
-STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "n_chains", "n_spanning",
-          "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
+STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "n_chains",
+          "n_spanning", "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
 SNAPSHOT_VARS = ("chain_count", "chain_particles")  # on (frame, chain_size) in the run file
 PROFILE_VARS = ("gap_y", "gap_y_lower", "gap_y_upper", "profile_particles", "profile_velocity_x",
                 "profile_stress")  # on gap_bin in the run file: the final step's profile -> summary.nc
