@@ -185,3 +185,18 @@ def test_profile_survives_a_netcdf_round_trip(tmp_path):
         for name in list(PROFILE_ATTRS) + ["stress_bulk", "stress_normal", "stress_carrier"]:
             np.testing.assert_array_equal(back[name].values, ds[name].values, err_msg=name)
 
+
+
+@pytest.mark.parametrize("gap, sign", [(2.5, -1), (1.9, +1)])
+def test_normal_stress_sign(gap, sign):
+    """A free particle below a top-pinned one, along the field: at 2.5a the head-to-tail
+    attraction pulls the plate in (negative), at 1.9a the contact repulsion pushes it out."""
+    h = 16.5
+    p = make_params({"N": 2, "phi": 2 * 4.0 / 3.0 * np.pi / h**3})
+    h = p.h / p.a
+    pos = np.array([[5.0, h - 1.0, 5.0], [5.0, h - 1.0 - gap, 5.0]])
+    be = CPUBackend(p, np.float64, pos, np.array([1, 0], np.int8))
+    be.begin_step()
+    m = sample(p, be)
+    assert np.sign(m["stress_normal"]) == sign
+    assert m["stress_normal"] == pytest.approx(be.forces()[0, 1] * Scales(p).stress / h**2, rel=1e-14)
