@@ -48,6 +48,7 @@ properties:
       dipole_solver: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/dipole_solver"}}
       dipole_tolerance: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/dipole_tolerance"}}
       repulsion_Q: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/repulsion_Q"}}
+      force_convention: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/force_convention"}}
       precision: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/precision"}}
       seed: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/seed"}}
       moment_init: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/moment_init"}}
@@ -81,6 +82,7 @@ properties:
       dipole_solver: {$ref: "params.schema.yaml#/$defs/dipole_solver"}
       dipole_tolerance: {$ref: "params.schema.yaml#/$defs/dipole_tolerance"}
       repulsion_Q: {$ref: "params.schema.yaml#/$defs/repulsion_Q"}
+      force_convention: {$ref: "params.schema.yaml#/$defs/force_convention"}
       precision: {$ref: "params.schema.yaml#/$defs/precision"}
       seed: {$ref: "params.schema.yaml#/$defs/seed"}
       moment_init: {$ref: "params.schema.yaml#/$defs/moment_init"}

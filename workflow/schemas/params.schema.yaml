@@ -107,6 +107,13 @@ $defs:
     - contact
     - paper_eq15
     default: contact
+  force_convention:
+    description: 'force prefactors: si (MODEL.md) or paper (every magnetic and contact force x 4 pi, moments and
+      field unchanged; a hypothesis, docs/MODEL.md) (physics; units –)'
+    enum:
+    - si
+    - paper
+    default: si
   precision:
     description: arithmetic precision; auto = float64 on cpu, float32 on cuda (device; units –)
     enum:

@@ -70,11 +70,14 @@ def grid_index(times, every):
 
 # the run's physics (the registry's physics group) and the range of its contact exponential
 PHYSICAL = simcore.parameter_group("physics") + ("repulsion_cutoff",)
+# keys that run files written before them lack: such a run had the default
+SINCE = {"force_convention"}
 
 
 def physical_params(ds, **changes):
     """simcore Params of run ``ds``'s physics (its attributes), with ``changes``."""
-    prm = {k: np.asarray(ds.attrs[k]).item() for k in PHYSICAL}  # netCDF gives numpy scalars
+    prm = {k: np.asarray(ds.attrs[k]).item() for k in PHYSICAL  # netCDF gives numpy scalars
+           if k in ds.attrs or k not in SINCE}
     prm.update(changes)
     return simcore.make_params(prm)
 
