@@ -106,9 +106,10 @@ if [ $BUDGET -lt 30 ]; then
     say "only ${LEFT} s left of ${LIMIT} s: no time for the check"
     exit 124
 fi
-say "python -m simcore gpu-check $OUT ${SIM[*]:-} --budget $BUDGET (hard limit $LEFT s)"
+STUDY=(--config config/config.yaml --summary results/quick/summary.nc)
+say "python bench/gpu_check.py $OUT ${STUDY[*]} ${SIM[*]:-} --budget $BUDGET (hard limit $LEFT s)"
 set -o pipefail
-timeout -k 10 "$LEFT" $PY -m simcore gpu-check "$OUT" ${SIM[@]+"${SIM[@]}"} --budget "$BUDGET" 2>&1 \
+timeout -k 10 "$LEFT" $PY bench/gpu_check.py "$OUT" "${STUDY[@]}" ${SIM[@]+"${SIM[@]}"} --budget "$BUDGET" 2>&1 \
     | grep --line-buffered -v -E 'NumbaPerformanceWarning|^  warn\(NumbaPerformanceWarning|Grid size [0-9]+ will likely' \
     | tee -a "$LOG"
 RC=${PIPESTATUS[0]}

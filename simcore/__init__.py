@@ -7,6 +7,9 @@ The public API, what the studies, the bench scripts and users call:
 * :func:`evaluate` - one force evaluation at fixed positions (:class:`Evaluation`);
 * :mod:`simcore.bench` - timings: :func:`simcore.bench.time_steps`,
   :class:`simcore.bench.StepTimer`, :func:`simcore.bench.time_evaluations`;
+* :mod:`simcore.testing` - one backend against another: the tolerance
+  table :data:`simcore.testing.TOL`, :func:`simcore.testing.rel_err`,
+  :func:`simcore.testing.compare` on a given state, the check states;
 * :mod:`simcore.analysis` - spectral radius of C_p T, lattice clusters,
   the minimum image;
 * :func:`make_params`, :data:`SPEC` (the parameter registry: name -> :class:`Param`),

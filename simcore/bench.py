@@ -1,30 +1,28 @@
-"""``python -m simcore bench``: seconds per step at the paper's settings.
+"""Timers: seconds per step and per force evaluation at the paper's settings.
 
-For each N: the paper's physics (mutual dipoles, 3 sweeps, R_c = 8a, k = 20,
-dt = 5e-8 s, phi = 0.25) at a shear rate of 500 1/s, from the random initial
-state. A few untimed steps compile and warm up; then ``repeats`` blocks of
-``steps`` steps are timed and the median seconds per step is reported, with
-the pair passes per second (unordered pairs inside R_c times the passes per
-step: two Heun evaluations of ``dipole_iterations`` sweeps and one force
-pass each) and the machine.
+:func:`time_steps` and :class:`StepTimer` time blocks of Heun steps of the
+paper's physics (:func:`bench_config`: mutual dipoles, 3 sweeps, R_c = 8a,
+k = 20, dt = 5e-8 s, phi = 0.25, a shear rate of 500 1/s) from the random
+initial state or a given one: a few untimed steps compile and warm up, then
+the median seconds per step of the timed blocks. :func:`time_evaluations`
+times one force evaluation at fixed positions, :func:`time_sample` one
+measurement sample. ``simcore bench`` (:mod:`simcore.benchcli`) prints and
+writes their table.
 """
 
 from __future__ import annotations
 
 import platform
 import statistics
-import sys
 import time
 
 import numpy as np
 
-from .files import write_csv
-
 PAPER_GTX480 = {1380: 0.011, 10480: 0.025, 103100: 0.179, 1000000: 1.69}
-DEFAULT_N = (1380, 10480)
 
 
 def bench_config(N, backend="cpu", precision=None, **extra):
+    """The config of the paper's physics at N particles and 500 1/s, no samples; ``extra`` overrides."""
     cfg = {"N": N, "shear_rate": 500.0, "backend": backend, "metrics_every": 10**9}
     if precision:
         cfg["precision"] = precision
@@ -117,56 +115,18 @@ def peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def main(args) -> int:
-    from .backend import select
-    from .params import ConfigError, make_params, parse_assignment
+def time_sample(p, be):
+    """Seconds of one measurement sample of backend ``be`` (run ``p``) after its ``begin_step()``:
+    (with the contact pairs copied out and the chains found on the host, all on the device,
+    whether both gave the same c and number of chains)."""
+    from .measure import metrics, sample
+    from .units import Scales
 
-    Ns = args.N or list(DEFAULT_N)
-    rows = []
-    name = None
-    try:
-        extra = dict(parse_assignment(item) for item in (getattr(args, "set", None) or []))
-        for key in ("N", "backend", "precision"):
-            if key in extra:
-                raise ConfigError(key, "set it with the bench option --" + key.lower())
-        make_params(bench_config(Ns[0], args.backend, args.precision, **extra))
-    except ConfigError as e:
-        print(f"bench: {e}", file=sys.stderr)
-        return 2
-    if extra:
-        print("settings: " + ", ".join(f"{k}={v}" for k, v in extra.items()), file=sys.stderr)
-    for N in Ns:
-        p = make_params(bench_config(N, args.backend, args.precision, **extra))
-        backend_name, reason = select(p)
-        if backend_name != args.backend:
-            print(f"bench: backend {args.backend} unavailable: {reason}", file=sys.stderr)
-            return 2
-        name = name or machine_name(backend_name)
-        steps = args.steps or max(3, min(200, int(2e6 / N)))
-        med, all_, be = time_steps(p, steps, args.repeats)
-        pairs = be.pair_count_within_cutoff()
-        passes = 2 * ((p.dipole_iterations if p.dipole_model == "mutual" else 0) + 1)
-        rows.append({
-            "N": N, "h_mm": p.h * 1e3, "backend": backend_name,
-            "precision": p.resolved_precision(backend_name),
-            "seconds_per_step": med, "min": min(all_), "max": max(all_),
-            "pairs_per_second": pairs * passes / med, "pairs_in_cutoff": pairs,
-            "neighbour_list_rebuilds": be.neighbour_list_rebuilds(),
-            "paper_gtx480_s": PAPER_GTX480.get(N, ""), "machine": name,
-            "peak_rss_mb": peak_rss_mb(), "settings": " ".join(f"{k}={v}" for k, v in extra.items()),
-        })
-        r = rows[-1]
-        print(f"N={N:>8d}  {med * 1e3:9.2f} ms/step (median of {args.repeats}x{steps}; "
-              f"{r['min'] * 1e3:.2f}-{r['max'] * 1e3:.2f})  {r['pairs_per_second']:.3g} pairs/s  "
-              f"peak RSS {r['peak_rss_mb']:.0f} MB",
-              file=sys.stderr, flush=True)
-    print(f"machine: {name}")
-    print(f"{'N':>8} {'h [mm]':>7} {'s/step':>10} {'pairs/s':>10} {'GTX480 s/step':>14} {'ratio':>7}")
-    for r in rows:
-        paper = r["paper_gtx480_s"]
-        ratio = f"{paper / r['seconds_per_step']:.2f}" if paper else "-"
-        print(f"{r['N']:>8} {r['h_mm']:>7.4f} {r['seconds_per_step']:>10.4g} {r['pairs_per_second']:>10.3g} "
-              f"{paper if paper else '-':>14} {ratio:>7}")
-    if args.out:
-        write_csv(args.out, rows)
-    return 0
+    be.begin_step()
+    t0 = time.perf_counter()
+    fx = be.forces()[:, 0] * Scales(p).force
+    host = metrics(p, fx, be.state()[1], be.contact_pairs())
+    t1 = time.perf_counter()
+    dev = sample(p, be)
+    t2 = time.perf_counter()
+    return t1 - t0, t2 - t1, (host["c"], host["n_chains"]) == (dev["c"], dev["n_chains"])

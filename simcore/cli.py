@@ -2,7 +2,6 @@
 
     python -m simcore run CONFIG.yaml [--set KEY=VALUE ...] [--initial STATE.nc | --continue OLD.nc] --out RUN.nc
     python -m simcore bench [--backend cpu|cuda] [--N 1380 10480 ...] [--steps S] [--repeats R] [--set KEY=VALUE ...]
-    python -m simcore gpu-check OUT_DIR [--sim] [--budget SECONDS]
     python -m simcore export RUN.nc --out TRAJ.nc    (AMBER NetCDF, for OVITO and MDAnalysis)
     python -m simcore params [--markdown | --schema] (every config key: default, units, group, range, meaning)
     python -m simcore cache [--clear]                (the compiled-code cache: where, size, keys)
@@ -106,20 +105,10 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    if args.backend == "cuda":
-        # the GPU script: CUDA-vs-CPU check, then timings at N up to 1e6
-        from .cuda.bench import main as bench_main
-    else:
-        from .bench import main as bench_main
+    # on cuda: the CUDA-vs-CPU check, then timings at N up to 1e6
+    from .benchcli import main as bench_main
 
     return bench_main(args)
-
-
-def cmd_gpu_check(args) -> int:
-    # its own parser: --sim must switch the simulator on before numba is imported
-    from .cuda.check import main as check_main
-
-    return check_main(args.rest)
 
 
 def cmd_export(args) -> int:
@@ -185,10 +174,6 @@ def main(argv=None) -> int:
     b.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a setting of the paper's physics (e.g. far_every=4)")
     b.set_defaults(func=cmd_bench)
-    g = sub.add_parser("gpu-check", add_help=False,
-                       help="verify and time the CUDA backend on a GPU (docs/cuda.md); --help for its options")
-    g.add_argument("rest", nargs=argparse.REMAINDER)
-    g.set_defaults(func=cmd_gpu_check)
     e = sub.add_parser("export", help="write a run's frames as an AMBER NetCDF trajectory (OVITO, MDAnalysis)")
     e.add_argument("run", metavar="RUN.nc")
     e.add_argument("--out", required=True, metavar="TRAJ.nc")
@@ -196,7 +181,7 @@ def main(argv=None) -> int:
     k = sub.add_parser("params", help="list every config key with its default, units, range and meaning")
     k.add_argument("--markdown", action="store_true", help="as a Markdown table")
     k.add_argument("--schema", action="store_true",
-                   help="the JSON-schema definitions of workflow/schemas/params.schema.yaml (YAML)")
+                   help="the JSON-schema definitions of every settable parameter (YAML; the workflow's params schema)")
     k.set_defaults(func=cmd_params)
     c = sub.add_parser("cache", help="the compiled-code cache: where it lives, its size and keys; --clear empties it")
     c.add_argument("--clear", action="store_true", help="remove every key directory that no process is using")

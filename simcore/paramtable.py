@@ -1,9 +1,8 @@
 """What ``simcore params`` prints, from the parameter registry
 (:data:`simcore.params.SPEC`): the table of every key (default, units,
 group, allowed values, meaning) and the workflow schema's parameter
-definitions (``simcore params --schema``, written to
-workflow/schemas/params.schema.yaml; tests check that the committed file is
-current).
+definitions (``simcore params --schema``, which the workflow commits as its
+params schema; tests check that the committed file is current).
 """
 
 from __future__ import annotations
@@ -106,7 +105,7 @@ WORKFLOW_SET = ("snapshot_every",)
 
 
 def schema_text() -> str:
-    """workflow/schemas/params.schema.yaml: every settable parameter's definition, generated."""
+    """The workflow's params schema: every settable parameter's JSON-schema definition, generated."""
     import yaml
 
     defs = {k: _schema_entry(prm) for k, prm in SPEC.items() if k not in WORKFLOW_SET}

@@ -2,9 +2,9 @@
 
 One estimate serves the run's own check (:func:`check_memory`, called by
 :func:`simcore.run` before the initial state is made) and the pipeline's
-resource requests (``workflow/rules/resources.smk`` asks SLURM for
-:func:`host_bytes` times a margin), so that a job is never granted less than
-the run itself would ask for.
+resource requests (its resources rule asks SLURM for :func:`host_bytes`
+times a margin), so that a job is never granted less than the run itself
+would ask for.
 
 Host memory (peak resident set of ``simcore run`` on the CPU backend, float64,
 the paper's physics, 5 steps, two frames; /usr/bin/time -v, numba's cache

@@ -1,7 +1,7 @@
 """Time scales of the model and the time step that keeps a run as far inside
 the stability map as a reference run.
 
-The stability study (docs/stability.md, results/stability/CONCLUSION.md)
+The stability study (docs/stability.md and the study's CONCLUSION.md)
 found the largest stable time step set by the contact stiffness: an
 overdamped particle pressed into a contact relaxes on
 

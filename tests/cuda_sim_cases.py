@@ -7,8 +7,9 @@ default suite on its own). The simulator is slow (about 4e4 pair terms per
 second), so the systems are small: 300 particles at the paper's settings
 for the comparisons with the CPU, 64 dilute particles for the rest.
 
-Tolerances against the CPU backend in float64 (measured on the simulator:
-float64 ~1e-15; float32, forces 2.0e-6, moments 2.6e-7, positions 1.1e-6):
+Tolerances against the CPU backend in float64: :data:`simcore.testing.TOL`
+(measured on the simulator: float64 ~1e-15; float32, forces 2.0e-6,
+moments 2.6e-7, positions 1.1e-6), with its error measures.
 """
 
 import argparse
@@ -32,43 +33,14 @@ from simcore.initial import random_state  # noqa: E402
 from simcore.geometry import minimum_image  # noqa: E402
 from simcore.measure import chain_labels, chain_statistics, metrics, sample  # noqa: E402
 from simcore.params import make_params  # noqa: E402
+from simcore.testing import TOL, contact_tolerance, folded, plate_force_error, rel_err, sorted_pairs  # noqa: E402
 from simcore.units import Scales, make_consts  # noqa: E402
 
-# max relative error against the CPU in float64, per quantity and precision
-TOL = {
-    "float64": {"force": 1e-10, "moment": 1e-10, "position": 1e-10, "plate": 1e-10},
-    "float32": {"force": 2e-5, "moment": 3e-6, "position": 1e-5, "plate": 1e-4},
-}
-
-
-def rel_err(a, b):
-    """max |a - b| / max |b|; max |a| when b vanishes."""
-    a = np.asarray(a, np.float64)
-    b = np.asarray(b, np.float64)
-    assert a.shape == b.shape, (a.shape, b.shape)
-    scale = np.abs(b).max() if b.size else 0.0
-    diff = np.abs(a - b).max() if b.size else 0.0
-    return float(diff / scale) if scale > 0 else float(diff)
-
-
-folded = minimum_image  # differences with the minimum image in x and z
+F64 = TOL["float64"]
 
 
 def pair_set(pairs):
-    return set(map(tuple, np.sort(np.asarray(pairs, np.int64), axis=1).tolist()))
-
-
-def test_rel_err_helper():
-    b = np.array([[1.0, -2.0], [0.5, 4.0]])
-    assert rel_err(b, b) == 0.0
-    c = b.copy()
-    c[1, 0] += 4e-3  # a change in one element only, scaled by max |b| = 4
-    assert rel_err(c, b) == pytest.approx(1e-3)
-    assert rel_err(b, c) > 0
-    assert rel_err(np.zeros(2), np.zeros(2)) == 0.0
-    assert rel_err([1e-3, 0], [0.0, 0.0]) == pytest.approx(1e-3)
-    with pytest.raises(AssertionError):
-        rel_err(np.zeros(3), np.zeros(2))
+    return set(map(tuple, sorted_pairs(pairs).tolist()))
 
 
 # ---- the paper's system, 300 particles -----------------------------------------
@@ -93,11 +65,11 @@ def test_steps_match_cpu(paper300, precision):
         gpu.begin_step()
         mc, fc, mg, fg = cpu.moments(), cpu.forces(), gpu.moments(), gpu.forces()
         assert mg.shape == fg.shape == (p.N, 3)
-        assert rel_err(mg, mc) <= tol["moment"], step
-        assert rel_err(fg, fc) <= tol["force"], step
+        assert rel_err(mg, mc) <= tol["moments"], step
+        assert rel_err(fg, fc) <= tol["forces"], step
         a, b = pair_set(cpu.contact_pairs()), pair_set(gpu.contact_pairs())
         assert len(a) > 300
-        assert len(a ^ b) <= (0 if precision == "float64" else 2), step
+        assert len(a ^ b) <= contact_tolerance(precision, len(a)), step
         pinned = cpu.state()[1]
         want = metrics(p, fc[:, 0] * Scales(p).force, pinned, cpu.contact_pairs())
         got = sample(p, gpu)
@@ -106,19 +78,19 @@ def test_steps_match_cpu(paper300, precision):
             if isinstance(want[key], int) and precision == "float64":
                 assert got[key] == want[key], key
             else:
-                assert got[key] == pytest.approx(want[key], rel=10 * tol["plate"], abs=1e-300), key
+                assert got[key] == pytest.approx(want[key], rel=10 * tol["plate_forces"], abs=1e-300), key
         top, bottom = gpu.plate_forces()
         ref = np.array([fc[pinned > 0, 0].sum(), fc[pinned < 0, 0].sum()])
-        assert rel_err([top, bottom], ref) <= tol["plate"], step
+        assert plate_force_error([top, bottom], ref, fc[:, 0], pinned) <= tol["plate_forces"], step
         cpu.finish_step()
         gpu.finish_step()
         xc, pc = cpu.state()
         xg, pg = gpu.state()
         assert xg.dtype == np.float64 and pg.dtype == np.int8
-        np.testing.assert_array_equal(pg, pc)
+        assert int((pg != pc).sum()) <= tol["heun_pinning"], step
         disp = np.abs(folded(xc - x0, h)).max()
         assert disp > 0
-        assert np.abs(folded(xg - xc, h)).max() / disp <= tol["position"], step
+        assert np.abs(folded(xg - xc, h)).max() / disp <= tol["heun_step"], step
     assert (cpu.state()[1] != 0).any(), "the test should see pinned particles"
     assert gpu.step_index == 3
 
@@ -319,12 +291,12 @@ def test_options_match_cpu(cfg):
     for _ in range(2):
         cpu.begin_step()
         gpu.begin_step()
-        assert rel_err(gpu.moments(), cpu.moments()) <= 1e-10
-        assert rel_err(gpu.forces(), cpu.forces()) <= 1e-10
+        assert rel_err(gpu.moments(), cpu.moments()) <= F64["moments"]
+        assert rel_err(gpu.forces(), cpu.forces()) <= F64["forces"]
         cpu.finish_step()
         gpu.finish_step()
     assert np.abs(folded(gpu.state()[0] - cpu.state()[0], h)).max() <= 1e-12
-    assert rel_err(gpu.moments(), cpu.moments()) <= 1e-10
+    assert rel_err(gpu.moments(), cpu.moments()) <= F64["moments"]
 
 
 @pytest.mark.parametrize("moment_init", ["cold", "warm"])
@@ -385,8 +357,9 @@ def test_runner_records_cuda_and_matches_cpu():
     assert ds_gpu.attrs["device"] == "numba CUDA simulator"
     assert "cuda_unavailable_reason" not in ds_gpu.attrs
     assert ds_gpu.sizes["frame"] == 4
-    for name in ("position", "moment", "stress", "stress_bottom"):
-        assert rel_err(ds_gpu[name].values, ds_cpu[name].values) <= 1e-10, name
+    for name, q in (("position", "heun_step"), ("moment", "moments"), ("stress", "plate_forces"),
+                    ("stress_bottom", "plate_forces")):
+        assert rel_err(ds_gpu[name].values, ds_cpu[name].values) <= F64[q], name
     for name in ("pinned", "c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom", "L"):
         np.testing.assert_array_equal(ds_gpu[name].values, ds_cpu[name].values, err_msg=name)
     assert (ds_gpu.stress.values[1:] != 0).all()
@@ -407,21 +380,34 @@ def test_evaluate_matches_cpu(cfg):
     cpu, gpu = ev["cpu"], ev["cuda"]
     assert (cpu.backend, gpu.backend) == ("cpu", "cuda")
     assert gpu.forces.shape == gpu.moments.shape == (p.N, 3)
-    assert rel_err(gpu.forces, cpu.forces) <= 1e-10
-    assert rel_err(gpu.moments, cpu.moments) <= 1e-10
-    assert rel_err(gpu.plate_forces, cpu.plate_forces) <= 1e-10
+    assert rel_err(gpu.forces, cpu.forces) <= F64["forces"]
+    assert rel_err(gpu.moments, cpu.moments) <= F64["moments"]
+    assert plate_force_error(gpu.plate_forces, cpu.plate_forces, cpu.forces[:, 0], pinned) <= F64["plate_forces"]
     np.testing.assert_array_equal(gpu.contacts, cpu.contacts)
     assert gpu.sweeps == cpu.sweeps
     assert gpu.residual == pytest.approx(cpu.residual, rel=1e-9)
 
 
-def test_bench_script(tmp_path):
-    from simcore.cuda.bench import main
+def test_bench_script(tmp_path, capsys):
+    """simcore bench --backend cuda: the check (simcore.testing's cases) passes, then the table."""
+    from simcore.benchcli import main
+    from simcore.testing import QUANTITIES
 
     out = tmp_path / "bench.csv"
     args = argparse.Namespace(backend="cuda", N=[250], steps=1, repeats=1, precision=None, out=str(out))
     assert main(args) == 0
-    rows = list(csv.DictReader(out.open()))
+    printed = capsys.readouterr().out
+    for precision in ("float64", "float32"):
+        line = next(x for x in printed.splitlines() if x.startswith(f"check N=250 {precision}: "))
+        assert all(f"{q} " in line for q in QUANTITIES) and line.endswith("OK"), line
+    with out.open() as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+    assert reader.fieldnames == [
+        "N", "h_mm", "backend", "precision", "seconds_per_step", "min", "max", "pairs_in_cutoff",
+        "pairs_per_second", "neighbour_list_rebuilds", "neighbour_capacity", "device_MB", "bytes_per_particle",
+        "sample_host_chains_s", "sample_device_chains_s", "paper_gtx480_s", "speedup_vs_gtx480", "steps",
+        "repeats", "device"]
     assert len(rows) == 1
     r = rows[0]
     assert r["N"] == "250" and r["device"] == "numba CUDA simulator" and r["precision"] == "float32"

@@ -1,20 +1,10 @@
-"""Shared helpers of the core tests: small systems and a checked tolerance."""
+"""Shared helpers of the core tests: small systems (the error measure is simcore.testing.rel_err)."""
 
 import numpy as np
 
 from simcore.cpu.backend import CPUBackend
 from simcore.params import make_params
 from simcore.units import make_consts
-
-
-def rel_err(a, b):
-    """max |a - b| / max |b| (0 when both vanish)."""
-    a = np.asarray(a, np.float64)
-    b = np.asarray(b, np.float64)
-    scale = np.abs(b).max()
-    if scale == 0:
-        return float(np.abs(a).max())
-    return float(np.abs(a - b).max() / scale)
 
 
 def backend_for(positions_a, dtype=np.float64, pinned=None, **cfg):

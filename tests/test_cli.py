@@ -196,6 +196,11 @@ def test_bench_prints_seconds_per_step_and_machine(tmp_path):
     assert "machine:" in res.stdout and "s/step" in res.stdout
     import csv
 
-    rows = list(csv.DictReader(open(out)))
+    with open(out) as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+    assert reader.fieldnames == ["N", "h_mm", "backend", "precision", "seconds_per_step", "min", "max",
+                                 "pairs_per_second", "pairs_in_cutoff", "neighbour_list_rebuilds", "paper_gtx480_s",
+                                 "machine", "peak_rss_mb", "settings"]  # the workflow's table1 reads these
     assert rows[0]["N"] == "300" and float(rows[0]["seconds_per_step"]) > 0
     assert float(rows[0]["pairs_per_second"]) > 0 and rows[0]["machine"]

@@ -74,7 +74,7 @@ def sim_results(request, tmp_path_factory):
 
 
 # the default set runs these cases (a few seconds each); the rest are slow
-FAST = ("test_rel_err_helper", "test_evaluate_matches_cpu")
+FAST = ("test_evaluate_matches_cpu",)
 
 
 @pytest.mark.cudasim

@@ -120,3 +120,55 @@ def test_conda_env_mirrors_environment_txt():
     assert "python=3.11" in env["dependencies"]
     deploy = (REPO / "workflow" / "envs" / "simcore.post-deploy.sh").read_text()
     assert "pip install --no-deps -e ." in deploy
+
+
+# ---- simcore knows nothing of the workflow that drives it ------------------------------------
+
+WORKFLOW_PATH = re.compile(r"""(?<![\w.])(config|results|workflow)/|join\(\s*["'](config|results|workflow)["']""")
+
+
+def workflow_mentions(root: Path) -> list:
+    """(file, line number, line) of every path into config/, results/ or workflow/ in a .py file under root."""
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for k, line in enumerate(path.read_text().splitlines(), 1):
+            if WORKFLOW_PATH.search(line):
+                found.append((str(path.relative_to(root.parent)), k, line.strip()))
+    return found
+
+
+def imports_outside(root: Path, folders) -> list:
+    """(file, module) of every import under root of a module that lives in one of ``folders``."""
+    theirs = local_modules(REPO, folders) - local_modules(REPO, ("simcore",))
+    bad = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                names = [node.module]
+            bad += [(str(path.relative_to(root.parent)), n) for n in names if n.split(".")[0] in theirs]
+    return bad
+
+
+def test_simcore_mentions_no_workflow_path():
+    found = workflow_mentions(REPO / "simcore")
+    assert not found, "simcore names paths of the workflow: " + "; ".join(f"{f}:{k}: {line}" for f, k, line in found)
+
+
+def test_simcore_imports_nothing_of_bench_or_workflow():
+    bad = imports_outside(REPO / "simcore", ("bench", "workflow"))
+    assert not bad, "simcore imports from bench/ or workflow/: " + "; ".join(f"{f}: {m}" for f, m in bad)
+
+
+def test_the_workflow_scans_find_what_they_look_for(tmp_path):
+    pkg = tmp_path / "simcore"
+    pkg.mkdir()
+    (pkg / "a.py").write_text('"""Reads results/quick/summary.nc."""\nPATH = os.path.join("config", "x.yaml")\n'
+                              'ok = "my_results/ and run.results/ and resultsfile"\n')
+    (pkg / "b.py").write_text("import gpu_check\nfrom studies.common import write_text\nimport numpy\n"
+                              "from .testing import TOL\n")
+    assert [(f, k) for f, k, _ in workflow_mentions(pkg)] == [("simcore/a.py", 1), ("simcore/a.py", 2)]
+    assert imports_outside(pkg, ("bench", "workflow")) == [("simcore/b.py", "gpu_check"),
+                                                           ("simcore/b.py", "studies.common")]

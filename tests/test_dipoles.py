@@ -5,8 +5,9 @@ import pytest
 
 import reference
 import simcore
-from helpers import backend_for, first_evaluation, random_positions, rel_err
+from helpers import backend_for, first_evaluation, random_positions
 from simcore.params import make_params
+from simcore.testing import rel_err
 from simcore.units import Scales
 
 

@@ -1,5 +1,6 @@
-"""The GPU check (simcore/cuda/check.py, bench/gpu_check.sh): its parts here, its rehearsal under
-numba's CUDA simulator (slow), and its stop without a GPU."""
+"""The GPU check (bench/gpu_check.py, bench/gpu_check.sh): its parts here, its rehearsal under
+numba's CUDA simulator (slow), and its stop without a GPU. Its comparison, tolerances and states
+are simcore.testing's (tests/test_testing.py)."""
 
 import json
 import os
@@ -12,109 +13,16 @@ import pytest
 import xarray as xr
 
 from simcore.bench import bench_config
-from simcore.cuda import check, check_report
-from simcore.cuda.check_states import _chain_columns, chained, lattice, random_pinned
 from simcore.params import make_params
+from simcore.testing import QUANTITIES, TOL
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+import gpu_check as check  # noqa: E402
+import gpu_check_report as check_report  # noqa: E402
+
 SUMMARY = ROOT / "results" / "quick" / "summary.nc"
-
-
-def min_distance(pos, h):
-    """Smallest centre distance, minimum image in x and z, by brute force [a]."""
-    d = pos[None, :, :] - pos[:, None, :]
-    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
-    r = np.sqrt((d**2).sum(-1))
-    np.fill_diagonal(r, np.inf)
-    return r.min()
-
-
-@pytest.mark.parametrize("make", [random_pinned, chained, lattice])
-def test_states_are_valid(make):
-    p = make_params(bench_config(1380))
-    h = p.h / p.a
-    pos, pinned = make(p, seed=1)
-    assert pos.shape == (1380, 3) and pinned.shape == (1380,) and pinned.dtype == np.int8
-    assert min_distance(pos, h) >= 2.0 * (1 - 1.01e-3)  # push-off tolerance: 0.1 % of 2a
-    assert (pos[:, [0, 2]] >= 0).all() and (pos[:, [0, 2]] < h).all()
-    assert (pos[:, 1] >= 1.0).all() and (pos[:, 1] <= h - 1.0).all()
-    if make is lattice:
-        assert not pinned.any()
-    else:  # pinned exactly where a particle sits on a wall, and some on each
-        np.testing.assert_array_equal(pinned == -1, pos[:, 1] == 1.0)
-        np.testing.assert_array_equal(pinned == 1, pos[:, 1] == h - 1.0)
-        assert (pinned == -1).sum() >= 5 and (pinned == 1).sum() >= 5
-    again, _ = make(p, seed=1)
-    np.testing.assert_array_equal(pos, again)
-
-
-def test_chained_state_has_spanning_chains():
-    """Columns 2.04 a apart (h = 28.5 a: 13 gaps), wall to wall: every column is one spanning chain."""
-    p = make_params(bench_config(1380))
-    h = p.h / p.a
-    pos, pinned = chained(p)
-    ys, spanning = _chain_columns(h)
-    assert spanning and ys.size == 14 and np.allclose(np.diff(ys), (h - 2) / 13)
-    d = pos[:, None, :] - pos[None, :, :]
-    d[..., [0, 2]] -= h * np.rint(d[..., [0, 2]] / h)
-    r = np.sqrt((d**2).sum(-1))
-    i, j = np.nonzero(np.triu(r < 2.2, 1))  # the contact distance
-    stats = check._chains_of(check._sorted_pairs(np.column_stack([i, j])), pinned)
-    c, n_chains, members, n_spanning, n_top, n_bottom = stats
-    assert n_spanning >= 1 and n_top >= 40 and n_bottom >= 40  # 49 columns, a few ends pushed off
-    assert members >= 690  # at least the 49 x 14 chain particles
-
-
-def fake_result(rng, n=50):
-    pos = rng.uniform(1, 9, (n, 3))
-    pinned = np.zeros(n, np.int8)
-    pinned[:5], pinned[-5:] = -1, 1
-    forces = rng.standard_normal((n, 3))
-    return pos, pinned, {
-        "forces": forces, "moments": rng.standard_normal((n, 3)),
-        "plates": np.array([forces[pinned > 0, 0].sum(), forces[pinned < 0, 0].sum()]),
-        "contacts": check._sorted_pairs([[0, 1], [1, 2], [7, 9]]),
-        "chains": check._chains_of(check._sorted_pairs([[0, 1], [1, 2], [7, 9]]), pinned),
-        "pos_next": pos + rng.uniform(-1e-3, 1e-3, (n, 3)), "pinned_next": pinned.copy(),
-    }
-
-
-def test_compare_measures_known_errors():
-    rng = np.random.default_rng(0)
-    pos, pinned, ref = fake_result(rng)
-    same = {k: (v.copy() if hasattr(v, "copy") else v) for k, v in ref.items()}
-    cases = check.compare(ref, same, pos, pinned, 10.0, "float64")
-    assert [c[0] for c in cases] == ["forces", "moments", "plate_forces", "heun_step", "heun_pinning",
-                                     "contacts", "chains"]
-    assert all(err == 0 for _, err, _, _ in cases)
-    got = {k: (v.copy() if hasattr(v, "copy") else v) for k, v in ref.items()}
-    got["forces"][3, 1] += 1e-6 * np.abs(ref["forces"]).max()  # one element off by 1e-6 of the max
-    got["plates"] = ref["plates"] + [0.0, 2e-7]
-    disp = np.abs(ref["pos_next"] - pos).max()
-    got["pos_next"] = ref["pos_next"].copy()
-    got["pos_next"][7, 2] += 3e-5 * disp
-    got["pinned_next"] = ref["pinned_next"].copy()
-    got["pinned_next"][20] = 1
-    got["contacts"] = check._sorted_pairs([[1, 0], [7, 9], [3, 4]])  # (1, 2) lost, (3, 4) new
-    got["chains"] = (3, 3, 6, 0, 5, 4)  # one number off the union-find of its own pairs
-    err = {q: e for q, e, _, _ in check.compare(ref, got, pos, pinned, 10.0, "float32")}
-    assert err["forces"] == pytest.approx(1e-6, rel=1e-9)
-    assert err["moments"] == 0
-    assert err["plate_forces"] == pytest.approx(2e-7 / np.abs(ref["forces"][pinned != 0, 0]).sum(), rel=1e-9)
-    assert err["heun_step"] == pytest.approx(3e-5, rel=1e-6)
-    assert err["heun_pinning"] == 1 and err["contacts"] == 2
-    # {0, 1}, {3, 4}, {7, 9}: 3 chains of 6 particles, none spanning; 0..4 bottom, 45..49 top pinned
-    assert check._chains_of(got["contacts"], pinned) == (3, 3, 6, 0, 5, 5)
-    assert err["chains"] == 1
-
-
-def test_tolerances_cover_every_case():
-    rng = np.random.default_rng(1)
-    pos, pinned, ref = fake_result(rng)
-    for precision in ("float64", "float32"):
-        for q, _, tol, _ in check.compare(ref, ref, pos, pinned, 10.0, precision):
-            assert tol == check.TOL[precision][q]
-    assert all(check.TOL["float32"][q] >= check.TOL["float64"][q] for q in check.TOL["float64"])
+STUDY = ["--config", "config/config.yaml", "--summary", "results/quick/summary.nc"]
 
 
 def test_largest_n_from_memory():
@@ -171,6 +79,16 @@ def test_report_files(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["gpu_check.json", "gpu_check.md"]
 
 
+def test_the_study_is_an_argument(tmp_path, capsys):
+    """The check knows no study of its own: --config and --summary are required and must exist."""
+    with pytest.raises(SystemExit) as e:
+        check.main([str(tmp_path)])
+    assert e.value.code == 2 and "--config" in capsys.readouterr().err
+    assert check.run_check(str(tmp_path), False, None, str(tmp_path / "none.yaml"), str(SUMMARY)) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert os.listdir(tmp_path) == []
+
+
 def _env():
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.pop("NUMBA_ENABLE_CUDASIM", None)
@@ -182,7 +100,7 @@ def _env():
 def test_stops_early_without_a_gpu(tmp_path):
     from simcore.cuda import available
 
-    proc = subprocess.run([sys.executable, "-m", "simcore", "gpu-check", str(tmp_path)], cwd=ROOT, env=_env(),
+    proc = subprocess.run([sys.executable, "bench/gpu_check.py", str(tmp_path), *STUDY], cwd=ROOT, env=_env(),
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2, proc.stderr
     reason = available()[1]
@@ -213,10 +131,10 @@ def test_rehearsal_under_the_simulator(tmp_path):
     assert {s: v["status"] for s, v in d["sections"].items()} == {
         "device": "done", "agreement": "done", "physics": "done", "timings": "done"}
     sizes = check.SIZES["simulator"]
-    assert len(d["agreement"]) == len(sizes.agree_n) * 2 * 2 * len(check.TOL["float64"])
+    assert len(d["agreement"]) == len(sizes.agree_n) * 2 * 2 * len(QUANTITIES)
     assert all(c["ok"] and c["error"] is not None and c["error"] <= c["tolerance"] for c in d["agreement"])
     f32 = [c["error"] for c in d["agreement"] if "float32 forces" in c["name"]]
-    assert all(0 < e < 1e-4 for e in f32)  # float32 differs from float64, a little
+    assert all(0 < e < TOL["float32"]["forces"] for e in f32)  # float32 differs from float64, a little
     rows = d["timings"]
     assert [(r["N"], r["precision"]) for r in rows] == [
         (n, prec) for n in (*sizes.time_n, sizes.largest) for prec in ("float32", "float64")]
@@ -237,9 +155,8 @@ def test_rehearsal_under_the_simulator(tmp_path):
 @pytest.mark.cudasim
 def test_time_boxes_keep_partial_results(tmp_path):
     """A budget far too short: each section stops at its time box and the files hold what was done."""
-    # `import simcore` imports numba, so the simulator is switched on in the environment
-    # (as bench/gpu_check.sh does), not by --sim alone
-    proc = subprocess.run([sys.executable, "-m", "simcore", "gpu-check", str(tmp_path), "--sim", "--budget", "20"],
+    # in the environment, as bench/gpu_check.sh does
+    proc = subprocess.run([sys.executable, "bench/gpu_check.py", str(tmp_path), *STUDY, "--sim", "--budget", "20"],
                           cwd=ROOT, env=dict(_env(), NUMBA_ENABLE_CUDASIM="1"), capture_output=True, text=True,
                           timeout=300)
     assert proc.returncode == 1, proc.stderr[-3000:]

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 import reference
-from helpers import backend_for, first_evaluation, random_positions, rel_err
+from helpers import backend_for, first_evaluation, random_positions
 from simcore.cpu.backend import CPUBackend
 from simcore.params import ConfigError, make_params
+from simcore.testing import rel_err
 from simcore.units import Scales
 
 CFG = {"N": 300, "shear_rate": 500.0, "dt": 4e-7, "far_every": 4, "r_split": 3.0}

@@ -1,12 +1,12 @@
 """The GPU check: verify and time the CUDA backend on a GPU machine in one command, in minutes.
 
-    python -m simcore gpu-check OUT_DIR [--sim] [--budget SECONDS]
-    bash bench/gpu_check.sh OUT_DIR          # the same, with the environment report and wheels
+    python bench/gpu_check.py OUT_DIR --config CONFIG.yaml --summary SUMMARY.nc [--sim] [--budget SECONDS]
+    bash bench/gpu_check.sh OUT_DIR          # the same on the quick study, with the environment report and wheels
 
 Sections, each time-boxed (a share of ``--budget``), each saved to
 ``OUT_DIR/gpu_check.json`` and ``gpu_check.md`` as soon as it has a result
-(:mod:`simcore.cuda.check_report`), so that a check stopped at any point
-still leaves everything it measured:
+(gpu_check_report.py, beside this file), so that a check stopped at any
+point still leaves everything it measured:
 
 1. **device**: name, driver, CUDA runtime, numba and numba-cuda versions,
    memory. Without a usable GPU the check stops here with
@@ -14,14 +14,15 @@ still leaves everything it measured:
 2. **agreement**: CUDA against the CPU backend in float64, both fed the same
    state, at the paper's physics (mutual dipoles, 3 cold sweeps, dt = 5e-8 s,
    500 1/s): a random state with pinned wall layers and a chained state
-   (:mod:`simcore.cuda.check_states`), N = 1380 and 10480, CUDA in float64
-   and float32. Per case the measured error, its tolerance (:data:`TOL`) and
-   ok. Exit status 1 when any case fails.
-3. **physics**: the quick study's point N = 10480, 500 1/s with
-   config/config.yaml's ``fixed`` settings and t_end on CUDA (float32, the
-   CUDA default, and float64); the steady c/c0, L/L0 and stress (mean over
-   the last ``steady_fraction`` of the run) beside the committed CPU result
-   in results/quick/summary.nc.
+   (:mod:`simcore.testing`), N = 1380 and 10480, CUDA in float64 and
+   float32, measured by :func:`simcore.testing.compare`. Per case the
+   measured error, its tolerance (:data:`simcore.testing.TOL`) and ok. Exit
+   status 1 when any case fails.
+3. **physics**: the study's point N = 10480, 500 1/s with ``--config``'s
+   ``fixed`` settings and t_end on CUDA (float32, the CUDA default, and
+   float64); the steady c/c0, L/L0 and stress (mean over the last
+   ``steady_fraction`` of the run) beside the CPU result in ``--summary``
+   (the study's summary.nc).
 4. **timings**: seconds per step (:func:`simcore.bench.time_steps`: the
    median of repeats after warm-up, synchronised) of the paper's physics in
    float32 and float64 at N = 1380, 10480, 103100, 10^6 and the largest N
@@ -48,19 +49,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-# Largest error accepted per quantity, CUDA (float64 or float32) against the
-# CPU backend in float64 on the same state; docs/cuda.md "The GPU check"
-# gives the reasons. Errors: max |a - b| / max |b| (forces, moments); plate
-# forces over the sum of |F_x| of the pinned particles; positions after one
-# Heun step over the largest displacement; the others are counts.
-TOL = {
-    "float64": {"forces": 1e-10, "moments": 1e-10, "plate_forces": 1e-10, "heun_step": 1e-10,
-                "heun_pinning": 0, "contacts": 0, "chains": 0},
-    "float32": {"forces": 1e-4, "moments": 2e-5, "plate_forces": 1e-4, "heun_step": 1e-4,
-                "heun_pinning": 2, "contacts": 2, "chains": 0},
-}
-CONTACT_FLIPS_PER_PAIR = 1e-4  # float32: pairs within rounding of the contact distance may flip
 MEMORY_FRACTION = 0.6  # of the free device memory for the largest timed N
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 @dataclass
@@ -103,38 +93,11 @@ SIZES = {
 }
 
 
-# ---- the one place that calls into the backends ------------------------------------
-
-def _evaluate_and_step(backend_name, p, precision, pos, pinned):
-    """Evaluate at (pos, pinned), then take one Heun step; everything as host numpy arrays.
-
-    ``pos`` (N, 3) [a], ``pinned`` (N,) int8. Returns a dict: ``forces`` and
-    ``moments`` (N, 3) of the first evaluation [F_u, m0]; ``plates`` (top,
-    bottom) sums of F_x over the pinned particles [F_u] (on the device for
-    CUDA); ``contacts`` (n, 2) pairs i < j in ascending order; ``chains``
-    (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom) (on
-    the device for CUDA); ``pos_next``, ``pinned_next`` after the step.
-    """
-    from ..backend import create
-
-    be = create(backend_name, p, np.array(pos), np.array(pinned), dtype=np.dtype(precision))
-    be.begin_step()
-    out = {
-        "moments": np.array(be.moments(), np.float64),
-        "forces": np.array(be.forces(), np.float64),
-        "plates": np.array(be.plate_forces(), np.float64),
-        "chains": tuple(int(v) for v in be.chain_counts()),
-        "contacts": _sorted_pairs(be.contact_pairs()),
-    }
-    be.finish_step()
-    x, pin = be.state()
-    out["pos_next"], out["pinned_next"] = np.array(x, np.float64), np.array(pin, np.int8)
-    return out
-
+# ---- timings and device memory ----------------------------------------------------
 
 def _timed(p, pos, sizes):
     """Seconds per step of the CUDA backend from ``pos`` [a]: a timing row (without N and precision)."""
-    from ..bench import time_steps
+    from simcore.bench import time_steps
 
     steps, repeats, warmup = sizes.schedule(p.N)
     initial = (np.asarray(pos) * p.a, np.zeros(p.N, np.int8))
@@ -153,29 +116,14 @@ def _timed(p, pos, sizes):
 
 def _bytes_per_particle(p, precision):
     """Device bytes per particle of a CUDA run of ``p`` (row capacity as the backend starts it)."""
-    from .backend import SKIN, bytes_per_particle
-    from .cells import DeviceNeighbourList
+    from simcore.cuda.backend import SKIN, bytes_per_particle
+    from simcore.cuda.cells import DeviceNeighbourList
 
     cap = DeviceNeighbourList.default_capacity(p.N, p.cutoff, p.h / p.a, SKIN)
     return bytes_per_particle(precision, cap)
 
 
 # ---- helpers ----------------------------------------------------------------------
-
-def _sorted_pairs(pairs):
-    pairs = np.sort(np.asarray(pairs, np.int64).reshape(-1, 2), axis=1)
-    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
-
-
-def _chains_of(pairs, pinned):
-    """(c, n_chains, members, n_spanning, n_top, n_bottom) of contact ``pairs`` by simcore.measure."""
-    from ..measure import chain_labels, chain_statistics
-
-    labels = chain_labels(pinned.shape[0], np.ascontiguousarray(pairs, np.int64))
-    n_chains, members, spanning = chain_statistics(labels, pinned)
-    return (int(pairs.shape[0]), int(n_chains), int(members), int(spanning), int((pinned > 0).sum()),
-            int((pinned < 0).sum()))
-
 
 def _free_device():
     from numba import cuda
@@ -187,62 +135,23 @@ def _free_device():
         pass
 
 
-def _rel(a, b):
-    """max |a - b| / max |b| (max |a - b| when b vanishes)."""
-    d = float(np.abs(a - b).max()) if b.size else 0.0
-    s = float(np.abs(b).max()) if b.size else 0.0
-    return d / s if s > 0 else d
-
-
-def _folded(d, h):
-    d = np.array(d, np.float64)
-    d[:, [0, 2]] -= h * np.rint(d[:, [0, 2]] / h)
-    return d
-
-
-def compare(ref, got, pos, pinned, h, precision):
-    """The agreement cases of one (state, precision): list of (quantity, error, tolerance, note)."""
-    tol = TOL[precision]
-    fx = np.abs(ref["forces"][:, 0])
-    plate_scale = float(fx[pinned != 0].sum())
-    plate_err = float(np.abs(got["plates"] - ref["plates"]).max())
-    disp = float(np.abs(_folded(ref["pos_next"] - pos, h)).max())
-    step_err = float(np.abs(_folded(got["pos_next"] - ref["pos_next"], h)).max())
-    a, b = set(map(tuple, ref["contacts"].tolist())), set(map(tuple, got["contacts"].tolist()))
-    contact_tol = tol["contacts"] if precision == "float64" else max(tol["contacts"],
-                                                                        int(CONTACT_FLIPS_PER_PAIR * len(a)))
-    chains_ref = _chains_of(got["contacts"], pinned)
-    return [
-        ("forces", _rel(got["forces"], ref["forces"]), tol["forces"], ""),
-        ("moments", _rel(got["moments"], ref["moments"]), tol["moments"], ""),
-        ("plate_forces", plate_err / plate_scale if plate_scale > 0 else plate_err, tol["plate_forces"],
-         f"{int((pinned > 0).sum())} top, {int((pinned < 0).sum())} bottom pinned"),
-        ("heun_step", step_err / disp if disp > 0 else step_err, tol["heun_step"], f"max displacement {disp:.2e} a"),
-        ("heun_pinning", int((got["pinned_next"] != ref["pinned_next"]).sum()), tol["heun_pinning"],
-         f"{int((ref['pinned_next'] != 0).sum())} pinned after the step"),
-        ("contacts", len(a ^ b), contact_tol, f"{len(a)} pairs on the CPU"),
-        ("chains", sum(x != y for x, y in zip(got["chains"], chains_ref)), tol["chains"],
-         "device (c, chains, members, spanning, top, bottom) = " + str(got["chains"])),
-    ]
-
-
 def warm_cpu():
     """Compile the CPU kernels of the agreement into numba's disk cache (run in a child process,
     while the parent compiles the CUDA kernels)."""
-    from ..bench import bench_config
-    from ..params import make_params
-    from .check_states import random_pinned
+    from simcore.bench import bench_config
+    from simcore.params import make_params
+    from simcore.testing import evaluate_and_step, random_pinned
 
     p = make_params(bench_config(300))
-    _evaluate_and_step("cpu", p, "float64", *random_pinned(p))
+    evaluate_and_step("cpu", p, "float64", *random_pinned(p))
 
 
 def _start_cpu_warmup(log_dir):
     """The child process of :func:`warm_cpu` (its output in ``log_dir``/cpu_warmup.log), or None."""
     try:
         log = open(os.path.join(log_dir, "cpu_warmup.log"), "w")
-        return subprocess.Popen([sys.executable, "-c", "from simcore.cuda.check import warm_cpu; warm_cpu()"],
-                                stdout=log, stderr=subprocess.STDOUT)
+        code = f"import sys; sys.path.insert(0, {HERE!r}); from gpu_check import warm_cpu; warm_cpu()"
+        return subprocess.Popen([sys.executable, "-c", code], stdout=log, stderr=subprocess.STDOUT)
     except OSError as e:
         print(f"gpu-check: no CPU warm-up child ({e})", file=sys.stderr)
         return None
@@ -250,15 +159,15 @@ def _start_cpu_warmup(log_dir):
 
 def _warm_cuda(rep, sizes):
     """Compile the CUDA kernels (both precisions) on a lattice state of the first agreement N; seconds."""
-    from ..bench import bench_config
-    from ..params import make_params
-    from .check_states import lattice
+    from simcore.bench import bench_config
+    from simcore.params import make_params
+    from simcore.testing import evaluate_and_step, lattice
 
     p = make_params(bench_config(sizes.agree_n[0], "cuda", **sizes.extra))
     pos, pinned = lattice(p)
     for precision in ("float32", "float64"):
         t0 = time.monotonic()
-        _evaluate_and_step("cuda", p, precision, pos, pinned)
+        evaluate_and_step("cuda", p, precision, pos, pinned)
         rep.data["device"][f"compile_and_first_step_{precision}_s"] = time.monotonic() - t0
         rep.save()
         print(f"gpu-check: CUDA kernels ({precision}) compiled and run in {time.monotonic() - t0:.1f} s",
@@ -312,7 +221,7 @@ def device_info(simulated):
     import numba_cuda
     from numba import cuda
 
-    from . import available, device_name
+    from simcore.cuda import available, device_name
 
     ok, reason = available()
     info = {"name": device_name(), "usable": ok, "reason": reason, "simulator": simulated,
@@ -345,9 +254,9 @@ def device_info(simulated):
 
 
 def agreement(rep, sizes, deadline, cpu_warmup=None):
-    from ..bench import bench_config
-    from ..params import make_params
-    from .check_states import chained, random_pinned
+    from simcore.bench import bench_config
+    from simcore.params import make_params
+    from simcore.testing import chained, compare, evaluate_and_step, failures, random_pinned
 
     _warm_cuda(rep, sizes)
     if cpu_warmup is not None:
@@ -363,22 +272,22 @@ def agreement(rep, sizes, deadline, cpu_warmup=None):
             if _late(deadline):
                 return "stopped"
             pos, pinned = make(p, seed=0)
-            ref = _evaluate_and_step("cpu", p, "float64", pos, pinned)
+            ref = evaluate_and_step("cpu", p, "float64", pos, pinned)
             for precision in ("float64", "float32"):
                 if _late(deadline):
                     return "stopped"
                 t0 = time.monotonic()
                 label = f"N={n} {state} {precision}"
                 try:
-                    got = _evaluate_and_step("cuda", p, precision, pos, pinned)
+                    got = evaluate_and_step("cuda", p, precision, pos, pinned)
                     cases = compare(ref, got, pos, pinned, h, precision)
                 except Exception as e:  # noqa: BLE001 - recorded as a failed case
                     traceback.print_exc()
                     cases = [("run", None, None, f"{type(e).__name__}: {' '.join(str(e).split())[:200]}")]
                 for q, err, tol, note in cases:
-                    ok = err is not None and err <= tol
+                    ok = not failures([(q, err, tol, note)])
                     rep.data["agreement"].append({"name": f"{label} {q}", "error": err, "tolerance": tol,
-                                                  "ok": bool(ok), "note": note})
+                                                  "ok": ok, "note": note})
                 rep.save()
                 worst = [c for c in rep.data["agreement"][-len(cases):] if not c["ok"]]
                 print(f"gpu-check: {label}: {len(cases) - len(worst)}/{len(cases)} ok "
@@ -484,8 +393,8 @@ def _largest_n(sizes):
     """The largest timed N and how it was found: fixed (simulator) or from the free device memory."""
     from numba import cuda
 
-    from ..bench import bench_config
-    from ..params import make_params
+    from simcore.bench import bench_config
+    from simcore.params import make_params
 
     if sizes.largest:
         return sizes.largest, "fixed size (simulator)"
@@ -496,11 +405,12 @@ def _largest_n(sizes):
 
 
 def timings(rep, sizes, deadline):
-    from ..bench import PAPER_GTX480, bench_config
-    from ..initial import random_state
-    from ..params import make_params
-    from ..units import make_consts
-    from .check_states import lattice
+    from simcore.bench import bench_config
+    from simcore.benchcli import PAPER_GTX480
+    from simcore.initial import random_state
+    from simcore.params import make_params
+    from simcore.testing import lattice
+    from simcore.units import make_consts
 
     sizes_n = list(sizes.time_n) + ["largest"]
     last = None  # (N, seconds per step) of the last row, to size what is left
@@ -559,28 +469,30 @@ def timings(rep, sizes, deadline):
 # ---- the command --------------------------------------------------------------------
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m simcore gpu-check", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python bench/gpu_check.py", description=__doc__.split("\n")[0])
     ap.add_argument("out_dir", metavar="OUT_DIR")
+    ap.add_argument("--config", required=True, metavar="CONFIG.yaml",
+                    help="the study config whose fixed settings the physics section runs")
+    ap.add_argument("--summary", required=True, metavar="SUMMARY.nc",
+                    help="the study's aggregated CPU result, read beside the physics section's runs")
     ap.add_argument("--sim", action="store_true", help="rehearse under numba's CUDA simulator at tiny sizes")
     ap.add_argument("--budget", type=float, default=None, help="seconds for all sections (default 430; 240 with --sim)")
-    ap.add_argument("--config", default=os.path.join("config", "config.yaml"))
-    ap.add_argument("--summary", default=os.path.join("results", "quick", "summary.nc"))
     args = ap.parse_args(argv)
     return run_check(args.out_dir, args.sim, args.budget, args.config, args.summary)
 
 
-def run_check(out_dir, sim, budget=None, config=os.path.join("config", "config.yaml"),
-              summary=os.path.join("results", "quick", "summary.nc")) -> int:
+def run_check(out_dir, sim, budget, config, summary) -> int:
+    """The check; its exit status (0 all cases in tolerance, 1 a case failed or none ran, 2 no usable GPU)."""
     if sim:
         if "numba" in sys.modules and os.environ.get("NUMBA_ENABLE_CUDASIM") != "1":
             print("gpu-check: --sim needs NUMBA_ENABLE_CUDASIM=1 before numba is imported", file=sys.stderr)
             return 2
         os.environ["NUMBA_ENABLE_CUDASIM"] = "1"
-    from .check_report import Report
+    from gpu_check_report import Report
 
     for path in (config, summary):
         if not os.path.exists(path):
-            print(f"gpu-check: no such file: {path} (run from the repository root)", file=sys.stderr)
+            print(f"gpu-check: no such file: {path}", file=sys.stderr)
             return 2
     os.makedirs(out_dir, exist_ok=True)
     try:
