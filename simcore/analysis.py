@@ -122,16 +122,21 @@ __all__ = ["spectral_radius", "lattice_sites", "cluster_state", "minimum_image",
 TIME_QUANTUM = 1e-12  # [s]: sample times closer than this are the same time
 
 
-def steady_mask(t, fraction):
-    """Samples in the last ``fraction`` of the span [t_0, t_end] (the steady window), (n,) bool."""
+def steady_mask(t, fraction, end=None):
+    """Samples in the last ``fraction`` of the span [t_0, end] (the steady window), (n,) bool.
+
+    ``end`` [s]: the end of the span, default the last sample (a study that
+    compares runs over a common span gives it; samples after it are outside).
+    """
     t = np.asarray(t, np.float64)
-    start = t[-1] - fraction * (t[-1] - t[0])
-    return t >= start - 0.5 * TIME_QUANTUM
+    end = t[-1] if end is None else end
+    start = end - fraction * (end - t[0])
+    return (t >= start - 0.5 * TIME_QUANTUM) & (t <= end + 0.5 * TIME_QUANTUM)
 
 
-def steady(t, x, fraction):
-    """(mean, std) of ``x`` over the last ``fraction`` of the span of ``t``; NaN samples ignored."""
-    x = np.asarray(x, np.float64)[steady_mask(t, fraction)]
+def steady(t, x, fraction, end=None):
+    """(mean, std) of ``x`` over the steady window (:func:`steady_mask`); NaN samples ignored."""
+    x = np.asarray(x, np.float64)[steady_mask(t, fraction, end)]
     x = x[np.isfinite(x)]
     return (float(np.mean(x)), float(np.std(x))) if x.size else (math.nan, math.nan)
 

@@ -13,7 +13,8 @@ bytes, and nothing in it can run. It holds
   multirate far field), nested keys joined by dots; an absent key is None;
 * ``samples.step`` and ``samples.<metric>``: the measurements so far;
 * ``frames.step``, ``frames.position`` [m], ``frames.moment`` [A m2],
-  ``frames.pinned``: the snapshots so far;
+  ``frames.pinned``, ``frames.chain_count``, ``frames.chain_particles``:
+  the snapshots so far;
 * ``checksum``: SHA-256 over every other entry's name, dtype, shape and bytes.
 
 A file that is not such an archive is refused with the reason: a pickle
@@ -34,7 +35,7 @@ import numpy as np
 from .files import atomic_output
 
 FORMAT = "simcore-checkpoint"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 ZIP_MAGIC = b"PK\x03\x04"
 
 
@@ -73,7 +74,8 @@ def _unflatten(prefix: str, flat: dict) -> dict:
 
 def pack(state: dict) -> dict:
     """The arrays of a checkpoint from the runner's ``state``: {key, step, backend_name,
-    precision, backend (dict), samples [(step, {metric: scalar})], frames [(step, pos, mom, pin)]}."""
+    precision, backend (dict), samples [(step, {metric: scalar})], frames [(step, pos, mom, pin,
+    chain_count, chain_particles)]}."""
     out = {
         "format": np.array(FORMAT), "format_version": np.array(FORMAT_VERSION, np.int64),
         "key": np.array(state["key"]), "step": np.array(state["step"], np.int64),
@@ -95,6 +97,8 @@ def pack(state: dict) -> dict:
         out["frames.position"] = np.stack([np.asarray(f[1], np.float64) for f in frames])
         out["frames.moment"] = np.stack([np.asarray(f[2], np.float64) for f in frames])
         out["frames.pinned"] = np.stack([np.asarray(f[3], np.int8) for f in frames])
+        out["frames.chain_count"] = np.stack([np.asarray(f[4], np.int64) for f in frames])
+        out["frames.chain_particles"] = np.stack([np.asarray(f[5], np.int64) for f in frames])
     out["checksum"] = np.array(checksum(out))
     return out
 
@@ -114,7 +118,8 @@ def unpack(arrays: dict) -> dict:
     frames = []
     for k, step in enumerate(arrays["frames.step"]):
         frames.append((int(step), arrays["frames.position"][k].copy(), arrays["frames.moment"][k].copy(),
-                       arrays["frames.pinned"][k].copy()))
+                       arrays["frames.pinned"][k].copy(), arrays["frames.chain_count"][k].copy(),
+                       arrays["frames.chain_particles"][k].copy()))
     return {"key": str(arrays["key"]), "step": int(arrays["step"]), "backend_name": str(arrays["backend"]),
             "precision": str(arrays["precision"]), "backend": backend, "samples": samples, "frames": frames}
 

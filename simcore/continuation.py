@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 from . import checkpoint
-from .measure import METRICS
+from .measure import recorded
 from .params import ConfigError
 
 VARIABLE = "continuation"
@@ -62,6 +62,9 @@ def _read(ds, p, name):
     if arrays is None:
         raise ConfigError("continue", f"{name}: its continuation is unusable: {why}")
     state = checkpoint.unpack(arrays)
+    missing = [m for m in recorded(p) if m not in ds.variables]
+    if missing:
+        raise ConfigError("continue", f"{name} does not record {', '.join(missing)} (another topology setting?)")
     last = state["step"]
     steps = np.asarray(ds["step"].values)
     samples = []
@@ -69,7 +72,7 @@ def _read(ds, p, name):
         if step >= last:
             continue
         m = {}
-        for metric in METRICS:
+        for metric in recorded(p):
             v = ds[metric].values[k]
             m[metric] = int(v) if ds[metric].dtype.kind in "iu" else float(v)
         samples.append((int(step), m))
@@ -78,6 +81,8 @@ def _read(ds, p, name):
         if step >= last:
             continue
         frames.append((int(step), np.array(ds["position"].values[k], np.float64),
-                       np.array(ds["moment"].values[k], np.float64), np.array(ds["pinned"].values[k], np.int8)))
+                       np.array(ds["moment"].values[k], np.float64), np.array(ds["pinned"].values[k], np.int8),
+                       np.array(ds["chain_count"].values[k], np.int64),
+                       np.array(ds["chain_particles"].values[k], np.int64)))
     state["samples"], state["frames"] = samples, frames
     return state, str(ds.attrs.get("initial_state", "random"))

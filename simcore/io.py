@@ -13,34 +13,13 @@ import xarray as xr
 
 from ._version import NUMERICS_ID, __version__
 from .files import atomic_output
-from .measure import METRICS
+from .measure import METRIC_INFO
 from .params import ConfigError
 from .topology import size_bin_lower
 
-METRIC_ATTRS = {
-    "stress": ("Pa", "shear stress on the top plate, -sum F_x(top pinned) / h^2"),
-    "stress_bottom": ("Pa", "shear stress on the bottom plate, +sum F_x(bottom pinned) / h^2"),
-    "stress_bulk": ("Pa", "bulk shear stress sigma_yx of the particles, the Irving-Kirkwood virial "
-                          "-sum_i y_i F_i,x / (h^2 (h - 2a)) of the pair forces (pinned particles "
-                          "included, drag excluded; the carrier's eta * shear_rate not included)"),
-    "stress_normal": ("Pa", "normal stress on the top plate, +sum F_y(top pinned) / h^2: positive when "
-                            "the particles push the top plate outward (+y), negative when they pull it "
-                            "toward the bottom plate"),
-    "c": ("1", "connectivity: pairs closer than contact*a"),
-    "c_over_c0": ("1", "connectivity over c0 = N (1 - 2a/h)"),
-    "L": ("1", "mean particles per chain (0 without chains)"),
-    "L_over_L0": ("1", "mean chain length over L0 = h / (2a)"),
-    "n_chains": ("1", "connected components of >= 2 particles"),
-    "n_spanning": ("1", "chains touching both plates"),
-    "n_pinned_top": ("1", "particles pinned to the top plate"),
-    "n_pinned_bottom": ("1", "particles pinned to the bottom plate"),
-    "n_branch_points": ("1", "particles with 3 or more contacts"),
-    "cycle_rank": ("1", "independent loops of the contact graph: contacts - particles in chains + chains"),
-    "n_load_paths": ("1", "edge-disjoint contact paths from top- to bottom-pinned particles (unit-capacity max flow)"),
-    "largest_chain_fraction": ("1", "particles in the largest chain over N"),
-}
-INT_METRICS = {"c", "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom",
-               "n_branch_points", "cycle_rank", "n_load_paths"}
+# units and long names of the sampled metrics, from the metric registry (simcore.measure)
+METRIC_ATTRS = {m.name: (m.units, m.long_name) for m in METRIC_INFO.values()}
+INT_METRICS = {m.name for m in METRIC_INFO.values() if m.kind == "int"}
 CONVENTIONS = "CF-1.10"
 # CF flags of every `pinned` variable (run files, datasets, trajectories)
 PINNED_FLAGS = {"flag_values": np.array([-1, 0, 1], np.int8), "flag_meanings": "pinned_bottom free pinned_top"}
@@ -91,15 +70,19 @@ def profile_variables(profile):
 def make_dataset(p, samples, frames, attrs, profile=None) -> xr.Dataset:
     """Build the run Dataset.
 
-    ``samples``: list of (step, metrics dict); ``frames``: list of
-    (step, position (N, 3) [m], moment (N, 3) [A m^2], pinned (N,) int8);
-    ``profile``: :func:`simcore.measure.gap_profile`'s dict at the final step,
-    or None. Each frame also gets its chain size distribution
-    (:func:`chain_size_variables`); the run also gets ``stress_carrier``.
+    ``samples``: list of (step, metrics dict) (the metrics the run records,
+    :func:`simcore.measure.recorded`); ``frames``: list of (step, position
+    (N, 3) [m], moment (N, 3) [A m^2], pinned (N,) int8, chain components per
+    size bin, chain particles per size bin (SIZE_BINS,), from the run's own
+    contacts: :func:`simcore.measure.frame_sizes`); ``profile``:
+    :func:`simcore.measure.gap_profile`'s dict at the final step, or None. The
+    run also gets ``stress_carrier``.
     """
+    from .measure import recorded
+
     steps = np.array([s for s, _ in samples], np.int64)
     data = {}
-    for name in METRICS:
+    for name in recorded(p):
         dtype = np.int64 if name in INT_METRICS else np.float64
         units, long_name = METRIC_ATTRS[name]
         data[name] = xr.Variable(
@@ -118,7 +101,7 @@ def make_dataset(p, samples, frames, attrs, profile=None) -> xr.Dataset:
         ("frame", "particle"), pin,
         {"long_name": "wall pinning at the start of the step (-1 bottom, 0 free, +1 top)", **PINNED_FLAGS},
     )
-    data.update(chain_size_variables(p, pos))
+    data.update(chain_size_variables(frames))
     data["stress_carrier"] = xr.Variable((), np.float64(p.eta * p.shear_rate), {
         "units": "Pa", "long_name": "shear stress of the carrier fluid alone, eta * shear_rate (in no "
                                     "particle stress; a rheometer sees it beside them)"})
@@ -141,23 +124,19 @@ def make_dataset(p, samples, frames, attrs, profile=None) -> xr.Dataset:
     return cf_ready(ds)
 
 
-def chain_size_variables(p, positions):
+def chain_size_variables(frames):
     """The chain size distribution of each frame: {name: Variable (frame, chain_size)}.
 
-    ``positions`` (n_frames, N, 3) [m]. Contacts as c counts them (pairs
-    closer than contact a, periodic in x and z: :func:`simcore.measure.contact_pairs`);
+    From the frames' own histograms (the run's contact pairs at that step,
     components binned by size on the logarithmic bins of
-    :func:`simcore.topology.size_bin_lower` (bin k: 2^k <= size < 2^(k+1);
-    bin 0: particles in no chain). ``chain_count``: components per bin;
-    ``chain_particles``: particles in them (sums to N per frame).
+    :func:`simcore.topology.size_bin_lower`: bin k holds 2^k <= size <
+    2^(k+1); bin 0 the particles in no chain). ``chain_count``: components
+    per bin; ``chain_particles``: particles in them (sums to N per frame).
     """
-    from .measure import contact_pairs
-    from .topology import SIZE_BINS, size_histogram
+    from .topology import SIZE_BINS
 
-    counts = np.zeros((len(positions), SIZE_BINS), np.int64)
-    members = np.zeros((len(positions), SIZE_BINS), np.int64)
-    for f, pos in enumerate(positions):
-        counts[f], members[f] = size_histogram(p.N, contact_pairs(pos, p.h, p.contact * p.a))
+    counts = np.array([f[4] for f in frames], np.int64).reshape(len(frames), SIZE_BINS)
+    members = np.array([f[5] for f in frames], np.int64).reshape(len(frames), SIZE_BINS)
     dims = ("frame", "chain_size")
     return {
         "chain_count": xr.Variable(dims, counts, {

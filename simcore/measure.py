@@ -38,14 +38,70 @@ the top layer it is tau, and its mean over y0 in [a, h - a] is sigma_yx
 :func:`gap_profile` records sigma(y0) and the x-velocity across the gap.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .jit import cpu_func
-from .topology import chain_labels, topology
+from .topology import branch_points, chain_labels, load_paths, size_histogram
 
-METRICS = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c", "c_over_c0", "L", "L_over_L0",
-           "n_chains", "n_spanning", "n_pinned_top", "n_pinned_bottom",
-           "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
+
+@dataclass(frozen=True)
+class Metric:
+    """One sampled quantity, declared once: its name, units, type, what it needs and meaning.
+
+    needs: "forces" (the force sums of the evaluation), "chains" (the contact
+    counts and chains, on the device for CUDA) or "topology" (the contact
+    graph on the host: recorded only with ``topology: on``).
+    """
+
+    name: str
+    units: str
+    kind: str  # "int" or "float"
+    needs: str
+    long_name: str
+
+
+_METRICS = (
+    Metric("stress", "Pa", "float", "forces", "shear stress on the top plate, -sum F_x(top pinned) / h^2"),
+    Metric("stress_bottom", "Pa", "float", "forces",
+           "shear stress on the bottom plate, +sum F_x(bottom pinned) / h^2"),
+    Metric("stress_bulk", "Pa", "float", "forces",
+           "bulk shear stress sigma_yx of the particles, the Irving-Kirkwood virial -sum_i y_i F_i,x / "
+           "(h^2 (h - 2a)) of the pair forces (pinned particles included, drag excluded; the carrier's "
+           "eta * shear_rate not included)"),
+    Metric("stress_normal", "Pa", "float", "forces",
+           "normal stress on the top plate, +sum F_y(top pinned) / h^2: positive when the particles push "
+           "the top plate outward (+y), negative when they pull it toward the bottom plate"),
+    Metric("c", "1", "int", "chains", "connectivity: pairs closer than contact*a"),
+    Metric("c_over_c0", "1", "float", "chains", "connectivity over c0 = N (1 - 2a/h)"),
+    Metric("L", "1", "float", "chains", "mean particles per chain, chains of >= 2 particles (0 without chains)"),
+    Metric("L_over_L0", "1", "float", "chains", "mean chain length over L0 = h / (2a), chains of >= 2 particles"),
+    Metric("L_all", "1", "float", "chains",
+           "mean particles per connected component, isolated particles counted as components of 1"),
+    Metric("L_all_over_L0", "1", "float", "chains",
+           "mean connected-component size over L0 = h / (2a), isolated particles included"),
+    Metric("n_chains", "1", "int", "chains", "connected components of >= 2 particles"),
+    Metric("n_spanning", "1", "int", "chains", "chains touching both plates"),
+    Metric("n_pinned_top", "1", "int", "chains", "particles pinned to the top plate"),
+    Metric("n_pinned_bottom", "1", "int", "chains", "particles pinned to the bottom plate"),
+    Metric("cycle_rank", "1", "int", "chains",
+           "independent loops of the contact graph: contacts - particles in chains + chains"),
+    Metric("n_branch_points", "1", "int", "topology", "particles with 3 or more contacts"),
+    Metric("n_load_paths", "1", "int", "topology",
+           "edge-disjoint contact paths from top- to bottom-pinned particles (unit-capacity max flow)"),
+    Metric("largest_chain_fraction", "1", "float", "topology", "particles in the largest chain over N"),
+    Metric("chain_size_weighted", "1", "float", "topology",
+           "particle-weighted mean chain size sum s^2 / sum s over the chains of >= 2 particles: the size of "
+           "the chain a particle in a chain belongs to, on average"),
+)
+METRIC_INFO = {m.name: m for m in _METRICS}  # the metric registry: name -> Metric
+METRICS = tuple(METRIC_INFO)  # every metric a run can record, in file order
+
+
+def recorded(p) -> tuple:
+    """The metrics run ``p`` records: all, or all but the topology ones with ``topology: off``."""
+    return tuple(m.name for m in _METRICS if m.needs != "topology" or p.topology == "on")
 
 
 @cpu_func
@@ -72,6 +128,43 @@ def chain_statistics(labels, pinned):
             if top[r] and bottom[r]:
                 spanning += 1
     return n_chains, members, spanning
+
+
+@cpu_func
+def component_summary(labels):
+    """(largest component size, sum of the squared sizes of the components of >= 2) from labels."""
+    n = labels.shape[0]
+    size = np.zeros(n, np.int64)
+    for i in range(n):
+        size[labels[i]] += 1
+    largest = 0
+    sum_sq = 0
+    for r in range(n):
+        s = size[r]
+        if s >= 2:
+            sum_sq += s * s
+            if s > largest:
+                largest = s
+    return largest, sum_sq
+
+
+def contact_graph(pairs, pinned):
+    """The chain counts and the topology of one sample's contact graph, from one union-find.
+
+    ``pairs`` (c, 2) contact pairs, ``pinned`` (N,) int8. Returns (counts:
+    (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom), topo:
+    (n_branch_points, largest, n_load_paths, sum of squared chain sizes)).
+    """
+    pinned = np.ascontiguousarray(pinned, dtype=np.int8)
+    n = pinned.shape[0]
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
+    labels = chain_labels(n, pairs)
+    n_chains, members, spanning = chain_statistics(labels, pinned)
+    largest, sum_sq = component_summary(labels)
+    counts = (int(pairs.shape[0]), int(n_chains), int(members), int(spanning),
+              int((pinned > 0).sum()), int((pinned < 0).sum()))
+    topo = (int(branch_points(n, pairs)), int(largest), int(load_paths(n, pairs, pinned)), int(sum_sq))
+    return counts, topo
 
 
 def host_chain_counts(pairs, pinned):
@@ -108,22 +201,23 @@ def force_sums(forces, positions, pinned):
             float(np.sum(y * f[:, 0])))
 
 
-def assemble(p, sums_si, counts, topo):
+def assemble(p, sums_si, counts, topo=None):
     """The measurement dict of one sample, from its reductions (the one place it is built).
 
     ``sums_si``: :func:`force_sums` in SI, (sum F_x over top-pinned [N], over
     bottom-pinned [N], sum F_y over top-pinned [N], sum_i y_i F_i,x [N m]);
     ``counts``: (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom);
-    ``topo``: (n_branch_points, largest_chain, n_load_paths) of
-    :func:`simcore.topology.topology`.
-    Keys: :data:`METRICS`; values Python scalars in SI.
+    ``topo``: (n_branch_points, largest chain, n_load_paths, sum of squared chain
+    sizes) of :func:`contact_graph`, or None when the run records no topology.
+    Keys: :func:`recorded`'s; values Python scalars in SI.
     """
     top, bottom, top_y, virial = sums_si
     c, n_chains, members, spanning, n_top, n_bottom = counts
-    n_branch, largest, n_paths = topo
     L = members / n_chains if n_chains else 0.0
+    components = n_chains + (p.N - members)  # isolated particles are components of one
+    L_all = p.N / components
     h = p.h
-    return {
+    out = {
         "stress": -float(top) / h**2,
         "stress_bottom": float(bottom) / h**2,
         "stress_bulk": -float(virial) / gap_volume(p),
@@ -132,15 +226,19 @@ def assemble(p, sums_si, counts, topo):
         "c_over_c0": c / p.c0,
         "L": L,
         "L_over_L0": L / p.L0,
+        "L_all": L_all,
+        "L_all_over_L0": L_all / p.L0,
         "n_chains": int(n_chains),
         "n_spanning": int(spanning),
         "n_pinned_top": int(n_top),
         "n_pinned_bottom": int(n_bottom),
-        "n_branch_points": int(n_branch),
         "cycle_rank": int(c) - int(members) + int(n_chains),  # E - V + C over the chains
-        "n_load_paths": int(n_paths),
-        "largest_chain_fraction": largest / p.N,
     }
+    if topo is not None:
+        n_branch, largest, n_paths, sum_sq = topo
+        out.update(n_branch_points=int(n_branch), n_load_paths=int(n_paths), largest_chain_fraction=largest / p.N,
+                   chain_size_weighted=sum_sq / members if members else 0.0)
+    return out
 
 
 def sums_to_si(p, sums):
@@ -155,12 +253,23 @@ def sums_to_si(p, sums):
 def sample(p, backend):
     """The measurement sample of the backend's current step (after begin_step()).
 
-    The force sums and the chain counts come from the backend (on the device
-    for CUDA); the topology from the contact pairs and the pinning copied to
-    the host.
+    The force sums come from the backend (on the device for CUDA). With
+    ``topology: on`` the contact pairs are fetched once and one union-find on
+    the host gives the chain counts and the topology (:func:`contact_graph`);
+    with ``topology: off`` the backend counts the chains (on the device for
+    CUDA) and no pair leaves it.
     """
-    topo = topology(p.N, backend.contact_pairs(), backend.state()[1])
-    return assemble(p, sums_to_si(p, backend.stress_sums()), backend.chain_counts(), topo)
+    sums = sums_to_si(p, backend.stress_sums())
+    if p.topology == "on":
+        counts, topo = contact_graph(backend.contact_pairs(), backend.state()[1])
+        return assemble(p, sums, counts, topo)
+    return assemble(p, sums, backend.chain_counts())
+
+
+def frame_sizes(p, backend):
+    """The chain size distribution of the backend's current step: (components, particles) per
+    size bin (:func:`simcore.topology.size_histogram`), from the backend's contact pairs."""
+    return size_histogram(p.N, backend.contact_pairs())
 
 
 def metrics(p, forces_si, positions_si, pinned, pairs):
@@ -169,10 +278,9 @@ def metrics(p, forces_si, positions_si, pinned, pairs):
     ``forces_si`` (N, 3) [N]: pair force on each particle; ``positions_si``
     (N, 3) [m]; ``pinned`` (N,) int8; ``pairs`` (n_pairs, 2) contact pairs i < j.
     """
-    pinned = np.asarray(pinned)
-    pairs = np.asarray(pairs)
-    return assemble(p, force_sums(forces_si, positions_si, pinned), host_chain_counts(pairs, pinned),
-                    topology(pinned.shape[0], pairs, pinned))
+    counts, topo = contact_graph(pairs, pinned)
+    return assemble(p, force_sums(forces_si, positions_si, np.asarray(pinned)), counts,
+                    topo if p.topology == "on" else None)
 
 
 PROFILE_BINS = 20  # equal bins across [a, h - a], the same for every N

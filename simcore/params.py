@@ -114,6 +114,9 @@ _PARAMS = (
     Param("metrics_every", 100, "int", "steps", "recording", "steps between measurement samples, >= 1",
           _at_least(1)),
     Param("snapshot_every", 0, "int", "steps", "recording", "steps between snapshots, 0 = none", _at_least(0)),
+    Param("topology", "on", ("on", "off"), "–", "recording",
+          "record the contact graph's topology with every sample (branch points, load paths by max flow, the "
+          "largest and the particle-weighted mean chain size); off: only the plate, bulk and chain counts"),
     Param("checkpoint_every", 0, "int", "steps", "recording", "steps between checkpoints, 0 = none",
           _at_least(0)),
 )

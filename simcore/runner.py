@@ -43,7 +43,7 @@ from .checkpoint import save as save_checkpoint
 from .errors import Interrupted
 from .initial import random_state
 from .io import make_dataset, read_initial, run_attrs
-from .measure import gap_profile, sample
+from .measure import frame_sizes, gap_profile, sample
 from .params import ConfigError, Params, make_params
 from .resources import check_memory
 from .units import Scales, make_consts
@@ -249,7 +249,8 @@ def _loop(p, backend, s, info, checkpoint, start_step, samples, frames, bar, sto
             samples.append((n, sample(p, backend)))
         if want_frame:
             pos_now, pin_now = backend.state()
-            frames.append((n, pos_now * s.length, backend.moments() * s.moment, pin_now.copy()))
+            frames.append((n, pos_now * s.length, backend.moments() * s.moment, pin_now.copy(),
+                           *frame_sizes(p, backend)))
         if n == n_steps:
             pos_now, pin_now = backend.state()
             return final, gap_profile(p, pos_now * s.length, backend.forces() * s.force, pin_now)

@@ -20,7 +20,8 @@ import xarray as xr
 
 import reference
 import simcore
-from helpers import backend_for, random_positions, rel_err
+from helpers import backend_for, random_positions
+from simcore.testing import rel_err
 from simcore.cpu import kernels
 from simcore.cpu.backend import CPUBackend
 from simcore.io import METRIC_ATTRS, PROFILE_ATTRS

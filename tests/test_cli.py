@@ -38,7 +38,9 @@ def tiny_run(tmp_path_factory):
 
 def test_run_file_schema(tiny_run):
     ds, _ = tiny_run
-    assert dict(ds.sizes) == {"time": 4, "frame": 3, "particle": 300, "axis": 3, "chain_size": 25}
+    sizes = dict(ds.sizes)
+    assert sizes.pop("continuation_byte") > 0  # the last state, for `simcore run --continue`
+    assert sizes == {"time": 4, "frame": 3, "particle": 300, "axis": 3, "chain_size": 25, "gap_bin": 20}
     assert list(ds.axis.values) == ["x", "y", "z"]
     assert list(ds.step.values) == [0, 10, 20, 30]
     assert list(ds.frame_step.values) == [0, 15, 30]
@@ -55,7 +57,8 @@ def test_run_file_schema(tiny_run):
     for key in ["N", "phi", "a", "mu_f", "mu_p", "H0", "eta", "shear_rate", "dt", "t_end", "k_rep",
                 "cutoff", "contact", "dipole_model", "dipole_iterations", "repulsion_Q", "precision",
                 "seed", "moment_init", "backend", "metrics_every", "snapshot_every", "checkpoint_every",
-                "h", "L0", "c0", "seconds_per_step", "simcore_version"]:
+                "h", "L0", "c0", "seconds_per_step", "simcore_version", "simcore_source_hash", "numerics_id",
+                "force_convention", "initial_state"]:
         assert key in ds.attrs, key
     assert ds.attrs["seed"] == 4 and ds.attrs["backend"] == "cpu" and ds.attrs["precision"] == "float64"
 

@@ -31,7 +31,8 @@ import pytest
 
 import reference
 import simcore
-from helpers import backend_for, first_evaluation, random_positions, rel_err
+from helpers import backend_for, first_evaluation, random_positions
+from simcore.testing import rel_err
 from simcore import timescales
 from simcore.chain_lattice import ChainLattice, point_dipole_stress
 from simcore.geometry import minimum_image

@@ -73,18 +73,40 @@ def test_time_series_error():
     assert math.isnan(accuracy_table.ts_error(np.full(5, np.nan), ref, t))
 
 
+def _series(stress, t):
+    data = {m: ("time", stress if m.startswith("stress") else np.arange(float(t.size)), {"units": "1"})
+            for m in paper.STEADY}
+    data["stress_carrier"] = ((), 0.0, {"units": "Pa"})
+    for m in paper.PROFILE_VARS:
+        data[m] = (("gap_bin",), np.zeros(3), {"units": "1"})
+    return xr.Dataset(data, coords={"time": t})
+
+
 def test_run_summary_window_and_peak():
     t = np.arange(0, 11) * 1e-4
     stress = np.array([0, 5, 9, 4, 3, 2, 3, 4, 3, 2, 3], float)
-    ts = xr.Dataset({m: ("time", stress if m == "stress" else np.arange(11.0), {"units": "1"})
-                     for m in paper.STEADY}, coords={"time": t})
-    attrs = {"seconds_per_step": 0.1, "h": 1e-4, "L0": 14.0, "c0": 1300.0}
+    ts = _series(stress, t)
+    attrs = {"seconds_per_step": 0.1, "h": 1e-4, "L0": 14.0, "c0": 1300.0, "shear_rate": 500.0}
     out = paper.run_summary(ts, attrs, steady_fraction=0.5)
-    assert float(out["steady_start"]) == pytest.approx(5e-4)
-    assert int(out["steady_samples"]) == 6  # t = 0.5 ... 1 ms
+    assert float(out["steady_start"]) == pytest.approx(5e-4)  # strain 0.5: no whole unit, the last half
+    assert int(out["steady_samples"]) == 6 and int(out["steady_strain_units"]) == 0  # t = 0.5 ... 1 ms
     assert float(out["stress_steady"]) == pytest.approx(np.mean(stress[5:]))
     assert float(out["stress_steady_std"]) == pytest.approx(np.std(stress[5:]))
     assert (float(out["stress_peak"]), float(out["stress_peak_time"])) == (9.0, pytest.approx(2e-4))
+    # a strain window of 0.05 at 500 1/s is 0.1 ms: two samples; the best pair is 5, 9
+    assert float(out["stress_peak_windowed"]) == pytest.approx(7.0)
+    assert float(out["stress_peak_windowed_time"]) == pytest.approx(1.5e-4)
+    assert float(out["strain_end"]) == pytest.approx(0.5)
+
+
+def test_run_summary_averages_whole_units_of_strain():
+    t = np.round(np.arange(0, 31) * 1e-4, 12)  # 3 ms at 1000 1/s: strain 3
+    stress = np.arange(31.0)
+    out = paper.run_summary(_series(stress, t), {"seconds_per_step": 0.1, "h": 1e-4, "L0": 14.0, "c0": 1300.0,
+                                                  "shear_rate": 1000.0}, steady_fraction=0.5)
+    assert int(out["steady_strain_units"]) == 1  # floor(0.5 x 3): the last unit, 2 ... 3 ms
+    assert float(out["steady_start"]) == pytest.approx(2e-3)
+    assert float(out["stress_steady"]) == pytest.approx(np.mean(stress[20:]))
 
 
 def test_min_gap_matches_brute_force():

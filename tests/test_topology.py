@@ -238,3 +238,42 @@ def test_aggregation_carries_the_topology_and_the_size_distribution(tiny_run, tm
     for name in ("n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction"):
         assert summary[f"{name}_steady"].dims == ("N", "shear_rate")
         np.testing.assert_array_equal(ts[name].sel(shear_rate=500.0, N=300).values, tiny_run[name].values)
+
+
+# ---- the two readings of L and the particle-weighted chain size ---------------------------
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 60), st.integers(0, 90), st.integers(0, 10**6))
+def test_both_readings_of_L_and_the_weighted_size_match_networkx(n, n_pairs, seed):
+    """L over chains of >= 2 particles, L_all over every connected component (isolated
+    particles as components of one), and sum s^2 / sum s over the chains."""
+    rng = np.random.default_rng(seed)
+    pairs = rng.integers(0, n, (n_pairs, 2))
+    pairs = np.unique(np.sort(pairs[pairs[:, 0] != pairs[:, 1]], axis=1), axis=0)
+    p = make_params({"N": 300})
+    m = metrics(p, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, np.int8), pairs)
+    sizes = [len(c) for c in nx.connected_components(graph(n, pairs))]
+    chains = [s for s in sizes if s >= 2]
+    assert m["L"] == pytest.approx(sum(chains) / len(chains) if chains else 0.0, rel=1e-12)
+    # metrics() takes p.N = 300 as the particle count of the box: the graph's n particles plus
+    # 300 - n isolated ones
+    assert m["L_all"] == pytest.approx(300 / (len(sizes) + 300 - n), rel=1e-12)
+    assert m["L_all_over_L0"] == pytest.approx(m["L_all"] / p.L0, rel=1e-12)
+    want = sum(s * s for s in chains) / sum(chains) if chains else 0.0
+    assert m["chain_size_weighted"] == pytest.approx(want, rel=1e-12)
+
+
+def test_a_run_without_topology_records_no_topology_and_computes_none(monkeypatch):
+    import simcore.measure
+
+    cfg = {"N": 300, "t_end": 4e-7, "dt": 1e-7, "metrics_every": 2, "backend": "cpu"}
+    on = simcore.run(cfg)
+    calls = []
+    real = simcore.measure.contact_graph
+    monkeypatch.setattr(simcore.measure, "contact_graph", lambda *a: calls.append(1) or real(*a))
+    off = simcore.run(dict(cfg, topology="off"))
+    topo = {"n_branch_points", "n_load_paths", "largest_chain_fraction", "chain_size_weighted"}
+    assert topo <= set(on.data_vars) and not topo & set(off.data_vars)
+    assert calls == []  # no contact graph on the host: the backend counts the chains itself
+    for name in ("stress", "stress_bulk", "c", "L_over_L0", "L_all_over_L0", "n_spanning"):
+        np.testing.assert_array_equal(on[name].values, off[name].values, err_msg=name)

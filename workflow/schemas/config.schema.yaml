@@ -56,6 +56,7 @@ properties:
       far_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/far_every"}}
       r_split: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/r_split"}}
       metrics_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/metrics_every"}}
+      topology: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/topology"}}
       checkpoint_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/checkpoint_every"}}
   fixed:
     type: object
@@ -90,6 +91,7 @@ properties:
       far_every: {$ref: "params.schema.yaml#/$defs/far_every"}
       r_split: {$ref: "params.schema.yaml#/$defs/r_split"}
       metrics_every: {$ref: "params.schema.yaml#/$defs/metrics_every"}
+      topology: {$ref: "params.schema.yaml#/$defs/topology"}
       checkpoint_every: {$ref: "params.schema.yaml#/$defs/checkpoint_every"}
   snapshots:
     description: >

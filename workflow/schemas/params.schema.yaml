@@ -156,6 +156,14 @@ $defs:
     type: integer
     default: 100
     minimum: 1
+  topology:
+    description: 'record the contact graph''s topology with every sample (branch points, load paths by max flow,
+      the largest and the particle-weighted mean chain size); off: only the plate, bulk and chain counts (recording;
+      units –)'
+    enum:
+    - 'on'
+    - 'off'
+    default: 'on'
   checkpoint_every:
     description: steps between checkpoints, 0 = none (recording; units steps)
     type: integer

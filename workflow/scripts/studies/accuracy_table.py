@@ -31,7 +31,6 @@ import numpy as np
 import xarray as xr
 
 from simcore import analysis
-from simcore.analysis import TIME_QUANTUM
 
 from .common import read_csv, write_csv, write_text
 
@@ -40,11 +39,9 @@ SHORT = {"c_over_c0": "c", "L_over_L0": "L", "stress": "stress"}
 
 
 def steady(x, t, span, fraction):
-    """The steady mean of ``x`` over the run's first ``span`` seconds (simcore.analysis.steady)."""
-    inside = t <= span + 0.5 * TIME_QUANTUM
-    if not inside.any():
-        return math.nan
-    return analysis.steady(t[inside], x[inside], fraction)[0]
+    """The steady mean of ``x`` over the last ``fraction`` of the common span [0, ``span``]
+    (simcore.analysis.steady)."""
+    return analysis.steady(t, x, fraction, end=span)[0]
 
 
 def ts_error(x, ref, t):

@@ -38,21 +38,25 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from simcore import METRICS
+from simcore import METRICS, analysis
+from simcore.analysis import TIME_QUANTUM
+from simcore.measure import METRIC_INFO
 from simcore.io import PINNED_FLAGS, cf_ready
 
 from .chains import contact_pairs, label_chains
 from .common import atomic_output, failure_error, read_csv, remove_checkpoint, run_point, write_csv, write_text
 
-STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "n_chains",
-          "n_spanning", "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction")
+STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "L_all_over_L0",
+          "n_chains", "n_spanning", "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction",
+          "chain_size_weighted")  # those a run records (topology: off records no topology)
+WINDOWED_PEAKS = ("stress", "stress_bulk")  # the largest mean over a strain window (simcore.analysis)
+PEAK_STRAIN = 0.05  # the window's width [strain]
 SNAPSHOT_VARS = ("chain_count", "chain_particles")  # on (frame, chain_size) in the run file
 PROFILE_VARS = ("gap_y", "gap_y_lower", "gap_y_upper", "profile_particles", "profile_velocity_x",
                 "profile_stress")  # on gap_bin in the run file: the final step's profile -> summary.nc
 RUN_SCALARS = ("stress_carrier",)  # one number per run file
 # the peaks of summary.nc: (variable, how: "max" = largest sample, "abs" = sample of largest magnitude)
 PEAKS = (("stress", "max"), ("stress_bulk", "max"), ("stress_normal", "abs"))
-TIME_QUANTUM = 1e-12  # s
 RUN_STRINGS = ("backend", "precision", "device")
 
 
@@ -120,13 +124,14 @@ def read_run(path, coords, log):
             if log:
                 log.error("%s; this point is left out (NaN)", failure_message(path, attrs))
             return None, attrs
-        missing = [m for m in METRICS if m not in ds]
+        missing = [m for m in METRICS if m not in ds and METRIC_INFO[m].needs != "topology"]
         if missing:
             raise ValueError(f"{path}: no variable {missing[0]!r}; not a simcore run file")
+        present = [m for m in METRICS if m in ds]
         missing = [m for m in SNAPSHOT_VARS + PROFILE_VARS + RUN_SCALARS if m not in ds]
         if missing:
             raise ValueError(f"{path}: no variable {missing[0]!r}; a run file of an older simcore? (rerun it)")
-        ts = ds[list(METRICS) + list(RUN_SCALARS) + list(PROFILE_VARS)].load()
+        ts = ds[present + list(RUN_SCALARS) + list(PROFILE_VARS)].load()
         snaps = ds[list(SNAPSHOT_VARS)].load()
     ts = ts.drop_vars([v for v in ("step",) if v in ts.coords])
     snapped = _snap(ts["time"].values)
@@ -140,12 +145,25 @@ def read_run(path, coords, log):
 
 
 def run_summary(ts, attrs, steady_fraction):
-    """Scalars of one run: steady means and spreads, peak stress, provenance."""
+    """Scalars of one run: steady means and spreads, peaks, the chain-formation time, provenance.
+
+    The steady window is the last whole units of strain when the run holds
+    at least 1/``steady_fraction`` of them, else the last ``steady_fraction``
+    of its span (:func:`simcore.analysis.strain_window_mask`); the windowed
+    peak is the largest mean over a strain window of :data:`PEAK_STRAIN`
+    (:func:`simcore.analysis.windowed_peak`), the sample peak the largest
+    single sample; the chain-formation time is
+    :func:`simcore.analysis.formation_time` of c/c0.
+    """
     t = ts["time"].values
-    t_start = t[-1] - steady_fraction * (t[-1] - t[0])
-    window = ts.sel(time=ts["time"] >= t_start - 0.5 * TIME_QUANTUM)
+    rate = float(attrs.get("shear_rate", 0.0))
+    mask, units_of_strain = analysis.strain_window_mask(t, rate, steady_fraction)
+    t_start = float(t[mask][0])
+    window = ts.isel(time=np.flatnonzero(mask))
     out = {}
     for m in STEADY:
+        if m not in ts:
+            continue
         units = ts[m].attrs.get("units", "1")
         name = ts[m].attrs.get("long_name", m)
         out[f"{m}_steady"] = xr.DataArray(
@@ -162,10 +180,25 @@ def run_summary(ts, attrs, steady_fraction):
             float(series[i_peak]), attrs={"units": "Pa", "long_name": f"{what} of the {name} of the run"})
         out[f"{m}_peak_time"] = xr.DataArray(
             float(t[i_peak]), attrs={"units": "s", "long_name": f"time of the peak of the {name}"})
+    for m in WINDOWED_PEAKS:
+        name = ts[m].attrs.get("long_name", m).split(",")[0]
+        peak, when = analysis.windowed_peak(t, ts[m].values, rate, PEAK_STRAIN)
+        out[f"{m}_peak_windowed"] = xr.DataArray(peak, attrs={
+            "units": "Pa", "long_name": f"peak of the {name}: the largest mean over a strain window of {PEAK_STRAIN:g}"})
+        out[f"{m}_peak_windowed_time"] = xr.DataArray(when, attrs={
+            "units": "s", "long_name": f"centre of the strain window of the windowed peak of the {name}"})
+    out["formation_time"] = xr.DataArray(analysis.formation_time(t, ts["c_over_c0"].values), attrs={
+        "units": "s", "long_name": "chain-formation time: the first time after its early minimum that c/c0 "
+                                   "recovers 90 % of its rise to its 0.4 ms value (NaN for runs shorter than 0.4 ms)"})
+    out["strain_end"] = xr.DataArray(rate * float(t[-1]), attrs={
+        "units": "1", "long_name": "nominal strain shear_rate t at the end of the run"})
     for m in RUN_SCALARS + PROFILE_VARS:
         out[m] = ts[m]
     out["steady_start"] = xr.DataArray(
-        float(t_start), attrs={"units": "s", "long_name": "start of the steady window"})
+        t_start, attrs={"units": "s", "long_name": "start of the steady window"})
+    out["steady_strain_units"] = xr.DataArray(units_of_strain, attrs={
+        "units": "1", "long_name": "whole units of strain in the steady window (0: the last steady_fraction of the "
+                                   "span, the run being too short in strain)"})
     out["steady_samples"] = xr.DataArray(
         int(window.sizes["time"]), attrs={"units": "1", "long_name": "samples in the steady window"})
     out["seconds_per_step"] = xr.DataArray(

@@ -268,6 +268,27 @@ def stress_sentence():
             "the free particles carries the rest of the load past it.")
 
 
+def strain_axis(ax, rate):
+    """A secondary x axis on top of a time axis [ms]: the nominal strain shear_rate t."""
+    if rate > 0:
+        sec = ax.secondary_xaxis("top", functions=(lambda t_ms: rate * t_ms * 1e-3, lambda g: g / rate * 1e3))
+        sec.set_xlabel("strain γ̇t", fontsize=8)
+        sec.tick_params(labelsize=7)
+
+
+def peak_name(ds, var):
+    """The peak a figure draws: the windowed one (largest mean over a strain window) when the
+    dataset has it, else the largest sample (datasets aggregated before it existed)."""
+    return f"{var}_peak_windowed" if f"{var}_peak_windowed" in ds else f"{var}_peak"
+
+
+def peak_sentence(ds):
+    if "stress_peak_windowed" in ds:
+        return ("Peak: the largest mean of each run's stress over a strain window of 0.05 (the largest single "
+                "sample grows with noise and run length).")
+    return "Peak: the largest stress sample of each run."
+
+
 def fig8(ds):
     lay = Layout(ds, ds["stress_steady"])
     fig, pairs = stress_axes(lay)
@@ -284,7 +305,7 @@ def fig8(ds):
                 no_data(ax, NO_BULK)
                 continue
             for sel, style, label in lay.lines(facet):
-                peak, peak_sd, _ = over_seeds(ds[f"{var}_peak"].sel(sel))
+                peak, peak_sd, _ = over_seeds(ds[peak_name(ds, var)].sel(sel))
                 steady, steady_sd, _ = over_seeds(ds[f"{var}_steady"].sel(sel))
                 if not seeds:
                     steady_sd = over_seeds(ds[f"{var}_steady_std"].sel(sel))[0]
@@ -343,7 +364,7 @@ def fig8(ds):
         stress_sentence() if "stress_bulk_steady" in ds else
         "Left: the top-plate shear stress; right: empty, the dataset predates the bulk stress (rerun the study).",
         study_sentence(ds), lay.mapping_sentence(), steady_sentence(ds),
-        "Peak: the largest stress sample of each run.", f"Error bars: {bars}.", spread_sentence(ds),
+        peak_sentence(ds), f"Error bars: {bars}.", spread_sentence(ds),
         ("Fits: " + "; ".join(fits) + ".") if fits else "No fit: fewer than two shear rates.",
         "Dotted, in each line's colour, in both panels: the yield stress of an ideal lattice of straight "
         "single-width chains of touching spheres spanning the gap, at the study's φ and H0, with converged "
@@ -401,6 +422,7 @@ def fig_time(ds, fig_name, var, scale, ylabel, refs, what, extra=None):
         ax.xaxis.set_major_locator(MaxNLocator(6))
         ax.set_xlabel("time [ms]")
         ax.set_ylabel(ylabel)
+        strain_axis(ax, float(rate))
         if facet:
             ax.set_title(lay.title(facet), fontsize=9)
     legend(axes)
@@ -445,6 +467,7 @@ def fig9(ds):
                        label="paper peak stress ≈ 6 kPa" if ax is pairs[0][0] else None, **REF)
             ax.xaxis.set_major_locator(MaxNLocator(6))
             ax.set_xlabel("time [ms]")
+            strain_axis(ax, float(rate))
             if var not in sub:
                 no_data(ax, NO_BULK)
                 continue
