@@ -29,7 +29,7 @@ def spectral_radius(config, positions, iterations=300, seed=0, tol=1e-6):
     dipole model's evaluation for the geometry (so a state where the mutual
     sweeps diverge can still be measured).
     """
-    from .backend import create
+    from .backends import create
 
     p = config if isinstance(config, Params) else make_params(config)
     p = make_params(dict(p.as_dict(), dipole_model="fixed", backend="cpu", precision="float64"))

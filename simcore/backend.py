@@ -1,6 +1,8 @@
 """The backend interface: what the runner, the bench and :func:`simcore.evaluate`
 call, implemented in full by the CPU backend (:mod:`simcore.cpu.backend`) and
-the CUDA backend (:mod:`simcore.cuda.backend`).
+the CUDA backend (:mod:`simcore.cuda.backend`). This module is only the
+interface and imports neither backend; :mod:`simcore.backends` is the registry
+that selects and makes them.
 
 A backend holds the state of one run in kernel units (:mod:`simcore.units`):
 positions (N, 3) [a], moments (N, 3) [m0], pinned (N,) int8 (-1 bottom,
@@ -19,7 +21,7 @@ import abc
 
 import numpy as np
 
-from .params import ConfigError, Params
+from .params import Params
 
 
 class Backend(abc.ABC):
@@ -30,6 +32,13 @@ class Backend(abc.ABC):
     name: str
     step_index: int  # the step that begin_step() evaluates next (set by the runner on resume)
     sweeps: int  # dipole sweeps (or CG products) done so far, for benchmarks
+
+    # ---- what it can run ----------------------------------------------------------
+    @classmethod
+    @abc.abstractmethod
+    def supports(cls, p: Params) -> list[str]:
+        """Why this backend cannot run config ``p``: one reason per option it lacks
+        (empty when it can). :func:`simcore.backends.select` reads it."""
 
     # ---- the Heun step ----------------------------------------------------------
     @abc.abstractmethod
@@ -117,52 +126,3 @@ class Backend(abc.ABC):
         m = self.moments()
         r = self.sweep(m) - m
         return float(np.sqrt(np.square(r).sum() / m.shape[0]))
-
-
-def select(p: Params):
-    """(backend name, reason CUDA is unavailable or '') for ``p.backend``.
-
-    ``auto`` takes CUDA when :func:`simcore.cuda.available` says yes; ``cuda``
-    raises ConfigError naming ``backend`` when it is unavailable.
-    """
-    reason = ""
-    if p.backend in ("auto", "cuda"):
-        try:
-            from .cuda import available
-        except ImportError:
-            ok, reason = False, "simcore was built without the CUDA backend"
-        else:
-            ok, reason = available()
-        if p.backend == "cuda" and not ok:
-            raise ConfigError("backend", f"cuda requested but unavailable: {reason}")
-        if ok:
-            return "cuda", ""
-    return "cpu", reason
-
-
-def backend_class(name):
-    """The Backend subclass called ``name`` (cpu or cuda)."""
-    if name == "cuda":
-        from .cuda.backend import CUDABackend
-
-        return CUDABackend
-    from .cpu.backend import CPUBackend
-
-    return CPUBackend
-
-
-def dtype_of(p: Params, name):
-    """The arithmetic dtype of run ``p`` on backend ``name``."""
-    return np.dtype(np.float32 if p.resolved_precision(name) == "float32" else np.float64)
-
-
-def create(name, p, pos, pinned, moments=None, dtype=None):
-    """A fresh backend ``name`` on positions (N, 3) [a] and pinning (N,), in particle order."""
-    dtype = dtype_of(p, name) if dtype is None else np.dtype(dtype)
-    return backend_class(name)(p, dtype, pos, pinned, moments)
-
-
-def restore(name, p, state, dtype=None):
-    """A backend ``name`` continuing from a checkpoint's backend state."""
-    dtype = dtype_of(p, name) if dtype is None else np.dtype(dtype)
-    return backend_class(name).restore(p, dtype, state)

@@ -43,13 +43,13 @@ class StepTimer:
     """
 
     def __init__(self, config, initial=None, warmup=3):
-        from .backend import create, select
+        from .backends import create, select
         from .initial import random_state
         from .params import Params, make_params
         from .units import make_consts
 
         p = config if isinstance(config, Params) else make_params(config)
-        name, _ = select(p)
+        name = select(p).name
         if initial is None:
             pos, pinned = random_state(p, make_consts(p, np.float64)), np.zeros(p.N, np.int8)
         else:
@@ -118,7 +118,7 @@ def peak_rss_mb():
 
 
 def main(args) -> int:
-    from .backend import select
+    from .backends import select
     from .params import ConfigError, make_params, parse_assignment
 
     Ns = args.N or list(DEFAULT_N)
@@ -137,9 +137,10 @@ def main(args) -> int:
         print("settings: " + ", ".join(f"{k}={v}" for k, v in extra.items()), file=sys.stderr)
     for N in Ns:
         p = make_params(bench_config(N, args.backend, args.precision, **extra))
-        backend_name, reason = select(p)
-        if backend_name != args.backend:
-            print(f"bench: backend {args.backend} unavailable: {reason}", file=sys.stderr)
+        try:
+            backend_name = select(p).name
+        except ConfigError as e:
+            print(f"bench: {e}", file=sys.stderr)
             return 2
         name = name or machine_name(backend_name)
         steps = args.steps or max(3, min(200, int(2e6 / N)))

@@ -70,7 +70,7 @@ def cmd_run(args) -> int:
             initial = read_initial(args.initial, p)
         if args.continue_from and not os.path.exists(args.continue_from):
             raise ConfigError("--continue", f"no such file: {args.continue_from}")
-        from .backend import select
+        from .backends import select
         from .runner import run
 
         select(p)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import backend as backends
+from . import backends
 from .params import ConfigError, Params, make_params
 from .units import Scales
 
@@ -46,7 +46,7 @@ def evaluation_backend(config, positions, pinned, moments=None):
                                        f"got {pos.shape} and {pin.shape}")
     s = Scales(p)
     m = None if moments is None else np.asarray(moments, np.float64) / s.moment
-    name, _ = backends.select(p)
+    name = backends.select(p).name
     be = backends.create(name, p, pos / s.length, pin, m)
     be.begin_step()
     return p, be

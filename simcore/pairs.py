@@ -34,6 +34,17 @@ def separation(xi, yi, zi, xj, yj, zj, c):
 
 
 @shared
+def in_contact(xi, yi, zi, xj, yj, zj, c):
+    """True when particles i and j are connected: r_ij < contact (minimum image) [a].
+
+    Called with the float64 constants, so that contacts are counted from the
+    float64 positions in every precision, on both backends.
+    """
+    dx, dy, dz = separation(xi, yi, zi, xj, yj, zj, c)
+    return dx * dx + dy * dy + dz * dz < c.contact2
+
+
+@shared
 def wrap(x, c):
     """Map a periodic coordinate in [-h, 2h) back into [0, h) [a].
 

@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from . import backend as backends
+from . import backends
 from . import continuation
 from ._version import NUMERICS_ID, __version__
 from .cache import active
@@ -125,13 +125,14 @@ def run(config, initial=None, *, checkpoint=None, progress=True, progress_every=
     if not progress_every > 0:
         raise ConfigError("progress_every", f"must be a positive number of seconds, got {progress_every!r}")
     p = config if isinstance(config, Params) else make_params(config)
-    backend_name, cuda_reason = backends.select(p)
+    selection = backends.select(p)
+    backend_name = selection.name
     precision = p.resolved_precision(backend_name)
     check_memory(p, backend_name, precision)
     if continue_from is not None and initial is not None:
         raise ConfigError("initial", "a continued run starts from the run it continues: give no initial state")
     with _stop_requests() as stop:
-        return _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop,
+        return _run(p, backend_name, selection, precision, initial, checkpoint, progress, progress_every, stop,
                     continue_from)
 
 
@@ -161,7 +162,7 @@ def _usable(state, key, backend_name, precision, n_steps):
     return ""
 
 
-def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress, progress_every, stop,
+def _run(p, backend_name, selection, precision, initial, checkpoint, progress, progress_every, stop,
          continue_from=None):
     s = Scales(p)
     if continue_from is not None:
@@ -207,7 +208,7 @@ def _run(p, backend_name, cuda_reason, precision, initial, checkpoint, progress,
     elapsed = time.perf_counter() - bar.t_loop
     steps_done = max(n_steps - start_step - 1, 1)
     bar.update(n_steps, force=True)
-    extra = {"cuda_unavailable_reason": cuda_reason} if cuda_reason else {}
+    extra = selection.attrs()  # why auto passed over a backend (cuda_unavailable_reason, ...)
     extra.update(backend.provenance())
     extra["resumed_from_step"] = start_step
     extra["initial_state"] = digest

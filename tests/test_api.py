@@ -107,7 +107,42 @@ def test_both_backends_implement_the_interface():
     interface = _public(Backend)
     assert interface <= _public(CPUBackend) and interface <= _public(CUDABackend)
     assert {"begin_step", "finish_step", "moments", "forces", "plate_forces", "contact_pairs", "chain_counts",
-            "state", "sweep", "checkpoint_state", "restore", "dipole_residual"} <= interface
+            "state", "sweep", "checkpoint_state", "restore", "dipole_residual", "supports"} <= interface
+
+
+class _NoMultirate:
+    """A stand-in backend that cannot run the multirate far field."""
+
+    @classmethod
+    def supports(cls, p):
+        return [f"far_every={p.far_every}: not here"] if p.far_every > 1 else []
+
+
+def test_auto_takes_the_first_backend_that_is_available_and_supports_the_config(monkeypatch):
+    from simcore import backends
+
+    monkeypatch.setattr(backends, "available", lambda name: (True, ""))  # as on a GPU machine
+    monkeypatch.setattr(backends, "backend_class", lambda name: _NoMultirate if name == "cuda" else CPUBackend)
+    assert backends.select(make_params({})) == ("cuda", {})
+    sel = backends.select(make_params({"far_every": 8}))
+    assert sel.name == "cpu" and sel.attrs() == {"cuda_unsupported_reason": "far_every=8: not here"}
+    with pytest.raises(simcore.ConfigError, match="cuda backend cannot run this config: far_every=8") as e:
+        backends.select(make_params({"far_every": 8, "backend": "cuda"}))
+    assert e.value.key == "backend"
+    ds = simcore.run({"N": 300, "far_every": 8, "t_end": 5e-8, "dt": 5e-8}, progress=False)
+    assert ds.attrs["backend"] == "cpu" and ds.attrs["cuda_unsupported_reason"] == "far_every=8: not here"
+    assert "cuda_unavailable_reason" not in ds.attrs
+
+
+def test_auto_records_why_cuda_is_unavailable(monkeypatch):
+    from simcore import backends
+
+    monkeypatch.setattr(backends, "available", lambda name: (name == "cpu", "" if name == "cpu" else "no GPU here"))
+    sel = backends.select(make_params({}))
+    assert sel == ("cpu", {"cuda": ("unavailable", "no GPU here")})
+    assert sel.attrs() == {"cuda_unavailable_reason": "no GPU here"}
+    with pytest.raises(simcore.ConfigError, match="cuda requested but unavailable: no GPU here"):
+        backends.select(make_params({"backend": "cuda"}))
 
 
 def test_step_timer_counts_the_sweeps_per_evaluation():

@@ -78,6 +78,11 @@ class CPUBackend(Backend):
         self.step_index = 0
         self.sweeps = 0  # dipole sweeps done, for benchmarks
 
+    @classmethod
+    def supports(cls, p):
+        """Every config: the CPU backend has every option of docs/MODEL.md."""
+        return []
+
     # ---- checkpoints ------------------------------------------------------------
     def checkpoint_state(self):
         """Everything a resumed run needs to continue bit for bit."""

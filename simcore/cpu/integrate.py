@@ -1,5 +1,8 @@
 """Heun (explicit trapezoidal) stages and wall pinning on the CPU [kernel units].
 
+The loops over particles; the formulas are :mod:`simcore.motion`'s, shared
+with the CUDA kernels:
+
     x~      = wrap(x_n + dt v1)                      (no pinning in the predictor)
     x_{n+1} = wrap(x_n + dt (v1 + v2) / 2), then free particles with
               y <= a are set to y = a and pinned to the bottom (-1), those with
@@ -10,7 +13,7 @@ import numpy as np
 from numba import prange
 
 from ..jit import cpu_kernel
-from ..pairs import wrap
+from .. import motion
 
 
 @cpu_kernel
@@ -18,9 +21,10 @@ def predict(pos, v1, c, out):
     """out = wrap(pos + dt v1) in x and z."""
     n = pos.shape[0]
     for i in prange(n):
-        out[i, 0] = wrap(pos[i, 0] + c.dt * v1[i, 0], c)
-        out[i, 1] = pos[i, 1] + c.dt * v1[i, 1]
-        out[i, 2] = wrap(pos[i, 2] + c.dt * v1[i, 2], c)
+        x, y, z = motion.predict(pos[i, 0], pos[i, 1], pos[i, 2], v1[i, 0], v1[i, 1], v1[i, 2], c)
+        out[i, 0] = x
+        out[i, 1] = y
+        out[i, 2] = z
 
 
 @cpu_kernel
@@ -31,18 +35,11 @@ def correct_and_pin(pos, v1, v2, pinned, c):
     """
     n = pos.shape[0]
     bad = np.zeros(n, np.int64)
-    hdt = c.half * c.dt
     for i in prange(n):
-        x = wrap(pos[i, 0] + hdt * (v1[i, 0] + v2[i, 0]), c)
-        y = pos[i, 1] + hdt * (v1[i, 1] + v2[i, 1])
-        z = wrap(pos[i, 2] + hdt * (v1[i, 2] + v2[i, 2]), c)
-        if pinned[i] == 0:
-            if y <= c.ymin:
-                y = c.ymin
-                pinned[i] = -1
-            elif y >= c.ymax:
-                y = c.ymax
-                pinned[i] = 1
+        x, y, z = motion.correct(pos[i, 0], pos[i, 1], pos[i, 2], v1[i, 0], v1[i, 1], v1[i, 2],
+                                 v2[i, 0], v2[i, 1], v2[i, 2], c)
+        y, p = motion.pin(y, pinned[i], c)
+        pinned[i] = p
         pos[i, 0] = x
         pos[i, 1] = y
         pos[i, 2] = z

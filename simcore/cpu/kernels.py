@@ -36,7 +36,8 @@ import numpy as np
 from numba import prange
 
 from ..jit import cpu_func, cpu_kernel
-from ..pairs import dipole_field, pair_energy, pair_force, separation
+from ..motion import velocity
+from ..pairs import dipole_field, in_contact, pair_energy, pair_force, separation
 from .vmath import cast_like
 
 N_CHUNKS = 16
@@ -387,43 +388,33 @@ def pair_energies(pos, m, start, index, c):
 
 @cpu_kernel
 def velocities(pos, force, pinned, c, vel):
-    """Overdamped velocity (Eq. 18) [a / t_u]: v = gamma y x + F for free particles,
-    0 for bottom-pinned and gamma h x for top-pinned ones."""
+    """Overdamped velocity (Eq. 18) [a / t_u] of every particle (:func:`simcore.motion.velocity`):
+    v = gamma y x + F for free particles, 0 for bottom-pinned and gamma h x for top-pinned ones."""
     n = pos.shape[0]
     for i in prange(n):
-        p = pinned[i]
-        if p == 0:
-            vel[i, 0] = c.gamma * pos[i, 1] + force[i, 0]
-            vel[i, 1] = force[i, 1]
-            vel[i, 2] = force[i, 2]
-        elif p > 0:
-            vel[i, 0] = c.gamma * c.h
-            vel[i, 1] = c.zero
-            vel[i, 2] = c.zero
-        else:
-            vel[i, 0] = c.zero
-            vel[i, 1] = c.zero
-            vel[i, 2] = c.zero
+        vx, vy, vz = velocity(pinned[i], pos[i, 1], force[i, 0], force[i, 1], force[i, 2], c)
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        vel[i, 2] = vz
 
 
 @cpu_func
 def contact_pairs(pos, start, index, c):
-    """Connected pairs i < j with r_ij < contact (minimum image): (n_pairs, 2) int64."""
+    """Connected pairs i < j of the half list (:func:`simcore.pairs.in_contact`, float64 ``c``):
+    (n_pairs, 2) int64."""
     n = pos.shape[0]
     count = 0
     for i in range(n):
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
-            if dx * dx + dy * dy + dz * dz < c.contact2:
+            if in_contact(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c):
                 count += 1
     out = np.empty((count, 2), np.int64)
     q = 0
     for i in range(n):
         for k in range(start[i], start[i + 1]):
             j = index[k]
-            dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
-            if dx * dx + dy * dy + dz * dz < c.contact2:
+            if in_contact(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c):
                 out[q, 0] = i
                 out[q, 1] = j
                 q += 1

@@ -39,8 +39,23 @@ class CUDABackend(Backend):
 
     name = "cuda"
 
+    @classmethod
+    def supports(cls, p):
+        """Why this backend cannot run ``p``: the options only the CPU backend has."""
+        reasons = []
+        if p.far_every > 1:
+            reasons.append(f"far_every={p.far_every}: the multirate far field runs on the cpu backend only")
+        if p.dipole_model == "mutual" and p.dipole_iterations > 0:
+            if p.dipole_solver != "jacobi":
+                reasons.append(f"dipole_solver={p.dipole_solver}: the cuda backend runs jacobi sweeps only")
+            if p.dipole_tolerance > 0:
+                reasons.append("dipole_tolerance > 0: the cuda backend runs exactly dipole_iterations sweeps")
+        return reasons
+
     def __init__(self, p, dtype, pos, pinned, moments=None, *, capacity=None, skin=SKIN):
-        _refuse_unsupported(p)
+        reasons = self.supports(p)
+        if reasons:
+            raise ConfigError("backend", "the cuda backend cannot run this config: " + "; ".join(reasons))
         self.p = p
         self.dtype = np.dtype(dtype)
         self.c = make_consts(p, self.dtype)
@@ -329,17 +344,3 @@ def bytes_per_particle(precision, capacity):
     real = np.dtype(precision).itemsize
     return 4 * 24 + 24 + 5 * 3 * real + 2 + 2 * 4 + 4 + 16 + 4 * int(capacity) + 10
 
-
-def _refuse_unsupported(p):
-    """ConfigError for options that the CPU backend has and this one does not."""
-    if p.far_every > 1:
-        raise ConfigError("far_every", f"far_every={p.far_every}: the multirate far field is "
-                                       "implemented on the cpu backend only; use far_every: 1 or backend: cpu")
-    if p.dipole_model != "mutual" or p.dipole_iterations == 0:
-        return
-    if p.dipole_solver != "jacobi":
-        raise ConfigError("dipole_solver", f"{p.dipole_solver} is not available on the cuda backend (jacobi is); "
-                                           "use backend: cpu")
-    if p.dipole_tolerance > 0:
-        raise ConfigError("dipole_tolerance", "the cuda backend runs exactly dipole_iterations sweeps; "
-                                              "set dipole_tolerance: 0 or use backend: cpu")

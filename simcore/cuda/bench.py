@@ -58,7 +58,7 @@ def compare_with_cpu(p, precision, steps):
     position (max |x_cuda - x_cpu| / max |x_cpu - x_0| after each step),
     contacts (pairs in one list and not the other, summed over steps).
     """
-    from ..backend import create
+    from ..backends import create
     from ..initial import random_state
     from ..units import make_consts
 

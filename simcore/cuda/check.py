@@ -115,7 +115,7 @@ def _evaluate_and_step(backend_name, p, precision, pos, pinned):
     (c, n_chains, members, n_spanning, n_pinned_top, n_pinned_bottom) (on
     the device for CUDA); ``pos_next``, ``pinned_next`` after the step.
     """
-    from ..backend import create
+    from ..backends import create
 
     be = create(backend_name, p, np.array(pos), np.array(pinned), dtype=np.dtype(precision))
     be.begin_step()

@@ -1,8 +1,8 @@
 """CUDA compilation in one place: kernel options, launch sizes, the shared formulas.
 
-The pair formulas of :mod:`simcore.pairs` are compiled here as CUDA device
-functions from their plain Python source (``fn.py_func``), so both backends
-run the same physics. A formula that calls another (``separation`` calls
+The pair formulas of :mod:`simcore.pairs` and the per-particle formulas of
+:mod:`simcore.motion` are compiled here as CUDA device functions from their
+plain Python source (``fn.py_func``), so both backends run the same physics. A formula that calls another (``separation`` calls
 ``minimum_image``) is re-bound to the device version of the callee, so that
 the whole call tree is compiled for the GPU from the same source.
 
@@ -17,7 +17,7 @@ import types
 from numba import cuda
 from numba.cuda.core import config
 
-from .. import pairs
+from .. import motion, pairs
 
 SIMULATOR = bool(config.ENABLE_CUDASIM)
 # the one-thread launches (report resets, counters) are small by design
@@ -70,11 +70,19 @@ def _rebind(fn, table):
     return out
 
 
+# the shared formulas, callees before their callers
+SHARED = (
+    (pairs, ("minimum_image", "wrap", "separation", "in_contact", "dipole_field", "pair_force")),
+    (motion, ("velocity", "predict", "correct", "pin")),
+)
+
+
 def _compile_shared():
-    """Device versions of the shared pair formulas, callees first."""
+    """Device versions of the shared formulas (:data:`SHARED`)."""
     table = {}
-    for name in ("minimum_image", "wrap", "separation", "dipole_field", "pair_force"):
-        table[name] = device(_rebind(getattr(pairs, name).py_func, table))
+    for module, names in SHARED:
+        for name in names:
+            table[name] = device(_rebind(getattr(module, name).py_func, table))
     return types.SimpleNamespace(**table)
 
 

@@ -1,0 +1,64 @@
+"""The per-particle formulas of the motion, in kernel units (see :mod:`simcore.units`).
+
+The overdamped velocity (Eq. 18), the two Heun stages and the wall pinning
+of docs/MODEL.md, written once and compiled for both backends as the pair
+formulas of :mod:`simcore.pairs` are: the CPU loops (:mod:`simcore.cpu.integrate`,
+:func:`simcore.cpu.kernels.velocities`) call the njit dispatchers, the CUDA
+kernels compile ``fn.py_func`` as device functions (:mod:`simcore.cuda.device`).
+Positions, velocities and the stages are float64 in every run: ``c`` is the
+run's float64 :class:`simcore.units.Consts`, whatever the precision of the forces.
+
+    v       = gamma y x + F                      (free; 0 bottom-pinned, gamma h x top-pinned)
+    x~      = wrap(x_n + dt v1)                  (no pinning in the predictor)
+    x_{n+1} = wrap(x_n + dt (v1 + v2) / 2), then free particles with
+              y <= a are set to y = a and pinned to the bottom (-1), those with
+              y >= h - a to y = h - a and pinned to the top (+1), for good.
+"""
+
+import numpy as np
+
+from .jit import shared
+from .pairs import wrap
+
+
+@shared
+def velocity(pinned, y, fx, fy, fz, c):
+    """Overdamped velocity (Eq. 18) [a / t_u] of a particle at height ``y`` [a] with force F [F_u].
+
+    ``gamma y x + F`` when free (``pinned`` 0), ``gamma h x`` on the top wall
+    (+1), 0 on the bottom wall (-1). F may be float32; the velocity is float64.
+    """
+    if pinned == 0:
+        return c.gamma * y + np.float64(fx), np.float64(fy), np.float64(fz)
+    if pinned > 0:
+        return c.gamma * c.h, c.zero, c.zero
+    return c.zero, c.zero, c.zero
+
+
+@shared
+def predict(x, y, z, vx, vy, vz, c):
+    """Heun predictor x~ = x_n + dt v1, wrapped in x and z [a]."""
+    return wrap(x + c.dt * vx, c), y + c.dt * vy, wrap(z + c.dt * vz, c)
+
+
+@shared
+def correct(x, y, z, v1x, v1y, v1z, v2x, v2y, v2z, c):
+    """Heun corrector x_{n+1} = x_n + dt (v1 + v2) / 2, wrapped in x and z [a] (before pinning)."""
+    hdt = c.half * c.dt
+    return wrap(x + hdt * (v1x + v2x), c), y + hdt * (v1y + v2y), wrap(z + hdt * (v1z + v2z), c)
+
+
+@shared
+def pin(y, pinned, c):
+    """Wall pinning after the corrector: (y [a], pinned) of a particle at height ``y``.
+
+    A free particle at y <= a is put at y = a and pinned to the bottom (-1),
+    one at y >= h - a at y = h - a and pinned to the top (+1); a pinned one
+    stays as it is (pinning is permanent).
+    """
+    if pinned == 0:
+        if y <= c.ymin:
+            return c.ymin, -1
+        if y >= c.ymax:
+            return c.ymax, 1
+    return y, pinned

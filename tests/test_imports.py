@@ -1,0 +1,112 @@
+"""The import graph of simcore: no cycles, and the backend interface imports no backend.
+
+A static check (the imports read from the source with ast, nothing
+imported), so that it sees the imports inside functions too: a cycle hidden
+behind a function-level import still ties modules together (the interface
+module used to import both backends, which both import it).
+"""
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "simcore"
+
+
+def modules():
+    """{dotted name: (path, is_package)} of every module of simcore."""
+    out = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+        is_pkg = parts[-1] == "__init__"
+        out[".".join(parts[:-1] if is_pkg else parts)] = (path, is_pkg)
+    return out
+
+
+def _resolve(module, is_pkg, level, name):
+    base = module.split(".") if is_pkg else module.split(".")[:-1]
+    base = base[: len(base) - (level - 1)] if level > 1 else base
+    return ".".join(base + ([name] if name else []))
+
+
+def import_graph(top_level_only):
+    """{module: set of simcore modules it imports}; ``top_level_only``: skip imports
+    inside functions and classes (what runs when the module is imported)."""
+    mods = modules()
+    graph = {}
+    for name, (path, is_pkg) in mods.items():
+        tree = ast.parse(path.read_text())
+        nodes = tree.body if top_level_only else list(ast.walk(tree))
+        if top_level_only:  # module level, including if/try blocks
+            stack, nodes = list(tree.body), []
+            while stack:
+                node = stack.pop()
+                nodes.append(node)
+                if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                    stack.extend(ast.iter_child_nodes(node))
+        deps = set()
+        for node in nodes:
+            if isinstance(node, ast.Import):
+                deps.update(a.name for a in node.names if a.name.startswith("simcore"))
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    target = _resolve(name, is_pkg, node.level, node.module)
+                elif (node.module or "").startswith("simcore"):
+                    target = node.module
+                else:
+                    continue
+                for a in node.names:
+                    sub = f"{target}.{a.name}"
+                    deps.add(sub if sub in mods else target)
+        graph[name] = {d for d in deps if d in mods and d != name}
+    return graph
+
+
+def cycles(graph):
+    """The strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = set()
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.add(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(comp)
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_helpers_find_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [{"a", "b", "c"}]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+    assert _resolve("simcore.cpu.backend", False, 2, "backend") == "simcore.backend"
+    assert _resolve("simcore.cuda", True, 1, "kernels") == "simcore.cuda.kernels"
+
+
+def test_no_import_cycle_at_import_time():
+    assert cycles(import_graph(top_level_only=True)) == []
+
+
+def test_the_interface_and_the_registry_are_in_no_cycle():
+    graph = import_graph(top_level_only=False)
+    assert not any(m.startswith(("simcore.cpu", "simcore.cuda")) for m in graph["simcore.backend"])
+    assert graph["simcore.backend"] <= {"simcore.params"}
+    for comp in cycles(graph):
+        assert not comp & {"simcore.backend", "simcore.backends"}, comp
+    assert "simcore.backends" not in graph["simcore.cpu.backend"] | graph["simcore.cuda.backend"]
