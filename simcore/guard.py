@@ -38,6 +38,34 @@ def diverging_sweeps(step, particle, last, delta, sweep, remedy="use a smaller d
     )
 
 
+def tolerance_not_reached(step, tol, sweeps, last, size):
+    """The error for Jacobi sweeps whose last change ``last`` [m0] is still above
+    ``tol`` times the moments' norm ``size`` after ``sweeps`` sweeps."""
+    return SimulationError(
+        step, None,
+        f"mutual-dipole sweeps did not reach dipole_tolerance={tol:g} in {sweeps} sweeps "
+        f"(last relative change {last / max(size, 1e-300):.3g})",
+    )
+
+
+def cg_not_reached(step, tol, products, residual):
+    """The error for conjugate gradients still at relative ``residual`` after ``products`` products."""
+    return SimulationError(
+        step, None,
+        f"dipole CG did not reach dipole_tolerance={tol:g} in {products} products "
+        f"(relative residual {residual:.3g})",
+    )
+
+
+def not_positive_definite(step):
+    """The error for conjugate gradients meeting d.(I - beta T) d <= 0."""
+    return SimulationError(
+        step, None,
+        "the mutual-dipole matrix I - C_p T is not positive definite here "
+        "(polarization catastrophe of point dipoles); use dipole_model: fixed",
+    )
+
+
 def non_finite(step, particle, what="force"):
     """The error for a non-finite force or position of ``particle``."""
     hint = " (time step too large?)" if what == "force" else ""

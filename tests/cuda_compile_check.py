@@ -51,18 +51,27 @@ todo = [
     (chains.count_roots, (I32, I8, I32, I8, I8, F64)),
     (chains.chain_sums, (I32, I8, I8, F64)),
 ]
+todo += [
+    (kernels.contact_count, (arr(np.float64, 2), arr(np.int32, 2), I32, cg, I32)),
+    (kernels.contact_write, (arr(np.float64, 2), arr(np.int32, 2), I32, cg, I32, arr(np.int32, 2))),
+]
 for prec in ("float32", "float64"):
     k = kernels.for_precision(prec)
     c = typeof(make_consts(p, np.dtype(prec)))
     R = typeof(np.dtype(prec).type(0))
     P2, M2, F2 = arr(np.float64, 2), arr(prec, 2), arr(prec, 2)
     NB = arr(np.int32, 2)
+    I64, F = types.int64, types.float64
     todo += [
-        (k.dipole_sweep, (P2, M2, M2, NB, I32, cg, c, F64, types.int64)),
-        (k.forces_predict, (P2, M2, NB, I32, R, I8, cg, c, F2, P2, P2, P2, types.float64, F64)),
-        (k.forces_correct, (P2, M2, NB, I32, R, P2, P2, I8, cg, c, P2, I8, P2, types.float64, F64)),
-        (k.contact_count, (P2, NB, I32, cg, c, I32)),
-        (k.contact_write, (P2, NB, I32, cg, c, I32, NB)),
+        (k.dipole_sweep, (P2, M2, M2, NB, I32, cg, c, F64, I64, M2, I64)),
+        (k.forces_predict, (P2, M2, NB, I32, R, I8, cg, c, F2, P2, P2, P2, F, F64, M2, I64)),
+        (k.forces_correct, (P2, M2, NB, I32, R, P2, P2, I8, cg, c, P2, I8, P2, F, F64, M2, I64, F)),
+        (k.far_split, (P2, M2, NB, I32, R, R, cg, c, M2, M2, NB, I32, I32)),
+        (k.cg_rhs, (M2, I64, c, M2)),
+        (k.cg_start, (M2, M2, M2, M2, F64)),
+        (k.cg_product, (M2, M2, M2, M2, F64)),
+        (k.cg_update, (M2, M2, M2, M2, F, F64)),
+        (k.cg_direction, (M2, M2, F)),
         (k.cutoff_count, (P2, NB, I32, cg, c, arr(np.int64, 1))),
         (k.nearest, (P2, NB, I32, cg, c, arr(prec, 1), I32)),
         (kernels.plate_sums, (F2, I8, F64)),

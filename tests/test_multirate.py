@@ -105,6 +105,26 @@ def test_resume_of_a_multirate_run_is_bit_identical():
     np.testing.assert_array_equal(whole.moments(), resumed.moments())
 
 
+def test_cg_solves_the_near_system_with_the_held_field():
+    # a near evaluation solves (I - beta T_near) m = y + beta h_far: one more sweep of the
+    # near list with the held field gives m back (CG once took y alone as the right-hand side
+    # and could not converge)
+    from simcore.cpu import kernels
+
+    cfg = {**CFG, "dipole_solver": "cg", "dipole_tolerance": 1e-10, "dipole_iterations": 200}
+    p = make_params(cfg)
+    be = backend_for(random_positions(p, seed=7), **cfg)
+    be.begin_step()
+    be.finish_step()
+    be.begin_step()  # a near evaluation
+    far, m = be.far, be._m
+    again = np.empty_like(m)
+    kernels.dipole_sweep(far["start"], far["index"], be.near_geom, m, again, be.c, be.bufs, be.near_win,
+                         far["h_far"])
+    assert np.abs(again - m).max() < 1e-8
+    assert be.c.beta * np.abs(far["h_far"]).max() > 0.01  # the held field is not negligible
+
+
 def test_float32_multirate_agrees_with_float64():
     p = make_params(CFG)
     pos = random_positions(p, seed=9)

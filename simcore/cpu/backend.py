@@ -172,7 +172,7 @@ class CPUBackend(Backend):
             kernels.dipole_sweep(start, index, geom, src, dst, c, self.bufs, win, h_extra)
 
         try:
-            m, done = self._solve_moments(p, sweep, mutual, warm, fuse)
+            m, done = self._solve_moments(p, sweep, mutual, warm, fuse, h_extra)
         except SimulationError as e:  # report the particle by its original index
             if e.particle is None:
                 raise
@@ -238,14 +238,16 @@ class CPUBackend(Backend):
         lim = 0.5 * (self.nl.r_list - self.p.contact)
         return float(max_displacement2(self.pos, self.nl.ref, self.c64)) > lim * lim
 
-    def _solve_moments(self, p, sweep, mutual, warm, fuse):
+    def _solve_moments(self, p, sweep, mutual, warm, fuse, h_extra):
         if not mutual:
             m, done = self.cold, 0
         elif p.dipole_solver == "cg":
             if self.cg_work is None:
                 self.cg_work = [np.empty_like(self.cold) for _ in range(4)]
+            # the sweeps add the held far field: the right-hand side is y + beta h_held
+            rhs = None if h_extra is self.zeros else self.cold + self.c.beta * h_extra
             m, done = dipoles.cg(p, sweep, self._m if warm else self.cold, self.cold,
-                                 self.cg_work, self.step_index)
+                                 self.cg_work, self.step_index, rhs)
         elif warm:
             m, done = dipoles.jacobi(p, sweep, fuse, self.buf, self.step_index, start=self._m)
         else:

@@ -12,7 +12,8 @@ so one sweep costs one matrix-vector product. Three solvers:
 * ``jacobi`` with a tolerance: sweeps until the relative change
   ||m^{k+1} - m^k|| / ||m^{k+1}|| falls below it (at most ``dipole_iterations``);
 * ``cg``: conjugate gradients on the symmetric matrix I - beta T to a relative
-  residual below ``dipole_tolerance`` (at most ``dipole_iterations`` products).
+  residual below ``dipole_tolerance`` (at most ``dipole_iterations`` products);
+  with a held far field h_held (multirate) the right-hand side is y + beta h_held.
 
 Divergence guard (:mod:`simcore.guard`, shared with the CUDA backend): a
 sweep change that grows proves rho(beta T) > 1, where Jacobi cannot converge;
@@ -23,7 +24,6 @@ stops the same way when I - beta T turns out not to be positive definite.
 import numpy as np
 
 from .. import guard
-from ..errors import SimulationError
 
 
 def norm(a):
@@ -63,45 +63,37 @@ def jacobi(p, sweep, m, bufs, step, start=None):
         if tol > 0 and delta <= tol * norm(m):
             return m, done
     if tol > 0 and p.dipole_iterations > 0:
-        raise SimulationError(
-            step, None,
-            f"mutual-dipole sweeps did not reach dipole_tolerance={tol:g} in {done} sweeps "
-            f"(last relative change {last / max(norm(m), 1e-300):.3g})",
-        )
+        raise guard.tolerance_not_reached(step, tol, done, last, norm(m))
     return m, done
 
 
-def cg(p, sweep, m0, cold, work, step):
-    """Conjugate gradients for (I - beta T) m = y from ``m0``; returns (moments, products).
+def cg(p, sweep, m0, cold, work, step, rhs=None):
+    """Conjugate gradients for (I - beta T) m = b from ``m0``; returns (moments, products).
 
-    ``sweep(src, dst)`` writes y + beta T src, so (I - beta T) v = v + y - sweep(v).
-    ``work``: four (N, 3) arrays. Accumulations are float64 and in fixed order.
+    ``sweep(src, dst)`` writes b + beta T src, so (I - beta T) v = v + b - sweep(v).
+    b = ``rhs``, or ``cold`` (y) when it is None: y + beta h_held when the
+    sweeps add a held far field h_held (multirate). The tolerance is relative
+    to ||y|| = ||C_p H0||. ``work``: four (N, 3) arrays. Accumulations are
+    float64 and in fixed order.
     """
+    b = cold if rhs is None else rhs
     x, r, d, q = (w for w in work)
     x[...] = m0
     sweep(x, q)
-    r[...] = q - x  # y - A x
+    r[...] = q - x  # b - A x
     d[...] = r
     rr = _dot(r, r)
     ynorm = norm(cold)
     products = 1
     while np.sqrt(rr) > p.dipole_tolerance * ynorm:
         if products >= max(p.dipole_iterations, 1):
-            raise SimulationError(
-                step, None,
-                f"dipole CG did not reach dipole_tolerance={p.dipole_tolerance:g} in {products} products "
-                f"(relative residual {np.sqrt(rr) / ynorm:.3g})",
-            )
+            raise guard.cg_not_reached(step, p.dipole_tolerance, products, np.sqrt(rr) / ynorm)
         sweep(d, q)
-        q[...] = d + cold - q  # A d
+        q[...] = d + b - q  # A d
         products += 1
         dq = _dot(d, q)
         if dq <= 0:
-            raise SimulationError(
-                step, None,
-                "the mutual-dipole matrix I - C_p T is not positive definite here "
-                "(polarization catastrophe of point dipoles); use dipole_model: fixed",
-            )
+            raise guard.not_positive_definite(step)
         alpha = rr / dq
         x += alpha * d
         r -= alpha * q

@@ -1,8 +1,10 @@
 """The CUDA kernels of one Heun step: dipole sweeps, forces, stages, measurements.
 
 One thread per particle i; each sums i's terms over its neighbour row in
-ascending j (the rows are sorted), exactly like the CPU loops of
-:mod:`simcore.cpu.kernels`, so float64 agrees with the CPU to rounding.
+ascending j (the rows are sorted), like the CPU loops of
+:mod:`simcore.cpu.kernels`, so float64 agrees with the CPU to rounding. The
+formulas are the shared ones: pair terms from :mod:`simcore.pairs`, the
+velocity, the Heun stages and the wall pinning from :mod:`simcore.motion`.
 
 Precision: positions, velocities and the Heun stages are float64 whatever
 the run's precision; moments, fields and pair forces are in the run's
@@ -11,19 +13,35 @@ precision (``real``). A separation r_i - r_j is taken in float64 (the shared
 ``real`` before the pair formulas (constants ``c``), so a float32 run keeps
 float32's relative accuracy in every pair term while no motion is lost to
 the rounding of positions up to h ~ 250 a (docs/cuda.md, "float32").
+Contacts are counted from the float64 separations, as on the CPU.
 
 Shapes: positions (N, 3) float64 [a], moments (N, 3) [m0], forces (3, N)
 [F_u] (per-particle only, so stored by component for coalesced writes),
 velocities (3, N) float64 [a / t_u], pinned (N,) int8, neighbour list
 ``nbr`` (cap, N) int32 with row lengths ``n_nbr`` (N,).
 
+Multirate far field (``far_every > 1``, :mod:`simcore.cuda.backend`):
+:func:`far_split` at a far evaluation writes the far pairs' (r >= r_split)
+field and force and the near rows (r < r_split, ascending j). The sweeps and
+force kernels then run over the near rows with ``held = 1``, which adds the
+held far field ``h_held`` (N, 3) to every sweep and the held far force
+``f_held`` (N, 3) to every force; with ``held = 0`` those arrays are not read.
+
 ``report`` (float64) collects what the host reads after each evaluation, in
 one transfer: REBUILD (1 when some particle of the new positions left the
 list's skin), the smallest index with a non-finite force (BAD_FORCE), with a
 neighbour closer than one radius (CLOSE), with a non-finite new position
-(BAD_POS), N when none; then per dipole sweep k the sums over particles of
+(BAD_POS), N when none; FAR_DUE (1 when some particle moved so far from the
+list's reference that the list might miss a touching pair: the next far
+evaluation comes early); then per dipole sweep k the sums over particles of
 |m^k - m^(k-1)|^2 and |m^k|^2 at SWEEP + 2k, SWEEP + 2k + 1, for the
-divergence guard of the Jacobi sweeps.
+divergence guard and the tolerance of the Jacobi sweeps.
+
+Conjugate gradients (``dipole_solver: cg``) for (I - beta T) m = b, b = y +
+beta h_held: :func:`cg_start`, :func:`cg_product`, :func:`cg_update` and
+:func:`cg_direction` do the vector updates; each writes one float64 partial
+sum per block (no atomics) that the host adds in a fixed order, so the dot
+products, and with them the run, are deterministic.
 """
 
 import functools
@@ -34,12 +52,16 @@ from numba import cuda, float64
 
 from .device import BLOCK, REDUCE_BLOCK, device, formulas, kernel
 
-REBUILD, BAD_FORCE, CLOSE, BAD_POS, SWEEP = 0, 1, 2, 3, 4
+REBUILD, BAD_FORCE, CLOSE, BAD_POS, FAR_DUE, SWEEP = 0, 1, 2, 3, 4, 5
 
 separation = formulas.separation
-wrap = formulas.wrap
+in_contact = formulas.in_contact
 dipole_field = formulas.dipole_field
 pair_force = formulas.pair_force
+velocity = formulas.velocity
+predict = formulas.predict
+correct = formulas.correct
+pin = formulas.pin
 
 
 def report_size(sweeps):
@@ -49,7 +71,7 @@ def report_size(sweeps):
 
 @kernel
 def reset_report(report, n):
-    """REBUILD = 0, the first-bad-particle slots = n, the sweep sums = 0 (one block)."""
+    """REBUILD, FAR_DUE = 0, the first-bad-particle slots = n, the sweep sums = 0 (one block)."""
     k = cuda.threadIdx.x
     while k < report.shape[0]:
         report[k] = n if BAD_FORCE <= k <= BAD_POS else 0.0
@@ -81,21 +103,29 @@ def block_add2(sa, sb, a, b, out, k):
 
 
 @device
-def velocity(p, y, fx, fy, fz, cg):
-    """Overdamped velocity (Eq. 18) [a / t_u], float64: gamma y x + F free,
-    gamma h x on the top wall, 0 on the bottom wall."""
-    if p == 0:
-        return cg.gamma * y + np.float64(fx), np.float64(fy), np.float64(fz)
-    if p > 0:
-        return cg.gamma * cg.h, cg.zero, cg.zero
-    return cg.zero, cg.zero, cg.zero
+def block_partial(sa, a, partial):
+    """partial[blockIdx.x] = sum of a over the thread block (tree reduction, no atomics).
+
+    Every thread of the block must call it; blockDim.x a power of two.
+    """
+    t = cuda.threadIdx.x
+    sa[t] = a
+    cuda.syncthreads()
+    s = cuda.blockDim.x // 2
+    while s > 0:
+        if t < s:
+            sa[t] += sa[t + s]
+        cuda.syncthreads()
+        s //= 2
+    if t == 0:
+        partial[cuda.blockIdx.x] = sa[0]
 
 
 @device
-def left_skin(x, y, z, ref, i, lim2, cg):
-    """True when (x, y, z) is farther than sqrt(lim2) from ref[i] (minimum image)."""
+def displacement2(x, y, z, ref, i, cg):
+    """|(x, y, z) - ref[i]|^2 [a^2] (minimum image)."""
     dx, dy, dz = separation(x, y, z, ref[i, 0], ref[i, 1], ref[i, 2], cg)
-    return dx * dx + dy * dy + dz * dz > lim2
+    return dx * dx + dy * dy + dz * dz
 
 
 @kernel
@@ -130,9 +160,10 @@ def for_precision(name):
         return real(dx), real(dy), real(dz)
 
     @kernel
-    def dipole_sweep(pos, m_old, m_new, nbr, n_nbr, cg, c, report, k_slot):
-        """One Jacobi sweep of Eq. 12: m_i = y + beta sum_j H(r_ij; m_j^old) [m0].
+    def dipole_sweep(pos, m_old, m_new, nbr, n_nbr, cg, c, report, k_slot, h_held, held):
+        """One Jacobi sweep of Eq. 12: m_i = y + beta (h_held_i + sum_j H(r_ij; m_j^old)) [m0].
 
+        ``h_held`` (N, 3) is added when ``held`` is 1 (the held far field).
         Adds sum |m_new - m_old|^2 and sum |m_new|^2 to report[k_slot], report[k_slot + 1].
         Launch with BLOCK threads per block.
         """
@@ -145,6 +176,10 @@ def for_precision(name):
             hx = c.zero
             hy = c.zero
             hz = c.zero
+            if held:
+                hx = h_held[i, 0]
+                hy = h_held[i, 1]
+                hz = h_held[i, 2]
             xi = pos[i, 0]
             yi = pos[i, 1]
             zi = pos[i, 2]
@@ -174,15 +209,20 @@ def for_precision(name):
         block_add2(sa, sb, d2, m2, report, k_slot)
 
     @device
-    def force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c):
+    def force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held):
         """(F_x, F_y, F_z) [F_u] on particle i at (xi, yi, zi), and its nearest r^2 [a^2].
 
+        The sum starts from the held far force ``f_held[i]`` when ``held`` is 1.
         The contact exponential acts where 1/r > ``rep_inv_r`` (0: all of R_c);
         beyond, r = inf drops it, as on the CPU (``repulsion_cutoff``).
         """
         fx = c.zero
         fy = c.zero
         fz = c.zero
+        if held:
+            fx = f_held[i, 0]
+            fy = f_held[i, 1]
+            fz = f_held[i, 2]
         best = c.rc2
         mix = m[i, 0]
         miy = m[i, 1]
@@ -213,8 +253,10 @@ def for_precision(name):
             cuda.atomic.min(report, CLOSE, np.float64(i))
 
     @kernel
-    def forces_predict(pos, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, force, vel, x_pred, ref, lim2, report):
-        """First Heun evaluation at x_n: forces, v1 = V(x_n), x~ = wrap(x_n + dt v1).
+    def forces_predict(pos, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, force, vel, x_pred, ref, lim2, report,
+                       f_held, held):
+        """First Heun evaluation at x_n: forces (+ the held far force), v1 = V(x_n),
+        x~ = wrap(x_n + dt v1).
 
         Flags REBUILD when x~ left the list's skin.
         """
@@ -223,7 +265,7 @@ def for_precision(name):
             xi = pos[i, 0]
             yi = pos[i, 1]
             zi = pos[i, 2]
-            fx, fy, fz, best = force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c)
+            fx, fy, fz, best = force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
             force[0, i] = fx
             force[1, i] = fy
             force[2, i] = fz
@@ -232,52 +274,174 @@ def for_precision(name):
             vel[0, i] = vx
             vel[1, i] = vy
             vel[2, i] = vz
-            px = wrap(xi + cg.dt * vx, cg)
-            py = yi + cg.dt * vy
-            pz = wrap(zi + cg.dt * vz, cg)
+            px, py, pz = predict(xi, yi, zi, vx, vy, vz, cg)
             x_pred[i, 0] = px
             x_pred[i, 1] = py
             x_pred[i, 2] = pz
-            if left_skin(px, py, pz, ref, i, lim2, cg):
+            if displacement2(px, py, pz, ref, i, cg) > lim2:
                 report[REBUILD] = 1.0
 
     @kernel
     def forces_correct(x_pred, m, nbr, n_nbr, rep_inv_r, pos, vel, pinned, cg, c, pos_new, pinned_new, ref, lim2,
-                       report):
-        """Second evaluation at x~, v2 = V(x~), corrector and wall pinning.
+                       report, f_held, held, far_lim2):
+        """Second evaluation at x~ (+ the held far force), v2 = V(x~), corrector and wall pinning.
 
         x_{n+1} = wrap(x_n + dt (v1 + v2) / 2); a free particle with y <= a
         (y >= h - a) is set there and pinned to the bottom (top) wall.
-        Writes ``pos_new`` and ``pinned_new``; flags REBUILD and BAD_POS.
+        Writes ``pos_new`` and ``pinned_new``; flags REBUILD, BAD_POS, and
+        FAR_DUE when ``held`` and x_{n+1} is more than sqrt(far_lim2) from ``ref``.
         """
         i = cuda.grid(1)
         if i < pos.shape[0]:
             xi = x_pred[i, 0]
             yi = x_pred[i, 1]
             zi = x_pred[i, 2]
-            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c)
+            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
             check_force(i, fx, fy, fz, best, c, report)
-            p = pinned[i]
-            vx, vy, vz = velocity(p, yi, fx, fy, fz, cg)
-            hdt = cg.half * cg.dt
-            x = wrap(pos[i, 0] + hdt * (vel[0, i] + vx), cg)
-            y = pos[i, 1] + hdt * (vel[1, i] + vy)
-            z = wrap(pos[i, 2] + hdt * (vel[2, i] + vz), cg)
-            if p == 0:
-                if y <= cg.ymin:
-                    y = cg.ymin
-                    p = -1
-                elif y >= cg.ymax:
-                    y = cg.ymax
-                    p = 1
+            vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
+            x, y, z = correct(pos[i, 0], pos[i, 1], pos[i, 2], vel[0, i], vel[1, i], vel[2, i], vx, vy, vz, cg)
+            y, p = pin(y, pinned[i], cg)
             pinned_new[i] = p
             pos_new[i, 0] = x
             pos_new[i, 1] = y
             pos_new[i, 2] = z
             if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
                 cuda.atomic.min(report, BAD_POS, np.float64(i))
-            elif left_skin(x, y, z, ref, i, lim2, cg):
-                report[REBUILD] = 1.0
+            else:
+                d2 = displacement2(x, y, z, ref, i, cg)
+                if d2 > lim2:
+                    report[REBUILD] = 1.0
+                if held and d2 > far_lim2:
+                    report[FAR_DUE] = 1.0
+
+    @kernel
+    def far_split(pos, m, nbr, n_nbr, rep_inv_r, ir_split, cg, c, h_far, f_far, near, n_near, row_max):
+        """The multirate split at a far evaluation, over the full rows at ``pos``.
+
+        Far pairs (r_split <= r < R_c, i.e. 0 < 1/r <= ``ir_split``): their field
+        h_far_i = sum_j H(r_ij; m_j) [kernel units of T m] and force f_far_i =
+        sum_j F_ij [F_u]. Near pairs (1/r > ir_split): row i of ``near`` (cap, N),
+        ascending j, with its length in ``n_near``; a row longer than the
+        capacity only counts, and ``row_max`` (1,) gets the longest row.
+        """
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            cap = near.shape[0]
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            fx = c.zero
+            fy = c.zero
+            fz = c.zero
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            mix = m[i, 0]
+            miy = m[i, 1]
+            miz = m[i, 2]
+            cnt = 0
+            for k in range(n_nbr[i]):
+                j = nbr[k, i]
+                dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 < c.rc2:
+                    inv_r = c.one / math.sqrt(r2)
+                    if inv_r > ir_split:
+                        if cnt < cap:
+                            near[cnt, i] = j
+                        cnt += 1
+                        continue
+                    ux = dx * inv_r
+                    uy = dy * inv_r
+                    uz = dz * inv_r
+                    mjx = m[j, 0]
+                    mjy = m[j, 1]
+                    mjz = m[j, 2]
+                    ex, ey, ez = dipole_field(mjx, mjy, mjz, ux, uy, uz, inv_r, c)
+                    hx += ex
+                    hy += ey
+                    hz += ez
+                    r = c.one / inv_r if inv_r > rep_inv_r else c.inf
+                    gx, gy, gz = pair_force(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, r, inv_r, c)
+                    fx += gx
+                    fy += gy
+                    fz += gz
+            h_far[i, 0] = hx
+            h_far[i, 1] = hy
+            h_far[i, 2] = hz
+            f_far[i, 0] = fx
+            f_far[i, 1] = fy
+            f_far[i, 2] = fz
+            n_near[i] = cnt
+            cuda.atomic.max(row_max, 0, cnt)
+
+    # ---- conjugate gradients: (I - beta T) x = b, with s = sweep(v) = y + beta (h_held + T v) ----
+    @kernel
+    def cg_rhs(h_held, held, c, b):
+        """b = y + beta h_held [m0] (y when ``held`` is 0): the right-hand side."""
+        i = cuda.grid(1)
+        if i < b.shape[0]:
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            if held:
+                hx = h_held[i, 0]
+                hy = h_held[i, 1]
+                hz = h_held[i, 2]
+            b[i, 0] = c.beta * hx
+            b[i, 1] = c.one + c.beta * hy
+            b[i, 2] = c.beta * hz
+
+    @kernel
+    def cg_start(x, s, r, d, partial):
+        """r = d = s - x (= b - A x for s = sweep(x)); partial[block] = sum r.r (float64)."""
+        sa = cuda.shared.array(BLOCK, float64)
+        i = cuda.grid(1)
+        a = 0.0
+        if i < x.shape[0]:
+            for k in range(3):
+                v = s[i, k] - x[i, k]
+                r[i, k] = v
+                d[i, k] = v
+                a += np.float64(v) * v
+        block_partial(sa, a, partial)
+
+    @kernel
+    def cg_product(d, s, b, q, partial):
+        """q = A d = d + b - s (s = sweep(d)); partial[block] = sum d.q (float64)."""
+        sa = cuda.shared.array(BLOCK, float64)
+        i = cuda.grid(1)
+        a = 0.0
+        if i < d.shape[0]:
+            for k in range(3):
+                v = d[i, k] + b[i, k] - s[i, k]
+                q[i, k] = v
+                a += np.float64(d[i, k]) * v
+        block_partial(sa, a, partial)
+
+    @kernel
+    def cg_update(x, r, d, q, alpha, partial):
+        """x += alpha d, r -= alpha q; partial[block] = sum r.r (float64)."""
+        sa = cuda.shared.array(BLOCK, float64)
+        i = cuda.grid(1)
+        a = 0.0
+        if i < x.shape[0]:
+            al = real(alpha)
+            for k in range(3):
+                x[i, k] += al * d[i, k]
+                v = r[i, k] - al * q[i, k]
+                r[i, k] = v
+                a += np.float64(v) * v
+        block_partial(sa, a, partial)
+
+    @kernel
+    def cg_direction(d, r, ratio):
+        """d = ratio d + r."""
+        i = cuda.grid(1)
+        if i < d.shape[0]:
+            rt = real(ratio)
+            for k in range(3):
+                d[i, k] = d[i, k] * rt + r[i, k]
 
     @kernel
     def nearest(pos, nbr, n_nbr, cg, c, rmin2, jmin):
@@ -301,41 +465,6 @@ def for_precision(name):
             jmin[i] = jb
 
     @kernel
-    def contact_count(pos, nbr, n_nbr, cg, c, counts):
-        """counts[i] = number of j > i with r_ij < contact."""
-        i = cuda.grid(1)
-        if i < pos.shape[0]:
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
-            cnt = 0
-            for k in range(n_nbr[i]):
-                j = nbr[k, i]
-                if j > i:
-                    dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-                    if dx * dx + dy * dy + dz * dz < c.contact2:
-                        cnt += 1
-            counts[i] = cnt
-
-    @kernel
-    def contact_write(pos, nbr, n_nbr, cg, c, offsets, out):
-        """out[offsets[i] + q] = (i, j) for i's contacts j > i, ascending j."""
-        i = cuda.grid(1)
-        if i < pos.shape[0]:
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
-            q = offsets[i]
-            for k in range(n_nbr[i]):
-                j = nbr[k, i]
-                if j > i:
-                    dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-                    if dx * dx + dy * dy + dz * dz < c.contact2:
-                        out[q, 0] = i
-                        out[q, 1] = j
-                        q += 1
-
-    @kernel
     def cutoff_count(pos, nbr, n_nbr, cg, c, total):
         """total[0] += number of pairs j > i with r_ij < R_c (for benchmarks)."""
         i = cuda.grid(1)
@@ -354,5 +483,39 @@ def for_precision(name):
 
     return type("Kernels", (), dict(
         dipole_sweep=dipole_sweep, forces_predict=forces_predict, forces_correct=forces_correct,
-        contact_count=contact_count, contact_write=contact_write, cutoff_count=cutoff_count, nearest=nearest,
+        far_split=far_split, cg_rhs=cg_rhs, cg_start=cg_start, cg_product=cg_product, cg_update=cg_update,
+        cg_direction=cg_direction, cutoff_count=cutoff_count, nearest=nearest,
     ))
+
+
+@kernel
+def contact_count(pos, nbr, n_nbr, cg, counts):
+    """counts[i] = number of j > i in row i that are in contact (float64 ``cg``)."""
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        cnt = 0
+        for k in range(n_nbr[i]):
+            j = nbr[k, i]
+            if j > i and in_contact(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], cg):
+                cnt += 1
+        counts[i] = cnt
+
+
+@kernel
+def contact_write(pos, nbr, n_nbr, cg, offsets, out):
+    """out[offsets[i] + q] = (i, j) for i's contacts j > i, ascending j."""
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        q = offsets[i]
+        for k in range(n_nbr[i]):
+            j = nbr[k, i]
+            if j > i and in_contact(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], cg):
+                out[q, 0] = i
+                out[q, 1] = j
+                q += 1
