@@ -10,4 +10,4 @@ hash the id stands for.
 """
 
 __version__ = "0.2.0"
-NUMERICS_ID = "n1"
+NUMERICS_ID = "n2"

@@ -5,17 +5,23 @@ these cases run in their own interpreter with NUMBA_ENABLE_CUDASIM=1 (this
 file does not match pytest's test_*.py pattern and is not collected by the
 default suite on its own). The simulator is slow (about 4e4 pair terms per
 second), so the systems are small: 300 particles at the paper's settings
+and 245 (the smallest box for R_c = 8a at phi = 0.25) at the quick study's
 for the comparisons with the CPU, 64 dilute particles for the rest.
 
 Tolerances against the CPU backend in float64 (measured on the simulator:
-float64 ~1e-15; float32, forces 2.0e-6, moments 2.6e-7, positions 1.1e-6):
+float64 ~1e-15; float32, forces 2.0e-6, moments 2.6e-7, positions 1.1e-6;
+the quick study's multirate settings over 24 steps: float64 forces 2.6e-14,
+positions 4.3e-14; float32 over 9 steps: forces 3.8e-6, moments 2.4e-7,
+positions 1.1e-6; docs/cuda.md):
 """
 
 import argparse
 import csv
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from numba.cuda.core import config
 
 if not config.ENABLE_CUDASIM:
@@ -24,6 +30,7 @@ if not config.ENABLE_CUDASIM:
 from numba import cuda  # noqa: E402
 
 import simcore  # noqa: E402
+from simcore.checkpoint import pack, unpack  # noqa: E402
 from simcore.cpu.backend import CPUBackend  # noqa: E402
 from simcore.cuda.backend import CUDABackend  # noqa: E402
 from simcore.cuda.cells import DeviceNeighbourList  # noqa: E402
@@ -123,6 +130,72 @@ def test_steps_match_cpu(paper300, precision):
     assert gpu.step_index == 3
 
 
+# ---- the quick study's settings (multirate far field), 245 particles --------------
+
+def quick_study_params(**extra):
+    """config/config.yaml's ``fixed`` settings (dt 4e-7 s, one warm sweep, far_every 8,
+    r_split 4a, ...) at N = 245 and its shear rate 500 1/s; run length, sampling and
+    device settings dropped."""
+    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "config.yaml").read_text())
+    assert 500 in config["sweep"]["shear_rate"]
+    run_only = ("t_end", "metrics_every", "checkpoint_every", "snapshot_every", "backend", "precision")
+    cfg = {k: v for k, v in config["fixed"].items() if k not in run_only}
+    p = make_params({**cfg, "N": 245, "shear_rate": 500.0, **extra})
+    assert p.far_every == 8 and p.moment_init == "warm" and p.dipole_iterations == 1, "the quick study changed"
+    return p
+
+
+# steps compared: far evaluations at 0, 8, 16 in float64, at 0, 8 in float32 (errors: docs/cuda.md)
+QUICK_STEPS = {"float64": 24, "float32": 9}
+
+
+def _quick_study_matches_cpu(precision):
+    p = quick_study_params()
+    tol = TOL[precision]
+    h = p.h / p.a
+    x0 = random_state(p, make_consts(p, np.float64))
+    pin = np.zeros(p.N, np.int8)
+    cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
+    gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
+    worst = dict.fromkeys(("force", "moment", "position", "plate"), 0.0)
+    far_steps = []
+    for step in range(QUICK_STEPS[precision]):
+        cpu.begin_step()
+        gpu.begin_step()
+        assert gpu.far["step"] == int(cpu.far["step"]), step  # the same far evaluations
+        far_steps.append(gpu.far["step"])
+        err = {"force": rel_err(gpu.forces(), cpu.forces()), "moment": rel_err(gpu.moments(), cpu.moments())}
+        fc = cpu.forces()
+        pinned = cpu.state()[1]
+        ref = np.array([fc[pinned > 0, 0].sum(), fc[pinned < 0, 0].sum()])
+        err["plate"] = rel_err(gpu.plate_forces(), ref)
+        a, b = pair_set(cpu.contact_pairs()), pair_set(gpu.contact_pairs())
+        assert len(a) > 300
+        assert len(a ^ b) <= (0 if precision == "float64" else 2), step
+        assert gpu.chain_counts() == cpu.chain_counts(), step
+        cpu.finish_step()
+        gpu.finish_step()
+        xc, pc = cpu.state()
+        xg, pg = gpu.state()
+        np.testing.assert_array_equal(pg, pc)
+        err["position"] = np.abs(folded(xg - xc, h)).max() / np.abs(folded(xc - x0, h)).max()
+        for key, value in err.items():
+            assert value <= tol[key], (step, key, value)
+            worst[key] = max(worst[key], value)
+    assert sorted(set(far_steps)) == [0, 8, 16][: (len(far_steps) - 1) // 8 + 1]
+    print(f"quick study, {precision}, {len(far_steps)} steps: largest errors", worst)
+
+
+def test_quick_study_float64_matches_cpu():
+    """The quick study's multirate settings over 24 steps (three far-field refreshes), float64."""
+    _quick_study_matches_cpu("float64")
+
+
+def test_quick_study_float32_matches_cpu():
+    """The same over 9 steps in float32 (one refresh)."""
+    _quick_study_matches_cpu("float32")
+
+
 # ---- a dilute lattice with wall layers: cheap cases ------------------------------
 
 def lattice(seed=0):
@@ -208,6 +281,16 @@ def test_device_memory_per_particle():
         be = CUDABackend(p, np.dtype(precision), pos, pinned)
         cells = 12 * be.nl.nc**3 + 8
         assert be.device_bytes() == p.N * bytes_per_particle(precision, be.nl.cap) + cells
+    # multirate (the held far part, the near rows) and CG (four work arrays), after one step
+    q = make_params({"N": p.N, "phi": p.phi, "far_every": 2, "r_split": 3.0, "dipole_solver": "cg",
+                     "dipole_tolerance": 1e-8, "dipole_iterations": 50})
+    be = CUDABackend(q, np.float64, pos, pinned)
+    be.begin_step()
+    assert be.near_capacity() > 0 and be.cg_work is not None
+    cells = 12 * be.nl.nc**3 + 8
+    blocks = 8 * be.cg_work["partial"].size  # one float64 per thread block
+    assert be.device_bytes() == p.N * bytes_per_particle("float64", be.nl.cap, be.near_capacity(),
+                                                         cg=True) + cells + blocks
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -309,6 +392,11 @@ def test_plate_force_reduction(precision):
     {"repulsion_cutoff": 3.0},
     {"repulsion_cutoff": 8.0},
     {"repulsion_Q": "paper_eq15"},
+    {"dipole_tolerance": 1e-8, "dipole_iterations": 50},
+    {"dipole_solver": "cg", "dipole_tolerance": 1e-10, "dipole_iterations": 100},
+    {"far_every": 2, "r_split": 3.0, "dipole_tolerance": 1e-8, "dipole_iterations": 50},
+    {"far_every": 2, "r_split": 3.0, "dipole_solver": "cg", "dipole_tolerance": 1e-10, "dipole_iterations": 100,
+     "moment_init": "warm"},
 ])
 def test_options_match_cpu(cfg):
     p0, pos, pinned = lattice(seed=1)
@@ -321,32 +409,75 @@ def test_options_match_cpu(cfg):
         gpu.begin_step()
         assert rel_err(gpu.moments(), cpu.moments()) <= 1e-10
         assert rel_err(gpu.forces(), cpu.forces()) <= 1e-10
+        assert gpu.sweeps == cpu.sweeps  # the same sweeps or CG products
         cpu.finish_step()
         gpu.finish_step()
     assert np.abs(folded(gpu.state()[0] - cpu.state()[0], h)).max() <= 1e-12
     assert rel_err(gpu.moments(), cpu.moments()) <= 1e-10
 
 
-@pytest.mark.parametrize("moment_init", ["cold", "warm"])
-def test_resume_is_bit_identical(moment_init):
+def _through_a_checkpoint(be):
+    """``be.checkpoint_state()`` after a round trip through the checkpoint file's arrays."""
+    state = {"key": "k", "step": be.step_index, "backend_name": "cuda", "precision": be.dtype.name,
+             "backend": be.checkpoint_state(), "samples": [], "frames": []}
+    return unpack(pack(state))["backend"]
+
+
+@pytest.mark.parametrize("cfg", [
+    {"moment_init": "cold"},
+    {"moment_init": "warm"},
+    # a checkpoint between two far evaluations carries the held far part and the near rows
+    {"moment_init": "warm", "dipole_iterations": 1, "far_every": 3, "r_split": 3.0},
+])
+def test_resume_is_bit_identical(cfg):
     """A run rebuilt from checkpoint_state() (what the runner checkpoints)
     continues bit for bit: sorted rows make the sums independent of the list."""
     p0, pos, pinned = lattice(seed=2)
-    p = make_params({"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate, "moment_init": moment_init})
+    p = make_params({"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate, **cfg})
     whole = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
     part = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
-    for be in (whole, part):
-        be.begin_step()
-        be.finish_step()
-    resumed = CUDABackend.restore(p, np.float64, part.checkpoint_state())
+    for be, n in ((whole, 4), (part, 4)):
+        for _ in range(n):
+            be.begin_step()
+            be.finish_step()
+    resumed = CUDABackend.restore(p, np.float64, _through_a_checkpoint(part))
     resumed.step_index = part.step_index
+    if p.far_every > 1:
+        assert resumed.far["step"] == 3 and resumed.far["h_far"].copy_to_host().any()
     for be in (whole, resumed):
-        for _ in range(2):
+        for _ in range(3):
             be.begin_step()
             be.finish_step()
     assert resumed.nl.builds >= 1
     np.testing.assert_array_equal(resumed.state()[0], whole.state()[0])
     np.testing.assert_array_equal(resumed.moments(), whole.moments())
+    if p.far_every > 1:
+        assert whole.far["step"] == resumed.far["step"] == 6
+
+
+def test_far_evaluation_comes_early():
+    """A particle farther from the list's reference than (R_c + skin - contact) / 2 makes
+    the next evaluation a far one, as on the CPU."""
+    p0, pos, pinned = lattice(seed=1)
+    p = make_params({"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate, "far_every": 5, "r_split": 3.0})
+    runs = {}
+    for lim2 in (None, 0.0):
+        be = CUDABackend(p, np.float64, pos.copy(), pinned.copy())
+        if lim2 is not None:
+            be.far_lim2 = lim2  # any motion counts as too far
+        steps = []
+        for _ in range(3):
+            be.begin_step()
+            steps.append(be.far["step"])
+            be.finish_step()
+        runs[lim2] = steps
+    assert runs[None] == [0, 0, 0] and runs[0.0] == [0, 1, 2]
+    cpu = CPUBackend(p, np.float64, pos.copy(), pinned.copy())
+    cpu.begin_step()
+    cpu.finish_step()
+    assert not cpu._far_due()
+    cpu.nl.ref[7, 0] += 0.5 * (cpu.nl.r_list - p.contact) + 0.01
+    assert cpu._far_due()
 
 
 def _failure(be_cls, p, pos, pinned, steps=2):
@@ -372,6 +503,46 @@ def test_errors_match_cpu(model):
         e_gpu = _failure(CUDABackend, p, bad.copy(), pinned.copy())
         assert (e_gpu.step, e_gpu.particle) == (e_cpu.step, e_cpu.particle), (str(e_gpu), str(e_cpu))
         assert e_gpu.reason.split("(")[0] == e_cpu.reason.split("(")[0], (str(e_gpu), str(e_cpu))
+
+
+def dense_chain():
+    """A line of 12 particles 1.2a apart along the field: beta T has spectral radius > 1.
+
+    The last one is 1.3a from its neighbour, so that no two particles change alike
+    (the worst particle of a diverging sweep is then not a tie)."""
+    cfg = {"N": 12, "phi": 0.002}
+    h = make_params(cfg).h / make_params(cfg).a
+    pos = np.zeros((12, 3)) + h / 2
+    pos[:, 1] = h / 2 + 1.2 * (np.arange(12) - 5.5)
+    pos[-1, 1] += 0.1
+    return pos, cfg
+
+
+@pytest.mark.parametrize("cfg, reason", [
+    ({"dipole_solver": "cg", "dipole_tolerance": 1e-10, "dipole_iterations": 100}, "not positive definite"),
+    ({"dipole_tolerance": 1e-10, "dipole_iterations": 100}, "diverge"),
+    ({"dipole_iterations": 4}, "diverge"),
+])
+def test_solver_errors_match_cpu(cfg, reason):
+    pos, base = dense_chain()
+    p = make_params({**base, **cfg})
+    pinned = np.zeros(p.N, np.int8)
+    e_cpu = _failure(CPUBackend, p, pos.copy(), pinned.copy())
+    e_gpu = _failure(CUDABackend, p, pos.copy(), pinned.copy())
+    assert reason in e_cpu.reason
+    assert (e_gpu.step, e_gpu.particle, e_gpu.reason) == (e_cpu.step, e_cpu.particle, e_cpu.reason)
+
+
+def test_tolerance_not_reached_matches_cpu():
+    p0, pos, pinned = lattice()
+    for cfg in ({"dipole_tolerance": 1e-14, "dipole_iterations": 3},
+                {"dipole_solver": "cg", "dipole_tolerance": 1e-14, "dipole_iterations": 2}):
+        p = make_params({"N": p0.N, "phi": p0.phi, "shear_rate": p0.shear_rate, **cfg})
+        e_cpu = _failure(CPUBackend, p, pos.copy(), pinned.copy())
+        e_gpu = _failure(CUDABackend, p, pos.copy(), pinned.copy())
+        assert "did not reach" in e_cpu.reason
+        assert (e_gpu.step, e_gpu.particle) == (e_cpu.step, e_cpu.particle)
+        assert e_gpu.reason.split("(")[0] == e_cpu.reason.split("(")[0]
 
 
 def test_runner_records_cuda_and_matches_cpu():

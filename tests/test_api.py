@@ -108,6 +108,10 @@ def test_both_backends_implement_the_interface():
     assert interface <= _public(CPUBackend) and interface <= _public(CUDABackend)
     assert {"begin_step", "finish_step", "moments", "forces", "plate_forces", "contact_pairs", "chain_counts",
             "state", "sweep", "checkpoint_state", "restore", "dipole_residual", "supports"} <= interface
+    for cls in (CPUBackend, CUDABackend):  # both run every option of docs/MODEL.md
+        for cfg in ({}, {"far_every": 8, "r_split": 4.0}, {"dipole_solver": "cg", "dipole_tolerance": 1e-8},
+                    {"dipole_tolerance": 1e-6, "dipole_iterations": 10}, {"precision": "float32"}):
+            assert cls.supports(make_params(cfg)) == [], (cls, cfg)
 
 
 class _NoMultirate:

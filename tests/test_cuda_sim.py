@@ -27,8 +27,9 @@ def case_names():
     return [n.name for n in tree.body if isinstance(n, ast.FunctionDef) and n.name.startswith("test_")]
 
 
-# the longest case (two precisions) goes to the first child, everything else to the second
-FIRST_CHILD = ("test_steps_match_cpu",)
+# the two longest cases (the paper's settings in two precisions, the quick study's over 24
+# steps) go to the first child, everything else to the second
+FIRST_CHILD = ("test_steps_match_cpu", "test_quick_study_float64_matches_cpu")
 
 
 def _run_children(groups, tmp):

@@ -316,11 +316,9 @@ class CUDABackend(Backend):
         """
         n = self.n
         if self.far is None:
-            h = float(self.cg.h)
-            mean = min(n - 1, n * 4.0 / 3.0 * np.pi * self.p.r_split ** 3 / h ** 3)
             self.far = {"h_far": cuda.device_array((n, 3), self.dtype),
                         "f_far": cuda.device_array((n, 3), self.dtype), "step": 0, "early": False}
-            self._near_arrays(_round_up(ROW_SLACK * mean + 16))
+            self._near_arrays(default_near_capacity(n, self.p.r_split, float(self.cg.h)))
         far = self.far
         self._rows = self._full_rows()
         reset_report[1, 32](self.report, n)
@@ -530,7 +528,7 @@ class CUDABackend(Backend):
         if self.far is not None:
             arrs += [self.far[k] for k in ("h_far", "f_far", "near", "n_near")]
         if self.cg_work is not None:
-            arrs += [self.cg_work[k] for k in ("r", "d", "q", "b")]
+            arrs += [self.cg_work[k] for k in ("r", "d", "q", "b", "partial")]
         return int(sum(a.size * a.dtype.itemsize for a in arrs)) + self.nl.nbytes()
 
     def provenance(self):
@@ -556,6 +554,13 @@ class CUDABackend(Backend):
         return 0 if self.far is None else int(self.far["near"].shape[0])
 
 
+def default_near_capacity(n, r_split, h):
+    """Initial capacity of the multirate near rows: ROW_SLACK times the mean number of
+    particles within ``r_split`` [a] in a uniform fluid of ``n`` in a box of side ``h`` [a], + 16."""
+    mean = min(n - 1, n * 4.0 / 3.0 * np.pi * r_split ** 3 / h ** 3)
+    return _round_up(ROW_SLACK * mean + 16)
+
+
 def bytes_per_particle(precision, capacity, near_capacity=0, cg=False):
     """Device memory per particle [bytes] of a run with neighbour-row ``capacity``.
 
@@ -567,8 +572,8 @@ def bytes_per_particle(precision, capacity, near_capacity=0, cg=False):
     grid (3 x 4 bytes per cell) comes on top. A multirate run
     (``near_capacity`` > 0) adds the held far field and force (2 x 3 x 4 or
     8), the near rows (4 x near_capacity) and their lengths (4); conjugate
-    gradients (``cg``) four work arrays (4 x 3 x 4 or 8) and one float64 per
-    thread block.
+    gradients (``cg``) four work arrays (4 x 3 x 4 or 8), and one float64 per
+    thread block on top.
     """
     real = np.dtype(precision).itemsize
     out = 4 * 24 + 24 + 5 * 3 * real + 2 + 2 * 4 + 4 + 16 + 4 * int(capacity) + 10
