@@ -40,8 +40,9 @@ fixed:
   # of 0.2-2.
   t_end: 2.0e-3             # [s]
   seed: 0
-  backend: cpu
-  precision: auto           # float64 on cpu
+  # No backend: the profile sets it (docs/pipeline.md "Profiles"); the run
+  # file records the one each run took.
+  precision: auto           # float64 on the CPU, float32 on CUDA
   metrics_every: 10         # one sample every 4 us
   checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
 

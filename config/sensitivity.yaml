@@ -32,8 +32,7 @@ sensitivity:
     far_every: 8              # steps between far-field evaluations (kept in steps when dt is scaled)
     r_split: 4.0              # near/far split in radii
     t_end: 2.0e-3             # [s] the paper's span
-    backend: cpu
-    precision: auto           # float64 on cpu
+    precision: auto           # float64 on the CPU, float32 on CUDA; the profile sets the backend
     metrics_every: 10         # at the reference dt: one sample every 4 us (kept per run)
     checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
 

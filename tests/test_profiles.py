@@ -41,6 +41,7 @@ def test_make_site_writes_the_per_user_profile(tmp_path):
     site = yaml.safe_load((out / "config.yaml").read_text())
     assert "slurm_account" not in site["default-resources"]
     assert site["set-resources"]["simulate"]["gpu"] == 0 and site["set-resources"]["bench"]["gpu"] == 0
+    assert site["config"] == ["backend=cpu"] and tracked["config"] == ["backend=cuda"]
 
 
 def expected(N, n_steps, cpu):
@@ -71,7 +72,12 @@ def test_simulate_jobs_ask_memory_and_time_from_N():
     for n, got in paper.items():  # paper.yaml: backend cuda, 40000 steps
         assert got == expected(n, 40000, cpu=False), n
     assert paper[1000000] == (5598, 1750)
-    quick = simulate_resources()  # config/config.yaml: backend cpu, 2 ms at dt = 4e-7 s
+    # config/config.yaml names no backend, 2 ms at dt = 4e-7 s: without a profile the runs
+    # are auto (the CPU's time limit bounds both), the gpu-local profile makes them cuda
+    quick = simulate_resources()
     assert sorted(quick) == [1380, 10480]
     for n, got in quick.items():
         assert got == expected(n, 5000, cpu=True), n
+    quick_gpu = simulate_resources("--profile", "workflow/profiles/gpu-local")
+    for n, got in quick_gpu.items():
+        assert got == expected(n, 5000, cpu=False), n

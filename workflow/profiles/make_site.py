@@ -8,9 +8,9 @@ The tracked profile holds what every site shares (executor, threads, GPUs
 per job); the account and partitions of one user at one site live only in
 the generated, git-ignored workflow/profiles/site/config.yaml. Rerun this
 after the tracked profile changes. ``--no-gpu`` asks for no GPUs (a
-CPU-only cluster: simulate and bench jobs then run on the CPU backend when
-the study's backend is auto or cpu). ``--set RULE.KEY=VALUE`` adds any
-other resource (e.g. ``--set simulate.gpu_model=a100``).
+CPU-only cluster) and sets the runs' backend to cpu (the study config's
+top-level ``backend``; the template's is cuda). ``--set RULE.KEY=VALUE``
+adds any other resource (e.g. ``--set simulate.gpu_model=a100``).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TEMPLATE = os.path.join(HERE, "slurm", "config.yaml")
-GPU_RULES = ("simulate", "bench")
+GPU_RULES = ("simulate", "sensitivity_simulate", "bench")
 
 
 def site_profile(template: dict, partition: str, gpu_partition: str, account: str | None = None,
@@ -40,6 +40,9 @@ def site_profile(template: dict, partition: str, gpu_partition: str, account: st
         per_rule.setdefault(rule, {})["slurm_partition"] = gpu_partition
         if not gpu:
             per_rule[rule]["gpu"] = 0
+    if not gpu:
+        profile["config"] = [item for item in profile.get("config", []) if not item.startswith("backend=")]
+        profile["config"].append("backend=cpu")
     for (rule, key), value in (extra or {}).items():
         per_rule.setdefault(rule, {})[key] = value
     return profile

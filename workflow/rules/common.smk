@@ -146,8 +146,12 @@ def expand_sweep(cfg):
 
 
 def run_parameters(point):
-    """The complete simcore configuration of one run (every parameter, simcore-validated)."""
-    merged = dict(config["fixed"])
+    """The complete simcore configuration of one run (every parameter, simcore-validated).
+
+    The backend is the study's when it names one, else the top-level `backend`
+    (set by the profile; auto without one)."""
+    merged = {"backend": config["backend"]}
+    merged.update(config["fixed"])
     merged.update(POINTS[point])
     try:
         p = make_params(merged)

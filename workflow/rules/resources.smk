@@ -30,9 +30,9 @@ def simulate_runtime(wildcards):
     """Minutes: the margin x steps x seconds per step, + 10 min for start-up and compilation."""
     prm = RUN_PARAMETERS[wildcards.point]
     n_steps = int(round(prm["t_end"] / prm["dt"]))
-    if prm["backend"] == "cpu":
+    if prm["backend"] != "cuda":  # auto may land on the CPU: the CPU's time bounds both
         per_step, margin = CPU_STEP_S + CPU_STEP_PER_PARTICLE_S * prm["N"], TIME_MARGIN["cpu"]
-    else:  # auto or cuda: the jobs that hold a GPU
+    else:  # the jobs that hold a GPU
         per_step, margin = GPU_STEP_PER_PARTICLE_S * prm["N"], TIME_MARGIN["gpu"]
     return int(math.ceil(margin * n_steps * per_step / 60.0)) + 10
 

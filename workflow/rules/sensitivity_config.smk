@@ -54,7 +54,7 @@ def sens_run_parameters(cfg, sub, coords):
     point's, with dt = aligned_dt(run, base) (base dt / n, n = ceil(tau_c(base) /
     tau_c(run))) and metrics_every = n x the base's, so that every run samples at the
     base's times (when scale_dt), validated by simcore."""
-    prm = dict(sub["fixed"], **coords)
+    prm = {"backend": config["backend"], **sub["fixed"], **coords}  # the profile's backend unless the study names one
     try:
         base = make_params(cfg["base"])
         p = make_params(prm)
@@ -117,7 +117,8 @@ def sens_stab_settings(cfg):
     for combo in itertools.product(*axes.values()):
         point = dict(zip(axes, combo))
         name = posixpath.join(*(f"{k}~{format_value(v)}" for k, v in point.items()))
-        prm = dict(cfg["base"], dt=cfg["stability"]["search"]["dt_start"], t_end=cfg["stability"]["search"]["t_end"])
+        prm = {"backend": config["backend"], **cfg["base"], "dt": cfg["stability"]["search"]["dt_start"],
+               "t_end": cfg["stability"]["search"]["t_end"]}
         prm.update(point)
         try:
             out[name] = {"point": point, "params": dict(make_params(prm).as_dict(), seed=cfg["base_seeds"][0])}

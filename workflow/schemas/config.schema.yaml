@@ -89,6 +89,15 @@ properties:
       r_split: {$ref: "params.schema.yaml#/$defs/r_split"}
       metrics_every: {$ref: "params.schema.yaml#/$defs/metrics_every"}
       checkpoint_every: {$ref: "params.schema.yaml#/$defs/checkpoint_every"}
+  backend:
+    enum: [auto, cpu, cuda]
+    default: auto
+    description: >
+      the backend of every run whose `fixed` or `sweep` names none; the
+      profile sets it (`config: [backend=cuda]` in workflow/profiles/gpu-local,
+      docs/pipeline.md "Profiles"). auto takes CUDA where a usable GPU is
+      present and the CPU otherwise; the run file records the backend chosen
+      and why CUDA was passed over (cuda_unavailable_reason)
   snapshots:
     description: >
       which frames (positions, moments, pinning) a run file keeps:

@@ -7,6 +7,11 @@
 # else runs). A benchmark job takes all --cores (see workflow/rules/simulate.smk).
 set-threads:
   simulate: 1
+# The backend of every run whose study config names none (the study config's
+# top-level `backend`); local runs are CPU runs. A `--config` on the command
+# line replaces this list: repeat backend=cpu in it.
+config:
+  - backend=cpu
 printshellcmds: true
 rerun-incomplete: true
 show-failed-logs: true

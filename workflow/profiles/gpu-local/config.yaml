@@ -11,8 +11,15 @@ resources:
 set-resources:
   simulate:
     gpu: 1
+  sensitivity_simulate:
+    gpu: 1
   bench:
     gpu: 1
+# The backend of every run whose study config names none (the study config's
+# top-level `backend`): the GPU jobs above run on CUDA. A `--config` on the
+# command line replaces this list: repeat backend=cuda in it.
+config:
+  - backend=cuda
 set-threads:
   simulate: 1   # the host side of a CUDA run
   bench: 1

@@ -21,9 +21,16 @@ set-threads:
 set-resources:
   simulate:
     gpu: 1
+  sensitivity_simulate:
+    gpu: 1
   bench:
     gpu: 1
     runtime: 60
     mem_mb: 32000
   final_state:
     mem_mb: 16000        # one frame of the largest run, chains with networkx (1e6 particles)
+# The backend of every run whose study config names none (the study config's
+# top-level `backend`): the GPU jobs above run on CUDA (make_site.py --no-gpu
+# writes backend=cpu). A `--config` on the command line replaces this list.
+config:
+  - backend=cuda

@@ -291,7 +291,7 @@ def evaluate(prm, pos_m, pinned, repeats):
 
     The time: :func:`simcore.bench.time_evaluations` over ``repeats`` evaluations (0: not timed).
     """
-    prm = dict(prm, backend="cpu")  # CG and dipole_tolerance are CPU-only
+    prm = dict(prm, backend="cpu")  # timed on the CPU, as every cost this study compares
     ev = simcore.evaluate(prm, pos_m, pinned)
     seconds = time_evaluations(prm, pos_m, pinned, repeats)[0] if repeats else float("nan")
     return ev.moments, ev.forces, ev.sweeps, seconds
