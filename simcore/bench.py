@@ -41,13 +41,13 @@ class StepTimer:
     """
 
     def __init__(self, config, initial=None, warmup=3):
-        from .backend import create, select
+        from .backends import create, select
         from .initial import random_state
         from .params import Params, make_params
         from .units import make_consts
 
         p = config if isinstance(config, Params) else make_params(config)
-        name, _ = select(p)
+        name = select(p).name
         if initial is None:
             pos, pinned = random_state(p, make_consts(p, np.float64)), np.zeros(p.N, np.int8)
         else:

@@ -42,7 +42,7 @@ def main(args) -> int:
 
 
 def main_cpu(args) -> int:
-    from .backend import select
+    from .backends import select
     from .bench import bench_config, machine_name, peak_rss_mb, time_steps
     from .files import write_csv
     from .params import ConfigError, make_params, parse_assignment
@@ -63,9 +63,10 @@ def main_cpu(args) -> int:
         print("settings: " + ", ".join(f"{k}={v}" for k, v in extra.items()), file=sys.stderr)
     for N in Ns:
         p = make_params(bench_config(N, args.backend, args.precision, **extra))
-        backend_name, reason = select(p)
-        if backend_name != args.backend:
-            print(f"bench: backend {args.backend} unavailable: {reason}", file=sys.stderr)
+        try:
+            backend_name = select(p).name
+        except ConfigError as e:  # the named backend is unavailable or cannot run these settings
+            print(f"bench: {e}", file=sys.stderr)
             return 2
         name = name or machine_name(backend_name)
         steps = args.steps or max(3, min(200, int(2e6 / N)))

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .backend import create
+from .backends import create
 from .geometry import minimum_image
 from .initial import remove_overlaps
 from .units import make_consts
