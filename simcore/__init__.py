@@ -33,11 +33,12 @@ from .measure import METRICS  # noqa: E402
 from .params import SPEC, ConfigError, Param, Params, make_params, parameter_group  # noqa: E402
 
 
-def run(config, initial=None, *, checkpoint=None, progress=False, continue_from=None):
-    """Run the model; see :func:`simcore.runner.run`. Returns an xarray.Dataset."""
+def run(config, initial=None, *, checkpoint=None, progress=False, progress_every=2.0, continue_from=None):
+    """Run the model; see :func:`simcore.runner.run` (the same defaults). Returns an xarray.Dataset."""
     from .runner import run as _run
 
-    return _run(config, initial, checkpoint=checkpoint, progress=progress, continue_from=continue_from)
+    return _run(config, initial, checkpoint=checkpoint, progress=progress, progress_every=progress_every,
+                continue_from=continue_from)
 
 
 def random_state(config):

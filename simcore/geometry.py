@@ -23,8 +23,3 @@ def minimum_image(d, h):
 def distances(a, b, h):
     """|a - b| per row [units of a], minimum image in x and z; a, b (N, 3)."""
     return np.sqrt((minimum_image(np.asarray(a, np.float64) - b, h) ** 2).sum(axis=-1))
-
-
-def pair_distance(pos, i, j, h):
-    """r_ij for index arrays ``i``, ``j`` into positions (N, 3), minimum image in x and z."""
-    return distances(pos[i], pos[j], h)

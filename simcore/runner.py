@@ -107,7 +107,7 @@ def _stop_requests():
             signal.signal(s, h)
 
 
-def run(config, initial=None, *, checkpoint=None, progress=True, progress_every=2.0, continue_from=None):
+def run(config, initial=None, *, checkpoint=None, progress=False, progress_every=2.0, continue_from=None):
     """Run the model and return the run Dataset (schema: README "Run file").
 
     ``config``: a flat mapping of parameters (or a :class:`Params`); missing

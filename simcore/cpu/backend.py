@@ -35,7 +35,7 @@ from ..geometry import minimum_image
 from ..measure import force_sums, host_chain_counts
 from ..units import make_consts, repulsion_inv_range
 from . import dipoles, integrate, kernels
-from .neighbors import VerletList, max_displacement2, scatter_windows
+from .neighbors import VerletList, count_within, max_displacement2, scatter_windows
 
 SKIN = 0.5  # Verlet skin [a]; shrunk to fit small boxes
 
@@ -365,9 +365,11 @@ class CPUBackend(Backend):
         """Nothing to wait for: the CPU kernels return when they are done."""
 
     def pair_count_within_cutoff(self):
-        """Unordered pairs closer than R_c at the current positions."""
-        self.begin_step()
-        return int(np.count_nonzero(self.geom[3]))
+        """Unordered pairs closer than R_c at the current positions (no evaluation, no state change
+        but a list build when the run has none yet: the first step would build the same list)."""
+        if self.nl.ref is None:
+            self._update_list(at_step_start=True)
+        return int(count_within(self.pos, self.nl.start, self.nl.index, self.c64))
 
     def provenance(self):
         import numba

@@ -140,6 +140,19 @@ def build_verlet(pos, r_list, c, half=False):
     return row_start, index
 
 
+@cpu_func
+def count_within(pos, start, index, c):
+    """Listed pairs (i < j) closer than R_c at ``pos`` [a] (minimum image in x and z)."""
+    count = 0
+    for i in range(pos.shape[0]):
+        for q in range(start[i], start[i + 1]):
+            j = index[q]
+            dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
+            if dx * dx + dy * dy + dz * dz < c.rc2:
+                count += 1
+    return count
+
+
 @cpu_kernel
 def max_displacement2(pos, ref, c):
     """Largest squared displacement of ``pos`` from ``ref`` (minimum image) [a^2]."""
