@@ -11,8 +11,8 @@ of config/accuracy.yaml), and compares each with the study's reference:
 * steady errors (mean over the last quarter of the span, (X - X_ref) / |X_ref|)
   and time-series errors (rms of X(t) - X_ref(t) over mean |X_ref|) of c/c0,
   L/L0 and the stress, against the reference series stored in the committed
-  ``results/accuracy/accuracy.nc`` (the same formulas as the study's table,
-  :mod:`studies.accuracy_table`);
+  ``results/accuracy/accuracy.nc`` (the same formulas as the study's table:
+  :func:`simcore.analysis.steady` and :func:`simcore.analysis.series_error`);
 * the trajectory error, mean |r - r_ref| / a at 1.92e-5 s, against a rerun of
   the reference over that short window (the committed dataset keeps errors,
   not the reference's positions);
@@ -21,8 +21,8 @@ of config/accuracy.yaml), and compares each with the study's reference:
 * the cost: the runs' seconds per step, taken side by side (blocks of steps
   in turns, :class:`simcore.bench.StepTimer`) at N = 1380 and 10480.
 
-Writes ``OUT.csv`` and ``OUT.md``. It imports the study's table helpers from
-workflow/scripts (run it from the repository root).
+Writes ``OUT.csv`` and ``OUT.md``; run it from the repository root (it reads
+config/accuracy.yaml and results/accuracy/accuracy.nc).
 """
 
 import argparse
@@ -35,11 +35,10 @@ import xarray as xr
 import yaml
 
 import simcore
+from simcore.analysis import series_error, steady
 from simcore.bench import StepTimer, bench_config, machine_name
 from simcore.geometry import minimum_image
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "workflow", "scripts"))
-from studies.accuracy_table import steady, ts_error  # noqa: E402
 
 BASE = "x8_warm1"
 CASES = ("n1380_g0", "n1380_g500")
@@ -113,8 +112,9 @@ def main(argv=None):
                 x = np.full(t.shape, np.nan)
                 x[idx] = ds[m].values
                 xr_ = cref[m].values
-                row[f"err_{m}"] = (steady(x, t, long, frac) - steady(xr_, t, long, frac)) / abs(steady(xr_, t, long, frac))
-                row[f"ts_{m}"] = ts_error(x, xr_, t)
+                mine, ref = steady(t, x, frac, end=long)[0], steady(t, xr_, frac, end=long)[0]
+                row[f"err_{m}"] = (mine - ref) / abs(ref)
+                row[f"ts_{m}"] = series_error(t, x, xr_)
                 if v == BASE:
                     c_base = committed.sel(case=case, variant=BASE)[m].values
                     ok = np.isfinite(c_base) & np.isfinite(x)

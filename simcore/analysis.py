@@ -110,7 +110,7 @@ def cluster_state(lattice, radius, size, physics):
 __all__ = ["spectral_radius", "lattice_sites", "cluster_state", "minimum_image", "distances", "LATTICES",
            "ChainLattice", "chain_lattice_stress", "point_dipole_stress", "point_dipole_prefactor",
            "TIME_QUANTUM", "steady_mask", "steady", "strain", "strain_window_mask", "windowed_peak",
-           "formation_time", "fit_power_law", "local_exponents"]
+           "formation_time", "fit_power_law", "local_exponents", "series_error"]
 
 
 # ---- time series: steady windows, strain, peaks, formation times, power laws -------------------
@@ -139,6 +139,22 @@ def steady(t, x, fraction, end=None):
     x = np.asarray(x, np.float64)[steady_mask(t, fraction, end)]
     x = x[np.isfinite(x)]
     return (float(np.mean(x)), float(np.std(x))) if x.size else (math.nan, math.nan)
+
+
+def series_error(t, x, ref):
+    """The error of a time series against a reference on the same sample times:
+    rms over the samples t > 0 of x(t) - ref(t), over the mean |ref(t)| [1].
+
+    Samples where either is not finite are left out (a run that did not sample
+    there, or stopped); t = 0, the common initial state, is not counted. NaN
+    when no sample is left or the reference is zero.
+    """
+    t, x, ref = (np.asarray(v, np.float64) for v in (t, x, ref))
+    ok = np.isfinite(x) & np.isfinite(ref) & (t > 0)
+    if not ok.any():
+        return math.nan
+    scale = np.mean(np.abs(ref[ok]))
+    return float(np.sqrt(np.mean((x[ok] - ref[ok]) ** 2)) / scale) if scale > 0 else math.nan
 
 
 def strain(t, shear_rate):
