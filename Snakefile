@@ -1,8 +1,9 @@
-# The MR-fluid study: config -> simcore runs -> aggregated datasets -> figures and Table 1.
+# The MR-fluid studies: config -> simcore runs -> aggregated datasets -> figures and tables.
 #
 #   snakemake --cores 2                                   the quick study (config/config.yaml)
 #   snakemake --configfile config/paper.yaml --profile workflow/profiles/slurm
 #   snakemake figures --cores 1 --config from_datasets=True   figures and tables only
+#   snakemake accuracy | stability | sensitivity | reproduction --cores 2   a side study
 #
 # See docs/pipeline.md.
 
@@ -12,20 +13,13 @@ min_version("9.0")
 
 
 # A study config given with --configfile replaces the default one instead of
-# being merged into it, so that two studies' sweeps never mix.
+# being merged into it, so that two studies' sweeps never mix. It is the only
+# config file Snakemake reads: common.smk validates and freezes it into CONFIG,
+# the copy that everything after it reads; a side study's config
+# (config/<study>.yaml) is read only when one of its targets is asked for.
 if not workflow.overwrite_configfiles:
 
     configfile: "config/config.yaml"
-
-
-# The side studies' configs, each under its study's key (accuracy:, stability:,
-# sensitivity:). Every config file is read here, before common.smk, which
-# validates, normalises and freezes the config once into CONFIG, the copy that
-# everything after it reads (Snakemake puts the raw --configfile and --config
-# values back into `config` at every configfile line).
-configfile: "config/accuracy.yaml"
-configfile: "config/stability.yaml"
-configfile: "config/sensitivity.yaml"
 
 
 include: "workflow/rules/common.smk"
@@ -53,6 +47,8 @@ rule all:
         [] if FROM_DATASETS else trajectory_files(),
 
 
+# With from_datasets, no rule that runs simcore or reads raw runs is defined: the
+# datasets on disk are given (docs/pipeline.md, "Figures without re-simulating").
 if not FROM_DATASETS:
 
     include: "workflow/rules/simulate.smk"
@@ -61,11 +57,10 @@ if not FROM_DATASETS:
 
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
-
-
 include: "workflow/rules/accuracy.smk"
 include: "workflow/rules/stability.smk"
 include: "workflow/rules/sensitivity.smk"
+include: "workflow/rules/reproduction.smk"
 
 
 # Nothing changed `config` after common.smk froze it (no configfile line below it).

@@ -2,11 +2,10 @@
 #   snakemake accuracy --cores 2          (docs/accuracy.md)
 # Every run is the paper's settings (`paper`) changed by one variant's `set`,
 # compared with a reference run of the same case. Results: results/accuracy/.
-# Read by the Snakefile (configfile) and checked against
-# workflow/schemas/accuracy.schema.yaml; the study's keys sit under `accuracy:` so that
-# they never mix with the paper study's config.
+# Read when a target of the study is asked for (never for the quick study) and
+# checked against workflow/schemas/accuracy.schema.yaml; the study's keys sit
+# under `accuracy:`.
 accuracy:
-  study: accuracy
   checkpoint_every: 2000      # steps; a killed run resumes from its last checkpoint
 
   # The paper's settings (MODEL.md defaults, spelled out); every run starts here.

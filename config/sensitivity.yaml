@@ -1,14 +1,13 @@
 # The sensitivity study (issue 14): one sub-study per knob around the paper's
 # point, each an ordinary study of the main pipeline (the simulate and
-# aggregate rules' scripts, the sweep expansion of common.smk) with the knob
-# as a sweep dimension.
+# aggregate rules, results/sensitivity/<knob>/) with the knob as a sweep
+# dimension.
 #   snakemake sensitivity --cores 2          (docs/pipeline.md, "The sensitivity study")
-# Read by the Snakefile (configfile) and checked against
-# workflow/schemas/sensitivity.schema.yaml, then every sub-study against the
-# main study schema (config.schema.yaml); the keys sit under `sensitivity:` so
-# that they never mix with the paper study's config.
+# Read when a target of the study is asked for (never for the quick study) and
+# checked against workflow/schemas/sensitivity.schema.yaml, then every
+# sub-study against the main study schema (config.schema.yaml); the keys sit
+# under `sensitivity:`.
 sensitivity:
-  study: sensitivity
 
   # The paper's point (N = 1380, 500 1/s) with the quick study's settings
   # (config/config.yaml: dt 4e-7 s, one warm-started sweep, the far field

@@ -2,11 +2,10 @@
 # and the spectral radius of the mutual-dipole iteration on chain states and
 # close-packed clusters.
 #   snakemake stability --cores 2          (docs/stability.md)
-# Read by the Snakefile (configfile) and checked against
-# workflow/schemas/stability.schema.yaml; the study's keys sit under `stability:` so that
-# they never mix with the paper study's config.
+# Read when a target of the study is asked for (never for the quick study) and
+# checked against workflow/schemas/stability.schema.yaml; the study's keys sit
+# under `stability:`.
 stability:
-  study: stability
   checkpoint_every: 200       # steps of the chain-forming runs; a killed run resumes from here
 
   # The paper's physics; every run starts here (N = 1380, the paper's smallest system).

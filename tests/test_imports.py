@@ -1,22 +1,26 @@
-"""The import graph of simcore: no cycles, and the backend interface imports no backend.
+"""The import graphs of simcore and of the study code (workflow/scripts/studies): no
+cycles, and simcore's backend interface imports no backend.
 
 A static check (the imports read from the source with ast, nothing
 imported), so that it sees the imports inside functions too: a cycle hidden
 behind a function-level import still ties modules together (the interface
-module used to import both backends, which both import it).
+module used to import both backends, which both import it; the paper's
+figures and the topology figures used to import each other).
 """
 
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / "simcore"
+REPO = Path(__file__).resolve().parents[1]
+PACKAGE = REPO / "simcore"
+STUDIES = REPO / "workflow" / "scripts" / "studies"
 
 
-def modules():
-    """{dotted name: (path, is_package)} of every module of simcore."""
+def modules(package=PACKAGE):
+    """{dotted name: (path, is_package)} of every module of a package (simcore by default)."""
     out = {}
-    for path in sorted(PACKAGE.rglob("*.py")):
-        parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    for path in sorted(package.rglob("*.py")):
+        parts = list(path.relative_to(package.parent).with_suffix("").parts)
         is_pkg = parts[-1] == "__init__"
         out[".".join(parts[:-1] if is_pkg else parts)] = (path, is_pkg)
     return out
@@ -28,10 +32,11 @@ def _resolve(module, is_pkg, level, name):
     return ".".join(base + ([name] if name else []))
 
 
-def import_graph(top_level_only):
-    """{module: set of simcore modules it imports}; ``top_level_only``: skip imports
+def import_graph(top_level_only, package=PACKAGE):
+    """{module: set of the package's modules it imports}; ``top_level_only``: skip imports
     inside functions and classes (what runs when the module is imported)."""
-    mods = modules()
+    mods = modules(package)
+    top = package.name
     graph = {}
     for name, (path, is_pkg) in mods.items():
         tree = ast.parse(path.read_text())
@@ -46,11 +51,11 @@ def import_graph(top_level_only):
         deps = set()
         for node in nodes:
             if isinstance(node, ast.Import):
-                deps.update(a.name for a in node.names if a.name.startswith("simcore"))
+                deps.update(a.name for a in node.names if a.name.split(".")[0] == top)
             elif isinstance(node, ast.ImportFrom):
                 if node.level:
                     target = _resolve(name, is_pkg, node.level, node.module)
-                elif (node.module or "").startswith("simcore"):
+                elif (node.module or "").split(".")[0] == top:
                     target = node.module
                 else:
                     continue
@@ -110,3 +115,28 @@ def test_the_interface_and_the_registry_are_in_no_cycle():
     for comp in cycles(graph):
         assert not comp & {"simcore.backend", "simcore.backends"}, comp
     assert "simcore.backends" not in graph["simcore.cpu.backend"] | graph["simcore.cuda.backend"]
+
+
+def test_the_study_code_has_no_import_cycle():
+    graph = import_graph(top_level_only=False, package=STUDIES)
+    assert {"studies.figures", "studies.paper_figures", "studies.topology_figures", "studies.plotkit"} <= set(graph)
+    assert cycles(graph) == []
+    # the figure registry names both figure modules; they share the plotting kit, not each other
+    assert {"studies.paper_figures", "studies.topology_figures"} <= graph["studies.figures"]
+    for name in ("studies.paper_figures", "studies.topology_figures"):
+        assert "studies.plotkit" in graph[name]
+        assert not graph[name] & {"studies.paper_figures", "studies.topology_figures", "studies.figures"}
+    # the specs know nothing of plotting or of the studies' computations
+    for name in ("studies.spec", "studies.validate", "studies.catalog"):
+        assert graph[name] <= {"studies.spec", "studies.validate", "studies.accuracy_spec", "studies.stability_spec",
+                               "studies.sensitivity_spec", "studies.reproduction_spec"}, name
+
+
+def test_the_study_graph_sees_the_old_cycle(tmp_path):
+    pkg = tmp_path / "studies"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("def f():\n    from .b import g\n")
+    (pkg / "b.py").write_text("from .a import f\n")
+    assert cycles(import_graph(top_level_only=False, package=pkg)) == [{"studies.a", "studies.b"}]
+    assert cycles(import_graph(top_level_only=True, package=pkg)) == []

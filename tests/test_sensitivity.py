@@ -133,7 +133,6 @@ def tiny_sensitivity(c):
                   "dipole_model": {"values": ["fixed", "mutual"], "seeds": [0, 1]}}
     c["stability"]["search"].update(t_end=4.0e-6, dt_start=1.6e-6, bisections=1, frames=10)
     c["fits"] = ["H0"]
-    c["study"] = "sens_tiny"
 
 
 @pytest.mark.slow
@@ -142,7 +141,7 @@ def test_sensitivity_study_end_to_end(tmp_path):
     edit_config(wd, tiny_sensitivity)
     out = snakemake(wd, "sensitivity", "--cores", "2")
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-6000:]
-    res = wd / "results" / "sens_tiny"
+    res = wd / "results" / "sensitivity"
     # the knob's runs at the base values are the base runs: made once
     assert not (res / "H0" / "runs" / "H0~100000").exists()
     assert not (res / "dipole_model" / "runs" / "dipole_model~mutual").exists()
@@ -152,7 +151,7 @@ def test_sensitivity_study_end_to_end(tmp_path):
     assert slow["dt"] == pytest.approx(4e-7) and slow["metrics_every"] == 5
     ds = xr.open_dataset(res / "H0" / "summary.nc")
     assert list(ds["H0"].values) == [5e4, 1e5, 2e5] and ds.sizes["seed"] == 1
-    assert ds["H0"].attrs["units"] == "A/m" and ds.attrs["study"] == "sens_tiny/H0"
+    assert ds["H0"].attrs["units"] == "A/m" and ds.attrs["study"] == "sensitivity/H0"
     base = xr.open_dataset(res / "base" / "summary.nc")
     assert base.sizes["seed"] == 2
     # the base run, read through the H0 sub-study, is the same run

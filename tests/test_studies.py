@@ -197,9 +197,10 @@ def snakemake(cwd, *args, timeout=300):
 
 @pytest.mark.slow  # every dry run parses both studies already (test_workflow.py)
 @pytest.mark.parametrize("target, rules", [
-    ("accuracy", ("accuracy_reference", "accuracy_run", "accuracy_collect", "accuracy_timing",
-                  "accuracy_solvers", "accuracy_table", "accuracy_figure")),
-    ("stability", ("stability_search", "stability_map", "stability_chain_run", "stability_spectral")),
+    ("accuracy", ("simulate", "accuracy_collect", "accuracy_timing", "accuracy_solvers", "accuracy_solvers_table",
+                  "accuracy_table", "accuracy_figure")),
+    ("stability", ("stability_search", "stability_trials", "stability_map", "simulate", "stability_spectral",
+                   "stability_spectral_report")),
 ])
 def test_study_target_lists_its_jobs(tmp_path, target, rules):
     out = snakemake(workdir(tmp_path), "-n", target)
@@ -232,7 +233,7 @@ def test_bad_study_config_names_the_key(tmp_path, study, edit, names):
 def tiny_accuracy(cfg):
     """config/accuracy.yaml cut to N = 500 and 600, a few variants and spans of 8 and 4 samples."""
     acc = cfg["accuracy"]
-    acc.update(study="acc_tiny", spans={"long": 1.28e-5, "short": 6.4e-6}, trajectory_time=6.4e-6,
+    acc.update(spans={"long": 1.28e-5, "short": 6.4e-6}, trajectory_time=6.4e-6,
                cases={"n500_g0": {"N": 500, "shear_rate": 0, "span": "long"},  # N >= 478 for cutoff 10
                       "n500_g500": {"N": 500, "shear_rate": 500, "span": "long"},
                       "n600_g500": {"N": 600, "shear_rate": 500, "span": "short"}},
@@ -253,7 +254,6 @@ def tiny_accuracy(cfg):
 
 def tiny_stability(cfg):
     st_ = cfg["stability"]
-    st_["study"] = "stab_tiny"
     st_["base"]["N"] = 300
     st_["settings"] = {"precision": ["float64"], "dipoles": {"mutual3": st_["settings"]["dipoles"]["mutual3"]},
                        "shear_rate": [500]}
@@ -276,7 +276,7 @@ def test_accuracy_study_end_to_end(tmp_path):
     edit_config(wd, "accuracy", tiny_accuracy)
     out = snakemake(wd, "accuracy", "--cores", "2", timeout=1200)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-6000:]
-    res = wd / "results" / "acc_tiny"
+    res = wd / "results" / "accuracy"
     import xarray as xr
 
     ds = xr.open_dataset(res / "accuracy.nc")
@@ -308,7 +308,7 @@ def test_stability_study_end_to_end(tmp_path):
     shutil.copy(REPO / "results" / "quick" / "final_state.nc", wd / "given" / "final_state.nc")
     out = snakemake(wd, "stability", "--cores", "2", timeout=1200)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-6000:]
-    res = wd / "results" / "stab_tiny"
+    res = wd / "results" / "stability"
     trials = simcore.read_csv(str(res / "trials.csv"))
     assert any(r["stable"] == "True" for r in trials) and any(r["stable"] == "False" for r in trials)
     table = simcore.read_csv(str(res / "table.csv"))

@@ -1,7 +1,8 @@
 """Unit tests of the study algorithms (workflow/scripts/studies): the dt bisection,
-the stability map's verdict, steady values and time-series errors, the steady
-window of the aggregation, the smallest pair distance, the perturbed initial
-state and the failure record of a study point."""
+the stability map's verdict, steady values and time-series errors (as the
+accuracy table takes them from simcore.analysis), the steady window of the
+aggregation, the smallest pair distance, the perturbed initial state and the
+failure record of a study point."""
 
 import math
 
@@ -11,7 +12,8 @@ import xarray as xr
 
 from simcore.geometry import minimum_image
 from simcore.params import make_params
-from studies import accuracy, accuracy_table, common, paper, stability
+from simcore import analysis
+from studies import common, paper, stability
 
 SEARCH = {"dt_start": 1e-7, "dt_min": 1e-9, "dt_max": 1e-5, "bisections": 4}
 
@@ -54,23 +56,29 @@ def test_map_summary():
     assert none["failure_at_dt_unstable"] == "none up to dt_max" and none["dt_stable"] == 1e-7
 
 
+def steady(x, t, span, fraction):
+    """The accuracy table's steady value: the mean over the last fraction of the common span [0, span]."""
+    return analysis.steady(t, x, fraction, end=span)[0]
+
+
 def test_steady_value_is_the_mean_of_the_last_fraction():
     t = np.linspace(0.0, 1.0, 11)
     x = t**2
-    assert accuracy_table.steady(x, t, 1.0, 0.25) == pytest.approx(np.mean(x[8:]))  # t >= 0.75
+    assert steady(x, t, 1.0, 0.25) == pytest.approx(np.mean(x[8:]))  # t >= 0.75
     x[9] = np.nan  # a missing sample is left out
-    assert accuracy_table.steady(x, t, 1.0, 0.25) == pytest.approx(np.mean(x[[8, 10]]))
-    assert accuracy_table.steady(x, t, 0.5, 0.0) == pytest.approx(0.25)  # the window [span, span]
-    assert math.isnan(accuracy_table.steady(x, t, 0.55, 0.0))  # no sample in it
+    assert steady(x, t, 1.0, 0.25) == pytest.approx(np.mean(x[[8, 10]]))
+    assert steady(x, t, 0.5, 0.0) == pytest.approx(0.25)  # the window [span, span]
+    assert math.isnan(steady(x, t, 0.55, 0.0))  # no sample in it
 
 
 def test_time_series_error():
     t = np.arange(5.0)
     ref = np.array([9.0, 2.0, 2.0, 4.0, 4.0])
     x = ref + np.array([100.0, 0.3, -0.3, 0.3, -0.3])  # t = 0 is not counted
-    assert accuracy_table.ts_error(x, ref, t) == pytest.approx(0.3 / 3.0)  # rms 0.3 over mean |ref| 3
-    assert accuracy_table.ts_error(ref, ref, t) == 0.0
-    assert math.isnan(accuracy_table.ts_error(np.full(5, np.nan), ref, t))
+    assert analysis.series_error(t, x, ref) == pytest.approx(0.3 / 3.0)  # rms 0.3 over mean |ref| 3
+    assert analysis.series_error(t, ref, ref) == 0.0
+    assert math.isnan(analysis.series_error(t, np.full(5, np.nan), ref))
+    assert math.isnan(analysis.series_error(t, x, np.zeros(5)))
 
 
 def _series(stress, t):
@@ -123,13 +131,13 @@ def test_min_gap_matches_brute_force():
 
 def test_perturbed_initial_state():
     p = make_params({"N": 300})
-    pos, pinned = accuracy.perturbed_initial(p, 1e-3)
+    pos, pinned = common.perturbed_initial(p, 1e-3)
     base, _ = common.simcore.random_state(p)
     d = minimum_image(pos - base, p.h) / p.a
     assert np.sqrt(np.mean(d**2)) == pytest.approx(1e-3, rel=0.1)
     assert (pos[:, 1] >= p.a).all() and (pos[:, 1] <= p.h - p.a).all()
     assert ((pos[:, [0, 2]] >= 0) & (pos[:, [0, 2]] < p.h)).all() and not pinned.any()
-    again, _ = accuracy.perturbed_initial(p, 1e-3)
+    again, _ = common.perturbed_initial(p, 1e-3)
     np.testing.assert_array_equal(pos, again)
 
 

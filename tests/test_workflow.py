@@ -285,6 +285,48 @@ def test_a_config_file_read_after_the_freeze_is_refused(tmp_path):
     assert "changed after common.smk froze it" in out.stdout + out.stderr
 
 
+# A bad key in every side study's config: none is read for the quick study.
+SIDE_STUDY_BREAKS = {
+    "accuracy": lambda c: c["paper"].update(dtt=1e-7),
+    "stability": lambda c: c["base"].update(k_rp=12.0),
+    "sensitivity": lambda c: c["base"].update(H00=1e5),
+    "reproduction": lambda c: c["base"].update(H00=1e5),
+}
+
+
+def test_side_study_configs_are_read_only_when_asked_for(tmp_path):
+    """A broken config/sensitivity.yaml (and every other side study's) does not stop a dry
+    run of the quick study; it stops `snakemake -n sensitivity`, naming the key."""
+    wd = workdir(tmp_path)
+    for name, edit in SIDE_STUDY_BREAKS.items():
+        path = wd / "config" / f"{name}.yaml"
+        cfg = yaml.safe_load(path.read_text())
+        edit(cfg[name])
+        path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    out = snakemake(wd, "-n")
+    assert job_counts(out.stdout)["simulate"] == 8
+    bad = snakemake(wd, "-n", "sensitivity", check=False)
+    assert bad.returncode != 0
+    assert ("config/sensitivity.yaml: sensitivity: base.H00: not a simcore parameter (did you mean H0?)"
+            in bad.stdout + bad.stderr), bad.stderr[-3000:]
+
+
+def test_reproduction_dry_run_lists_its_jobs(tmp_path):
+    """Every grid an ordinary study (simulate, aggregate, Figs. 4-9), the verdict from all
+    of them; the strain grid continues n1380's 2 ms runs (at 1000 1/s it is that run);
+    N = 103100 last."""
+    out = snakemake(workdir(tmp_path), "-n", "reproduction")
+    counts = job_counts(out.stdout)
+    assert counts["simulate"] == 30 + 10 + 8 + 1
+    assert counts["aggregate"] == 4 and counts["figure"] == 4 * 6 and counts["reproduction_report"] == 1
+    point = "N~1380/shear_rate~50/force_convention~paper/seed~0"
+    assert (f"input: results/reproduction/n1380/runs/{point}/run.nc\n"
+            f"    output: results/reproduction/strain/runs/{point}/run.nc") in out.stdout
+    assert "results/reproduction/strain/runs/N~1380/shear_rate~1000" not in out.stdout
+    assert re.search(r"wildcards: study=reproduction/n103100, point=\S+\n    priority: -10", out.stdout)
+    assert "results/quick" not in out.stdout and "config/sensitivity" not in out.stdout
+
+
 def test_lint_is_clean():
     out = snakemake(REPO, "--lint")
     assert "Congratulations" in out.stdout + out.stderr
@@ -321,8 +363,9 @@ def test_quick_config(tmp_path):
                  marks=pytest.mark.slow),
     pytest.param({"fixed": {"N": "1.5e2x"}}, ["fixed.N: must be a number"], marks=pytest.mark.slow),
     pytest.param({"fixed": {"N": 300.5}}, ["fixed.N: must be an integer"], marks=pytest.mark.slow),
-    pytest.param({"sensitivity": {"base": {"H0": "1e5x"}}},
-                 ["config/sensitivity.yaml: sensitivity: base.H0: must be a number, got '1e5x'"], marks=pytest.mark.slow),
+    pytest.param({"sensitivity": {"base": {"H0": 1e5}}},  # a side study's keys sit in its own file
+                 ["config: (top level): Additional properties are not allowed ('sensitivity' was unexpected)"],
+                 marks=pytest.mark.slow),
     pytest.param({"fixed": {"N": 100}}, ["fixed.N", "N >= 245"], marks=pytest.mark.slow),
     pytest.param({"fixed": {"dipole_model": "mutal"}}, ["fixed.dipole_model"], marks=pytest.mark.slow),
     pytest.param({"sweep": {"seed": [0, 1]}, "fixed": {"seed": 2}}, ["fixed.seed", "also swept"], marks=pytest.mark.slow),

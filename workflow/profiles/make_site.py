@@ -24,7 +24,7 @@ import yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TEMPLATE = os.path.join(HERE, "slurm", "config.yaml")
-GPU_RULES = ("simulate", "sensitivity_simulate", "bench")
+GPU_RULES = ("simulate", "stability_search", "bench")  # the jobs that may run simcore on CUDA
 
 
 def site_profile(template: dict, partition: str, gpu_partition: str, account: str | None = None,

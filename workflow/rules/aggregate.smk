@@ -1,4 +1,7 @@
-# Per-run netCDF files -> one xarray Dataset per study; benchmark CSVs -> Table 1 data.
+# Per-run netCDF -> one xarray Dataset per study; the run Fig. 3 shows; benchmark
+# CSVs -> Table 1 data. The aggregate and final_state rules serve every study
+# that has runs (results/<study>/: the main study, sensitivity/<knob>,
+# reproduction/<grid>), each from its spec (studies.spec.StudySpec).
 
 # Small jobs: on a cluster they run on the submitting machine, not as SLURM jobs.
 localrules:
@@ -8,22 +11,16 @@ localrules:
 
 rule aggregate:
     input:
-        runs=[run_file(point) for point in POINTS],
+        runs=lambda wildcards: study(wildcards.study).run_files(),
     output:
-        timeseries=f"{RESULTS}/timeseries.nc",
-        summary=f"{RESULTS}/summary.nc",
+        timeseries="results/{study}/timeseries.nc",
+        summary="results/{study}/summary.nc",
     params:
-        points=lambda wildcards: [dict(POINTS[p]) for p in POINTS],
-        sweep=lambda wildcards: {k: list(v) for k, v in CONFIG["sweep"].items()},
-        dims=dataset_dims(),
-        coord_attrs=coordinate_attrs(),
-        fixed=fixed_parameters(),
-        steady_fraction=CONFIG["steady_fraction"],
-        study=STUDY,
+        spec=lambda wildcards: study(wildcards.study),
     log:
-        f"{RESULTS}/logs/aggregate.log",
+        "results/{study}/logs/aggregate.log",
     benchmark:
-        f"{RESULTS}/benchmarks/aggregate.tsv"
+        "results/{study}/benchmarks/aggregate.tsv"
     conda:
         "../envs/simcore.yaml"
     script:
@@ -32,16 +29,15 @@ rule aggregate:
 
 rule final_state:
     input:
-        runs=[run_file(point) for point in final_state_points()],
+        runs=lambda wildcards: final_state_runs(study(wildcards.study)),
     output:
-        f"{RESULTS}/final_state.nc",
+        "results/{study}/final_state.nc",
     params:
-        points=final_state_points(),
-        coords=lambda wildcards: [dict(POINTS[p]) for p in final_state_points()],
+        spec=lambda wildcards: study(wildcards.study),
     log:
-        f"{RESULTS}/logs/final_state.log",
+        "results/{study}/logs/final_state.log",
     benchmark:
-        f"{RESULTS}/benchmarks/final_state.tsv"
+        "results/{study}/benchmarks/final_state.tsv"
     conda:
         "../envs/simcore.yaml"
     script:
@@ -50,12 +46,11 @@ rule final_state:
 
 rule table1:
     input:
-        bench=[f"{RESULTS}/bench/N~{n}.csv" for n in bench_N_values()],
+        bench=[f"{RESULTS}/bench/N~{n}.csv" for n in MAIN.settings["bench"]["N"]],
     output:
         f"{RESULTS}/table1.csv",
     params:
-        steps=CONFIG["bench"]["steps"],
-        repeats=CONFIG["bench"]["repeats"],
+        bench=MAIN.settings["bench"],
     log:
         f"{RESULTS}/logs/table1.log",
     benchmark:

@@ -1,4 +1,5 @@
-# Figures 3-9 and Table 1, from the aggregated datasets only.
+# The paper's figures of every study that draws them (the main study,
+# reproduction/<grid>), and Table 1, from the aggregated datasets only.
 
 # Small jobs: on a cluster they run on the submitting machine, not as SLURM jobs.
 localrules:
@@ -16,22 +17,22 @@ rule figures:
 
 rule figure:
     input:
-        unpack(lambda wildcards: figure_inputs(wildcards.fig)),
+        unpack(figure_input),
     output:
         png=report(
-            f"{RESULTS}/figures/{{fig}}.png",
+            "results/{study}/figures/{fig}.png",
             caption="../report/figure.rst",
             category="Figures",
             labels={"figure": "{fig}"},
         ),
-        pdf=f"{RESULTS}/figures/{{fig}}.pdf",
-        caption=f"{RESULTS}/figures/{{fig}}.txt",
+        pdf="results/{study}/figures/{fig}.pdf",
+        caption="results/{study}/figures/{fig}.txt",
     params:
-        study=STUDY,
+        study=lambda wildcards: wildcards.study,
     log:
-        f"{RESULTS}/logs/figures/{{fig}}.log",
+        "results/{study}/logs/figures/{fig}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/figures/{{fig}}.tsv"
+        "results/{study}/benchmarks/figures/{fig}.tsv"
     conda:
         "../envs/simcore.yaml"
     script:

@@ -9,8 +9,8 @@ rule study_config:
     output:
         report(f"{RESULTS}/config.yaml", caption="../report/config.rst", category="Study"),
     params:
-        # the paper study's keys (normalised, defaults filled in), not the side studies'
-        config={k: v for k, v in CONFIG.items() if k not in ("from_datasets", *SIDE_STUDIES)},
+        # the main study's keys (normalised, defaults filled in)
+        config={k: v for k, v in CONFIG.items() if k != "from_datasets"},
     log:
         f"{RESULTS}/logs/study_config.log",
     benchmark:

@@ -4,6 +4,7 @@
 import math
 import os
 
+from simcore import make_params
 from simcore.resources import host_bytes
 
 
@@ -21,14 +22,19 @@ MEM_MARGIN = 1.5
 TIME_MARGIN = {"cpu": 3.0, "gpu": 1.5}  # the GTX 480 bound is already generous
 
 
+def run_parameters(wildcards):
+    """The complete parameters of the run of a simulate job."""
+    return study(wildcards.study).points[wildcards.point]
+
+
 def simulate_mem_mb(wildcards):
     """MB: MEM_MARGIN x simcore.resources.host_bytes of the run."""
-    return int(math.ceil(MEM_MARGIN * host_bytes(make_params(RUN_PARAMETERS[wildcards.point])) / 1e6))
+    return int(math.ceil(MEM_MARGIN * host_bytes(make_params(run_parameters(wildcards))) / 1e6))
 
 
 def simulate_runtime(wildcards):
     """Minutes: the margin x steps x seconds per step, + 10 min for start-up and compilation."""
-    prm = RUN_PARAMETERS[wildcards.point]
+    prm = run_parameters(wildcards)
     n_steps = int(round(prm["t_end"] / prm["dt"]))
     if prm["backend"] != "cuda":  # auto may land on the CPU: the CPU's time bounds both
         per_step, margin = CPU_STEP_S + CPU_STEP_PER_PARTICLE_S * prm["N"], TIME_MARGIN["cpu"]

@@ -1,30 +1,39 @@
-# One simcore run per point of the sweep, and the short benchmark jobs of Table 1.
+# One simcore run per point of a study, the run's frames as a trajectory, and the
+# short benchmark jobs of the main study's Table 1.
 #
-# Threads and GPUs come from the profile (set-threads / set-resources); a rule
-# without them runs on one core. A study point runs in-process
-# (workflow/scripts/studies/common.py, run_point) on exactly the threads
-# Snakemake gave the job; a run that fails leaves a run file with failed = 1
-# and the reason, which the aggregation refuses by name. A simulate job that
-# holds `gpu` slots takes its devices in-process (workflow/scripts/gpu_slot.py,
-# claim) before the run starts.
+# Every study's runs are made here: results/<study>/runs/<point>/run.nc, with
+# the run's complete parameters from the study's spec (studies.spec.RunSpec:
+# the quick and paper grids, the sensitivity and reproduction sub-studies,
+# the accuracy study's variants, the stability study's chain runs). A run
+# that continues a shorter run of the same trajectory has that run file as
+# its input. Threads and GPUs come from the profile (set-threads /
+# set-resources); a rule without them runs on one core. A study point runs
+# in-process (workflow/scripts/studies/common.py, run_point) on exactly the
+# threads Snakemake gave the job; a run that fails leaves a run file with
+# failed = 1 and the reason, which the aggregation refuses by name. A simulate
+# job that holds `gpu` slots takes its devices in-process
+# (workflow/scripts/gpu_slot.py, claim) before the run starts.
 
 
 rule simulate:
+    input:
+        unpack(continued_run),
     output:
-        run=f"{RESULTS}/runs/{{point}}/run.nc",
-        params=f"{RESULTS}/runs/{{point}}/params.yaml",
+        run="results/{study}/runs/{point}/run.nc",
+        params="results/{study}/runs/{point}/params.yaml",
     params:
-        # the complete simcore configuration, also written next to the run file
-        config=lambda wildcards: RUN_PARAMETERS[wildcards.point],
+        # the run's complete simcore configuration (also written next to the run file) and how it starts
+        run=lambda wildcards: study(wildcards.study).run(wildcards.point),
         gpus=machine_gpus,
     resources:
         mem_mb=simulate_mem_mb,
         runtime=simulate_runtime,
         gpu=0,  # profiles give simulate jobs a GPU (set-resources)
+    priority: lambda wildcards: study(wildcards.study).priority_of(wildcards.point)
     log:
-        f"{RESULTS}/logs/simulate/{{point}}.log",
+        "results/{study}/logs/simulate/{point}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/simulate/{{point}}.tsv"
+        "results/{study}/benchmarks/simulate/{point}.tsv"
     conda:
         "../envs/simcore.yaml"
     script:
@@ -34,13 +43,13 @@ rule simulate:
 # The run's frames for OVITO and MDAnalysis (AMBER NetCDF, `simcore export`).
 rule trajectory:
     input:
-        run=f"{RESULTS}/runs/{{point}}/run.nc",
+        run="results/{study}/runs/{point}/run.nc",
     output:
-        f"{RESULTS}/runs/{{point}}/trajectory.nc",
+        "results/{study}/runs/{point}/trajectory.nc",
     log:
-        f"{RESULTS}/logs/trajectory/{{point}}.log",
+        "results/{study}/logs/trajectory/{point}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/trajectory/{{point}}.tsv"
+        "results/{study}/benchmarks/trajectory/{point}.tsv"
     conda:
         "../envs/simcore.yaml"
     script:

@@ -1,109 +1,123 @@
 # The stability study: the largest stable time step per setting, and the
-# spectral radius of the mutual-dipole iteration (docs/stability.md).
+# spectral radius of the mutual-dipole iteration (docs/stability.md); the dt
+# search also serves the sensitivity study.
 #
 #   snakemake stability --cores 2
 #
-# Its config, config/stability.yaml (the keys under `stability:`), is read by
-# Snakemake's configfile and checked against workflow/schemas/stability.schema.yaml
-# by the validator of common.smk when Snakemake reads the workflow. Data path:
-# config -> search/<setting>/trials.csv -> trials.csv, table.csv, table.md ->
-# figures; chains/<state>/run.nc + the quick study's final_state.nc + clusters
-# -> spectral.csv, spectral.md.
-
-
-include: "stability_config.smk"
+# Its config, config/stability.yaml (the keys under `stability:`), is read and
+# checked (workflow/schemas/stability.schema.yaml, studies/stability_spec.py)
+# when a target of the study is asked for. Data path: config ->
+# search/<setting>/trials.csv -> trials.csv -> table.csv, table.md, the map;
+# chains/runs/state~<state>/run.nc (the simulate rule) + the quick study's
+# final_state.nc + clusters -> spectral.csv -> spectral.md, the figure.
 
 
 rule stability:
     input:
-        f"{STAB_RESULTS}/table.csv",
-        f"{STAB_RESULTS}/table.md",
-        f"{STAB_RESULTS}/trials.csv",
-        f"{STAB_RESULTS}/spectral.csv",
-        f"{STAB_RESULTS}/spectral.md",
-        [f"{STAB_RESULTS}/figures/{fig}.{ext}" for fig in STAB_FIGURES for ext in ("png", "pdf", "txt")],
+        "results/stability/table.csv",
+        "results/stability/table.md",
+        "results/stability/trials.csv",
+        "results/stability/spectral.csv",
+        "results/stability/spectral.md",
+        [f"results/stability/figures/{fig}.{ext}" for fig in ("map", "spectral") for ext in ("png", "pdf", "txt")],
 
 
-rule stability_search:
-    output:
-        f"{STAB_RESULTS}/search/{{setting}}/trials.csv",
-    wildcard_constraints:
-        setting="|".join(re.escape(s) for s in STAB_SETTINGS),
-    params:
-        config=lambda wildcards: STAB_SETTINGS[wildcards.setting]["params"],
-        point=lambda wildcards: STAB_SETTINGS[wildcards.setting]["point"],
-        search=STAB["search"],
-    log:
-        f"{STAB_RESULTS}/logs/search/{{setting}}.log",
-    benchmark:
-        f"{STAB_RESULTS}/benchmarks/search/{{setting}}.tsv"
-    conda:
-        "../envs/simcore.yaml"
-    script:
-        "../scripts/stability_search.py"
+if not FROM_DATASETS:
+
+    # The trials of one setting of a search study (stability/search, sensitivity/stability):
+    # a bisection on dt from the setting's parameters (its spec's point).
+    rule stability_search:
+        output:
+            "results/{study}/{point}/trials.csv",
+        params:
+            run=lambda wildcards: study(wildcards.study).run(wildcards.point),
+            search=lambda wildcards: study(wildcards.study).settings["search"],
+            gpus=machine_gpus,
+        resources:
+            gpu=0,  # profiles give the search jobs a GPU (set-resources)
+        log:
+            "results/{study}/logs/search/{point}.log",
+        benchmark:
+            "results/{study}/benchmarks/search/{point}.tsv"
+        conda:
+            "../envs/simcore.yaml"
+        script:
+            "../scripts/stability_search.py"
+
+    rule stability_trials:
+        input:
+            trials=lambda wildcards: [f"results/stability/search/{s}/trials.csv"
+                                      for s in study("stability/search").points],
+        output:
+            "results/stability/trials.csv",
+        log:
+            "results/stability/logs/trials.log",
+        benchmark:
+            "results/stability/benchmarks/trials.tsv"
+        conda:
+            "../envs/simcore.yaml"
+        script:
+            "../scripts/stability_trials.py"
+
+    rule stability_spectral:
+        input:
+            chains=lambda wildcards: study("stability/chains").run_files(),
+            quick_final_state=lambda wildcards: study("stability").settings["spectral"]["quick_final_state"],
+        output:
+            "results/stability/spectral.csv",
+        params:
+            spec=lambda wildcards: study("stability"),
+        log:
+            "results/stability/logs/spectral.log",
+        benchmark:
+            "results/stability/benchmarks/spectral.tsv"
+        conda:
+            "../envs/simcore.yaml"
+        script:
+            "../scripts/stability_spectral.py"
+
+
+localrules:
+    stability_map,
+    stability_spectral_report,
 
 
 rule stability_map:
     input:
-        trials=[f"{STAB_RESULTS}/search/{s}/trials.csv" for s in STAB_SETTINGS],
+        trials="results/stability/trials.csv",
     output:
-        table=f"{STAB_RESULTS}/table.csv",
-        md=f"{STAB_RESULTS}/table.md",
-        trials=f"{STAB_RESULTS}/trials.csv",
-        png=f"{STAB_RESULTS}/figures/map.png",
-        pdf=f"{STAB_RESULTS}/figures/map.pdf",
-        caption=f"{STAB_RESULTS}/figures/map.txt",
+        table="results/stability/table.csv",
+        md="results/stability/table.md",
+        png="results/stability/figures/map.png",
+        pdf="results/stability/figures/map.pdf",
+        caption="results/stability/figures/map.txt",
     params:
-        settings=list(STAB["settings"]),
-        search=STAB["search"],
-        paper_dt=5.0e-8,
+        spec=lambda wildcards: study("stability"),
     log:
-        f"{STAB_RESULTS}/logs/map.log",
+        "results/stability/logs/map.log",
     benchmark:
-        f"{STAB_RESULTS}/benchmarks/map.tsv"
+        "results/stability/benchmarks/map.tsv"
     conda:
         "../envs/simcore.yaml"
     script:
         "../scripts/stability_map.py"
 
 
-rule stability_chain_run:
-    output:
-        f"{STAB_RESULTS}/chains/{{chain}}/run.nc",
-    wildcard_constraints:
-        chain="|".join(re.escape(s) for s in STAB_CHAINS),
-    params:
-        config=lambda wildcards: STAB_CHAINS[wildcards.chain],
-    log:
-        f"{STAB_RESULTS}/logs/chains/{{chain}}.log",
-    benchmark:
-        f"{STAB_RESULTS}/benchmarks/chains/{{chain}}.tsv"
-    conda:
-        "../envs/simcore.yaml"
-    script:
-        "../scripts/stability_chain_run.py"
-
-
-rule stability_spectral:
+rule stability_spectral_report:
     input:
-        chains=[f"{STAB_RESULTS}/chains/{c}/run.nc" for c in STAB_CHAINS],
-        quick_final_state=STAB["spectral"]["quick_final_state"],
+        spectral="results/stability/spectral.csv",
     output:
-        csv=f"{STAB_RESULTS}/spectral.csv",
-        md=f"{STAB_RESULTS}/spectral.md",
-        png=f"{STAB_RESULTS}/figures/spectral.png",
-        pdf=f"{STAB_RESULTS}/figures/spectral.pdf",
-        caption=f"{STAB_RESULTS}/figures/spectral.txt",
+        md="results/stability/spectral.md",
+        png="results/stability/figures/spectral.png",
+        pdf="results/stability/figures/spectral.pdf",
+        caption="results/stability/figures/spectral.txt",
     params:
-        chain_names=list(STAB_CHAINS),
-        clusters=STAB["spectral"]["clusters"],
-        base=STAB["base"],
-        sweeps=STAB["spectral"]["sweeps"],
+        quick_final_state=lambda wildcards: study("stability").settings["spectral"]["quick_final_state"],
     log:
-        f"{STAB_RESULTS}/logs/spectral.log",
+        "results/stability/logs/spectral_report.log",
     benchmark:
-        f"{STAB_RESULTS}/benchmarks/spectral.tsv"
+        "results/stability/benchmarks/spectral_report.tsv"
     conda:
         "../envs/simcore.yaml"
     script:
-        "../scripts/stability_spectral.py"
+        "../scripts/stability_spectral_report.py"

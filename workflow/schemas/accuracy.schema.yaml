@@ -5,18 +5,14 @@ description: >
   by one variant's `set`, in one case (N, shear rate), over a short or a long
   simulated span; errors are measured against the reference variant of the
   same case. Model parameters are simcore's (simcore/params.py SPEC), SI units.
-  workflow/rules/accuracy.smk checks the parameter names and every run's
+  workflow/scripts/studies/accuracy_spec.py checks the parameter names and every run's
   complete parameter set through simcore.make_params.
 type: object
 additionalProperties: false
-required: [study, paper, sample_every, spans, trajectory_time, steady_fraction, cases,
+required: [paper, sample_every, spans, trajectory_time, steady_fraction, cases,
            reference_variant, cutoff_reference, seed_variants, chaos_variant, figure_variants, variants,
            timing, solvers]
 properties:
-  study:
-    type: string
-    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
-    description: outputs go to results/<study>/
   paper:
     type: object
     additionalProperties: {type: [number, string]}

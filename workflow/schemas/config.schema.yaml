@@ -161,12 +161,3 @@ properties:
       final_state.nc, table1.csv) as given: no simulation, aggregation or
       benchmark rule is defined, so figures and tables are rebuilt from what
       is on disk (`snakemake figures --cores 1 --config from_datasets=True`)
-  accuracy:
-    type: object
-    description: the accuracy study's config (config/accuracy.yaml; its own schema, accuracy.schema.yaml)
-  stability:
-    type: object
-    description: the stability study's config (config/stability.yaml; its own schema, stability.schema.yaml)
-  sensitivity:
-    type: object
-    description: the sensitivity study's config (config/sensitivity.yaml; its own schema, sensitivity.schema.yaml)

@@ -5,16 +5,12 @@ description: >
   one simcore parameter (the knob) swept, over seeds; a sub-study is an
   ordinary study config (config.schema.yaml) with the knob and seed as sweep
   dimensions. Model parameters are simcore's (simcore/params.py SPEC), SI
-  units; workflow/rules/sensitivity_config.smk checks the names, every
+  units; workflow/scripts/studies/sensitivity_spec.py checks the names, every
   sub-study against config.schema.yaml and every run through simcore.make_params.
 type: object
 additionalProperties: false
-required: [study, base, base_seeds, scale_dt, knobs, stability, fits, paper_peak_stress]
+required: [base, base_seeds, scale_dt, knobs, stability, fits, paper_peak_stress]
 properties:
-  study:
-    type: string
-    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
-    description: outputs go to results/<study>/, a sub-study's to results/<study>/<knob>/
   base:
     type: object
     additionalProperties: {type: [number, string]}

@@ -5,16 +5,12 @@ description: >
   `settings`, each run the `base` physics otherwise), found by bisection on
   dt; and the spectral radius of C_p T on chain states and close-packed
   clusters. Model parameters are simcore's (simcore/params.py SPEC), SI units;
-  workflow/rules/stability.smk checks the names and every setting through
+  workflow/scripts/studies/stability_spec.py checks the names and every setting through
   simcore.make_params.
 type: object
 additionalProperties: false
-required: [study, base, settings, search, spectral]
+required: [base, settings, search, spectral]
 properties:
-  study:
-    type: string
-    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
-    description: outputs go to results/<study>/
   checkpoint_every:
     type: integer
     minimum: 0

@@ -1,7 +1,7 @@
-"""Rule figure: one of Figs. 3-9 from its dataset (studies.paper_figures.figure)."""
+"""Rule figure: one of the paper's figures from its dataset (studies.figures.figure)."""
 
 from studies.common import rule_log
-from studies.paper_figures import figure
+from studies.figures import figure
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
 figure(sm.wildcards.fig, next(iter(sm.input)), sm.output, rule_log(sm))

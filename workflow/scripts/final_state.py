@@ -5,4 +5,4 @@ from studies.common import rule_log
 from studies.paper import final_state
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
-final_state(sm.input.runs, sm.params.points, sm.params.coords, sm.output[0], rule_log(sm))
+final_state(sm.params.spec, sm.input.runs, sm.output[0], rule_log(sm))

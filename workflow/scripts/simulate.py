@@ -1,5 +1,6 @@
-"""Rule simulate: one simcore run per sweep point (studies.paper.simulate), on GPU
-devices of its own when the job holds gpu slots (gpu_slot.claim)."""
+"""Rule simulate: one simcore run of a study (studies.paper.simulate, the run's
+studies.spec.RunSpec), on GPU devices of its own when the job holds gpu slots
+(gpu_slot.claim)."""
 
 import os
 
@@ -14,7 +15,7 @@ slots = claim(sm.params.gpus, sm.resources.gpu)
 if slots:
     log.info("gpu slots %s: CUDA_VISIBLE_DEVICES=%s", [s for s, _ in slots], os.environ["CUDA_VISIBLE_DEVICES"])
 try:
-    simulate(sm.params.config, sm.threads, sm.output.run, sm.output.params, log)
+    simulate(sm.params.run, sm.threads, sm.output.run, sm.output.params, log)
 except KeyboardInterrupt as e:  # SIGINT or SIGTERM (simcore.errors.Interrupted): stopped between two steps
     log.error("interrupted: %s", e)
     raise SystemExit(130) from None

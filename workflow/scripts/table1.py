@@ -4,4 +4,4 @@ from studies.common import rule_log
 from studies.paper import table1
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
-table1(sm.input.bench, sm.params.steps, sm.params.repeats, sm.output[0], rule_log(sm))
+table1(sm.input.bench, sm.params.bench, sm.output[0], rule_log(sm))

@@ -1,7 +1,8 @@
-"""The accuracy study: its runs, the runs collected (accuracy.nc), the timings
-(timing.csv) and the dipole solvers on fixed states (solvers.csv, solvers.md).
+"""The accuracy study: the runs collected (accuracy.nc), the timings (timing.csv)
+and the dipole solvers on fixed states (solvers.csv, solvers.md).
 
-See docs/accuracy.md. The table and the figures: :mod:`.accuracy_table`,
+See docs/accuracy.md. Its runs are made by the simulate rule (its spec:
+:mod:`.accuracy_spec`); the table and the figures: :mod:`.accuracy_table`,
 :mod:`.accuracy_figures`.
 """
 
@@ -14,47 +15,8 @@ import simcore
 from simcore.analysis import distances, spectral_radius
 from simcore.bench import StepTimer, machine_name, time_evaluations
 
-from .common import atomic_output, failure_error, remove_checkpoint, run_point, write_csv, write_text
-
-
-# ---- one run -------------------------------------------------------------------
-
-def perturbed_initial(p, rms, seed=20111):
-    """(positions (N, 3) [m], pinned (N,)): simcore's initial state plus noise of ``rms`` [a].
-
-    x and z are wrapped, y is clamped to [a, h - a]; the noise is Gaussian per coordinate.
-    """
-    pos_m, pinned = simcore.random_state(p)
-    pos = pos_m / p.a + rms * np.random.default_rng(seed).standard_normal(pos_m.shape)
-    h = p.h / p.a
-    pos[:, 0] = np.mod(pos[:, 0], h)
-    pos[:, 2] = np.mod(pos[:, 2], h)
-    pos[:, 1] = np.clip(pos[:, 1], 1.0, h - 1.0)
-    return pos * p.a, pinned
-
-
-def run(config, perturb, keep_frames_until, threads, out_path, log):
-    """One run of the study -> ``out_path``: the run Dataset (or its failure record).
-
-    Keeps the snapshots up to ``keep_frames_until`` [s] (the short-time
-    trajectory window) and the last one. With ``perturb`` > 0 the run starts
-    from simcore's random initial state displaced by Gaussian noise of that
-    rms per coordinate [a].
-    """
-    p = simcore.make_params(config)
-    initial = perturbed_initial(p, perturb) if perturb else None
-    log.info("N=%d shear_rate=%g dt=%g t_end=%g (%d steps), %s", p.N, p.shear_rate, p.dt, p.t_end,
-             p.n_steps, {k: config[k] for k in ("dipole_model", "dipole_solver", "dipole_iterations",
-                                                  "dipole_tolerance", "moment_init", "cutoff", "precision")})
-    ds = run_point(p, threads, initial, log=log, checkpoint=f"{out_path}.ckpt")
-    if not ds.attrs["failed"]:
-        keep = (ds["frame_time"].values <= keep_frames_until * (1 + 1e-9))
-        keep[-1] = True
-        ds = ds.isel(frame=np.flatnonzero(keep))
-        ds.attrs["perturb"] = float(perturb)
-    with atomic_output(out_path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
-    remove_checkpoint(f"{out_path}.ckpt")
+from .common import atomic_output, failure_error, read_csv, write_csv, write_text
+from .spec import point_name
 
 
 # ---- all runs -> accuracy.nc -------------------------------------------------------
@@ -92,9 +54,17 @@ def converged_moment_error(ds, converged):
     return float(np.sqrt(((m - m_star) ** 2).sum(axis=1).mean() / (m_star**2).sum(axis=1).mean()))
 
 
-def collect(run_paths, runs, cases, reference, cutoff_reference, chaos_variant, sample_every, trajectory_time,
-            steady_fraction, converged, out_path, log):
-    """All runs of the study -> accuracy.nc, on dims (case, variant, time | frame_time).
+def run_table(spec):
+    """One row per run of the study's spec: case, variant, group, span and its complete parameters."""
+    variants = spec.settings["variants"]
+    return [{"case": c["case"], "variant": c["variant"], "group": variants[c["variant"]]["group"],
+             "span": variants[c["variant"]]["runs"][c["case"]], "params": spec.points[p]}
+            for p, c in spec.coords.items()]
+
+
+def collect(spec, run_paths, out_path, log):
+    """All runs of the study (``run_paths``: one per point of ``spec``) -> accuracy.nc, on
+    dims (case, variant, time | frame_time).
 
     * Time series (``c_over_c0``, ``L_over_L0``, ``stress`` [Pa], ``n_spanning``)
       on the common grid ``time`` = multiples of ``sample_every`` [s]; NaN where
@@ -114,10 +84,16 @@ def collect(run_paths, runs, cases, reference, cutoff_reference, chaos_variant, 
     * ``failed``, ``error``, ``run_seconds_per_step`` [s] (the run's own wall time
       per step, first-step compile included), ``dt`` [s], ``span`` [s].
 
-    ``runs``: one dict per run (case, variant, group, span, params), in the
-    order of ``run_paths``; ``cases``: {case: {N, shear_rate, span}}.
+    The study's settings: ``cases`` {case: {N, shear_rate, span}}, the
+    reference, cutoff reference and chaos variants, ``sample_every``,
+    ``trajectory_time``, ``steady_fraction`` and the converged solver settings.
     """
-    cases_cfg = cases
+    cfg = spec.settings
+    runs = run_table(spec)
+    cases_cfg, reference, cutoff_reference, chaos_variant = (cfg["cases"], cfg["reference_variant"],
+                                                             cfg["cutoff_reference"], cfg["chaos_variant"])
+    sample_every, trajectory_time, steady_fraction = cfg["sample_every"], cfg["trajectory_time"], cfg["steady_fraction"]
+    converged = cfg["solvers"]["converged"]
     cases = list(cases_cfg)
     variants = list(dict.fromkeys(r["variant"] for r in runs))
     every = sample_every
@@ -217,7 +193,23 @@ def collect(run_paths, runs, cases, reference, cutoff_reference, chaos_variant, 
 
 # ---- timings -> timing.csv -----------------------------------------------------------
 
-def timing(state_paths, steps_per_case, jobs, warmup, repeats, paper_dt, out_path, log):
+def timing_jobs(spec):
+    """(case of the timed state, variant, parameters) for every variant at every timed N."""
+    cfg = spec.settings
+    jobs = []
+    for case in cfg["timing"]["states"]:
+        n = cfg["cases"][case]["N"]
+        for variant, v in cfg["variants"].items():
+            here = [c for c in v["runs"] if cfg["cases"][c]["N"] == n]
+            if not here or v["group"] == "seed":
+                continue  # seeds cost what the paper's settings cost
+            prm = dict(spec.points[point_name({"case": here[0], "variant": variant})],
+                       shear_rate=cfg["cases"][case]["shear_rate"])
+            jobs.append({"case": case, "variant": variant, "params": prm})
+    return jobs
+
+
+def timing(spec, state_paths, out_path, log):
     """Seconds per step of every variant -> timing.csv (:class:`simcore.bench.StepTimer`).
 
     Each variant is timed at each N it runs at, on one thread, starting from a
@@ -236,6 +228,9 @@ def timing(state_paths, steps_per_case, jobs, warmup, repeats, paper_dt, out_pat
     import numba
 
     numba.set_num_threads(1)
+    cfg = spec.settings
+    steps_per_case, jobs = cfg["timing"]["states"], timing_jobs(spec)
+    warmup, repeats, paper_dt = cfg["timing"]["warmup"], cfg["timing"]["repeats"], float(cfg["paper"]["dt"])
     rows = []
     for path, (case, steps) in zip(state_paths, steps_per_case.items()):
         with xr.open_dataset(path) as ds:
@@ -325,8 +320,9 @@ def render_solvers(rows):
     return "\n".join(lines) + "\n"
 
 
-def solvers(state_paths, frames, settings_per_state, repeats, out, log):
-    """The mutual-dipole solvers on fixed states -> ``out["csv"]``, ``out["md"]``.
+def solvers(spec, state_paths, out_path, log):
+    """The mutual-dipole solvers on fixed states -> solvers.csv (``out_path``); solvers.md
+    is made from it (:func:`solvers_table`).
 
     States: the random initial state of a case (``initial``) or the final frame
     of the case's paper run (``final``, chains formed). For each solver setting
@@ -341,11 +337,15 @@ def solvers(state_paths, frames, settings_per_state, repeats, out, log):
       (neighbour geometry, moments and forces: one of the two evaluations of a step).
 
     spectral_radius is rho(C_p T) of the state (power iteration), which sets the
-    Jacobi convergence factor per sweep.
+    Jacobi convergence factor per sweep. ``state_paths``: the states' run files, in
+    the order of the study's ``solvers.states``.
     """
     import numba
 
     numba.set_num_threads(1)
+    cfg = spec.settings["solvers"]
+    frames = {name: s["frame"] for name, s in cfg["states"].items()}
+    settings_per_state, repeats = spec.settings["solver_parameters"], cfg["repeats"]
     rows = []
     for path, (state, settings) in zip(state_paths, settings_per_state.items()):
         conv = settings["converged"]
@@ -373,5 +373,18 @@ def solvers(state_paths, frames, settings_per_state, repeats, out, log):
             rows.append(row)
             log.info("%s/%s: %s products, moment error %.3g, force error %.3g", state, name,
                      row["products_per_evaluation"], row["moment_error_rms"], row["force_error_rms"])
-    write_csv(out["csv"], rows)
-    write_text(out["md"], render_solvers(rows))
+    write_csv(out_path, rows)
+
+
+SOLVER_NUMBERS = ("spectral_radius", "seconds_per_evaluation", "moment_error_rms", "moment_error_max",
+                  "force_error_rms")
+
+
+def solvers_table(csv_path, out_path, log):
+    """solvers.csv -> solvers.md (a table per state)."""
+    rows = read_csv(csv_path)
+    for r in rows:
+        for key in SOLVER_NUMBERS:
+            r[key] = float(r[key])
+    log.info("%d rows", len(rows))
+    write_text(out_path, render_solvers(rows))

@@ -11,8 +11,6 @@
   per evaluation, per state.
 """
 
-from types import SimpleNamespace
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -20,7 +18,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from .common import numbers, read_csv, save_figure  # noqa: E402
+from .accuracy_table import settings  # noqa: E402
+from .common import numbers, read_csv  # noqa: E402
+from .plotkit import save_figure  # noqa: E402
 
 GROUP_COLOURS = {
     "paper": "k", "reference": "0.5", "seed": "0.6", "chaos": "0.6", "time step": "C0",
@@ -258,10 +258,7 @@ iteration matrix of the state.
 FIGURES = {"pareto": pareto, "timeseries": timeseries, "trajectory": trajectory, "solvers": solvers}
 
 
-def figure(name, inputs, out, **params):
-    """Figure ``name`` of the study from ``inputs`` (the table, dataset or CSV it reads) -> ``out``.
-
-    ``params``: variants, cases, reference, seed_variants, chaos_variant,
-    figure_variants, spans (the study config's values).
-    """
-    FIGURES[name](inputs, SimpleNamespace(**params), out)
+def figure(name, spec, inputs, out):
+    """Figure ``name`` of the study from ``inputs`` (the table, dataset or CSV it reads) -> ``out``;
+    ``spec``: the study's (:func:`.accuracy_table.settings`)."""
+    FIGURES[name](inputs, settings(spec), out)

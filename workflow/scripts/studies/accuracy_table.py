@@ -38,20 +38,6 @@ METRICS = ("c_over_c0", "L_over_L0", "stress")
 SHORT = {"c_over_c0": "c", "L_over_L0": "L", "stress": "stress"}
 
 
-def steady(x, t, span, fraction):
-    """The steady mean of ``x`` over the last ``fraction`` of the common span [0, ``span``]
-    (simcore.analysis.steady)."""
-    return analysis.steady(t, x, fraction, end=span)[0]
-
-
-def ts_error(x, ref, t):
-    ok = np.isfinite(x) & np.isfinite(ref) & (t > 0)
-    if not ok.any():
-        return math.nan
-    scale = np.mean(np.abs(ref[ok]))
-    return float(np.sqrt(np.mean((x[ok] - ref[ok]) ** 2)) / scale) if scale > 0 else math.nan
-
-
 def metrics_of(case_shear):
     return METRICS if case_shear > 0 else METRICS[:2]
 
@@ -60,15 +46,23 @@ def read_timing(path):
     return {(r["case"], r["variant"]): r for r in read_csv(path)}
 
 
-def table(collected_path, timing_path, out, log, **params):
-    """accuracy.nc + timing.csv -> ``out["csv"]`` and ``out["md"]`` (see the module).
+def settings(spec):
+    """The study's settings the table and the figures read, as attributes: variants,
+    cases, reference, cutoff_reference, seed_variants, chaos_variant, figure_variants,
+    spans, paper_dt [s]."""
+    cfg = spec.settings
+    return SimpleNamespace(variants=cfg["variants"], cases=cfg["cases"], reference=cfg["reference_variant"],
+                           cutoff_reference=cfg["cutoff_reference"], seed_variants=cfg["seed_variants"],
+                           chaos_variant=cfg["chaos_variant"], figure_variants=cfg["figure_variants"],
+                           spans=cfg["spans"], paper_dt=float(cfg["paper"]["dt"]))
 
-    ``params``: variants, cases, reference, cutoff_reference, seed_variants,
-    chaos_variant, paper_dt (the study config's values).
-    """
+
+def table(spec, collected_path, timing_path, out, log):
+    """accuracy.nc + timing.csv -> ``out["csv"]`` and ``out["md"]`` (see the module);
+    ``spec``: the study's (:func:`settings`)."""
     ds = xr.open_dataset(collected_path).load()
     timing = read_timing(timing_path)
-    prm = SimpleNamespace(**params)
+    prm = settings(spec)
     fraction = ds.attrs["steady_fraction"]
     t = ds["time"].values
     t_traj = ds.attrs["trajectory_time"]
@@ -87,7 +81,7 @@ def table(collected_path, timing_path, out, log, **params):
 
         def steady_of(variant):
             span = float(sub["span"].sel(variant=variant))
-            return {m: steady(sub[m].sel(variant=variant).values, t, span, fraction) for m in ms}
+            return {m: analysis.steady(t, sub[m].sel(variant=variant).values, fraction, end=span)[0] for m in ms}
 
         has_stats = c["span"] == "long"
         ref_steady = steady_of(ref) if has_stats else {}
@@ -133,7 +127,8 @@ def table(collected_path, timing_path, out, log, **params):
                 use = m in ms and bool(st)
                 row[f"steady_{k}"] = st[m] if use else math.nan
                 row[f"err_{k}"] = (st[m] - ref_steady[m]) / abs(ref_steady[m]) if use else math.nan
-                row[f"ts_{k}"] = ts_error(sub[m].sel(variant=variant).values, sub[m].sel(variant=ref).values, t) if use else math.nan
+                row[f"ts_{k}"] = (analysis.series_error(t, sub[m].sel(variant=variant).values,
+                                                        sub[m].sel(variant=ref).values) if use else math.nan)
                 row[f"spread_{k}"] = spread.get(m, math.nan)
                 row[f"chaos_{k}"] = chaos_d.get(m, math.nan)
                 row[f"cutref_err_{k}"] = (st[m] - cst[m]) / abs(cst[m]) if use and cst else math.nan

@@ -1,4 +1,4 @@
-"""What every study shares: the rule's log, figure files, and running one study point.
+"""What every study shares: the rule's log and running one study point.
 
 One way to run a study point (:func:`run_point`): in-process through
 :func:`simcore.run`, on the threads Snakemake gave the job
@@ -9,15 +9,20 @@ attributes ``failed = 1``, ``error`` (the reason), ``error_step`` and
 finishes has ``failed = 0``. Any other exception (a bug, a missing file, a
 full disk) and an interruption (SIGINT, SIGTERM) propagate: the job fails.
 With a ``checkpoint`` path and ``checkpoint_every`` > 0 the run writes
-checkpoints there and resumes from one left by a killed job. Every file is
-written through :func:`simcore.atomic_output`.
+checkpoints there and resumes from one left by a killed job. A run may
+continue a finished shorter run of the same trajectory (``continue_from``,
+:func:`simcore.run`): a checkpoint of its own, when a killed job left one,
+comes first. Every file is written through :func:`simcore.atomic_output`.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import time
+
+import numpy as np
 
 import simcore
 from simcore import atomic_output, read_csv, write_csv, write_text  # noqa: F401 - the writers of the studies
@@ -41,19 +46,6 @@ def setup_log(path, name) -> logging.Logger:
 def rule_log(snakemake) -> logging.Logger:
     """:func:`setup_log` for the rule of an entry script."""
     return setup_log(snakemake.log[0] if snakemake.log else None, snakemake.rule)
-
-
-def save_figure(fig, out, caption, **savefig):
-    """Write ``fig`` to ``out["png"]`` (150 dpi) and ``out["pdf"]``, ``caption`` to
-    ``out["caption"]``, atomically, and close the figure. ``savefig``: extra
-    arguments of matplotlib's savefig (e.g. bbox_inches="tight")."""
-    import matplotlib.pyplot as plt
-
-    for key in ("png", "pdf"):
-        with atomic_output(out[key]) as tmp:
-            fig.savefig(tmp, format=key, dpi=150, **savefig)
-    plt.close(fig)
-    write_text(out["caption"], caption.strip() + "\n")
 
 
 def numbers(rows):
@@ -86,36 +78,68 @@ def failure_error(attrs):
 
 def remove_checkpoint(path):
     """Remove the checkpoint ``path`` of a run whose run file is written (no error when absent)."""
-    import os
-
     if os.path.exists(path):
         os.remove(path)
 
 
-def run_point(config, threads, initial=None, log=None, checkpoint=None):
+def perturbed_initial(p, rms, seed=20111):
+    """(positions (N, 3) [m], pinned (N,)): simcore's initial state plus noise of ``rms`` [a].
+
+    x and z are wrapped, y is clamped to [a, h - a]; the noise is Gaussian per coordinate.
+    """
+    pos_m, pinned = simcore.random_state(p)
+    pos = pos_m / p.a + rms * np.random.default_rng(seed).standard_normal(pos_m.shape)
+    h = p.h / p.a
+    pos[:, 0] = np.mod(pos[:, 0], h)
+    pos[:, 2] = np.mod(pos[:, 2], h)
+    pos[:, 1] = np.clip(pos[:, 1], 1.0, h - 1.0)
+    return pos * p.a, pinned
+
+
+def continued_failure(p, path):
+    """The failure record of a run whose shorter run (``path``) failed: it fails the same way."""
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="netcdf4") as old:
+        if not int(old.attrs.get("failed", 0)):
+            return None
+        e = failure_error(old.attrs)
+    return failure_record(p, simcore.SimulationError(e.step, e.particle, f"the run it continues failed: {e.reason}"))
+
+
+def run_point(config, threads, initial=None, log=None, checkpoint=None, continue_from=None):
     """Run one study point; returns the run Dataset or its failure record (see the module).
 
     ``config``: complete or partial simcore parameters; ``threads``: the
     job's threads; ``initial``: as :func:`simcore.run`; ``checkpoint``: the
     checkpoint path (used when ``checkpoint_every`` > 0; the caller removes it
-    once the run file is written). Adds ``wall_seconds``.
+    once the run file is written); ``continue_from``: the run file of a
+    shorter run to continue (a failed one gives a failure record). Adds
+    ``wall_seconds``.
     """
     import numba
 
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     p = config if isinstance(config, simcore.Params) else simcore.make_params(config)
+    checkpoint = checkpoint if p.checkpoint_every else None
+    if continue_from and checkpoint and os.path.exists(checkpoint):
+        continue_from = None  # a killed continuation resumes from its own checkpoint
     t0 = time.perf_counter()
-    try:
-        ds = simcore.run(p, initial, checkpoint=checkpoint if p.checkpoint_every else None, progress=False)
-    except simcore.SimulationError as e:
-        if log:
-            log.warning("simulation failed: %s", e)
-        ds = failure_record(p, e)
-    else:
-        ds.attrs["failed"] = 0
-        if log and ds.attrs.get("resumed_from_step"):
-            log.info("resumed from the checkpoint %s at step %d of %d", checkpoint, ds.attrs["resumed_from_step"],
-                     p.n_steps)
+    ds = continued_failure(p, continue_from) if continue_from else None
+    if ds is None:
+        try:
+            ds = simcore.run(p, initial, checkpoint=checkpoint, progress=False, continue_from=continue_from)
+        except simcore.SimulationError as e:
+            if log:
+                log.warning("simulation failed: %s", e)
+            ds = failure_record(p, e)
+        else:
+            ds.attrs["failed"] = 0
+            if log and continue_from:
+                log.info("continued %s from step %d of %d", continue_from, ds.attrs["resumed_from_step"], p.n_steps)
+            elif log and ds.attrs.get("resumed_from_step"):
+                log.info("resumed from the checkpoint %s at step %d of %d", checkpoint, ds.attrs["resumed_from_step"],
+                         p.n_steps)
     ds.attrs["wall_seconds"] = time.perf_counter() - t0
     if log:
         (log.error if ds.attrs["failed"] else log.info)(

@@ -38,13 +38,15 @@ import numpy as np
 import xarray as xr
 import yaml
 
+import simcore
 from simcore import METRICS, analysis
 from simcore.analysis import TIME_QUANTUM
 from simcore.measure import METRIC_INFO
 from simcore.io import PINNED_FLAGS, cf_ready
 
 from .chains import contact_pairs, label_chains
-from .common import atomic_output, failure_error, read_csv, remove_checkpoint, run_point, write_csv, write_text
+from .common import (atomic_output, failure_error, perturbed_initial, read_csv, remove_checkpoint, run_point,
+                     write_csv, write_text)
 
 STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "L_all_over_L0",
           "n_chains", "n_spanning", "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction",
@@ -62,17 +64,30 @@ RUN_STRINGS = ("backend", "precision", "device")
 
 # ---- one run per sweep point ---------------------------------------------------
 
-def simulate(params, threads, out_run, out_params, log=None):
-    """Run one sweep point: its complete parameters to ``out_params`` (YAML), the run
-    Dataset (or its failure record, see :mod:`.common`) to ``out_run``.
+def simulate(run, threads, out_run, out_params, log=None):
+    """Run one study point (a :class:`.spec.RunSpec`): its complete parameters to
+    ``out_params`` (YAML), the run Dataset (or its failure record, see :mod:`.common`)
+    to ``out_run``.
 
     With ``checkpoint_every`` > 0 the run checkpoints to ``out_run``.ckpt and
     resumes from a checkpoint a killed job left there; it is removed once the
-    run file is written.
+    run file is written. ``run.continues``: the run file it continues;
+    ``run.perturb`` > 0: the random initial state displaced by Gaussian noise
+    of that rms per coordinate [a]; ``run.keep_frames_until`` [s]: the
+    snapshots kept (up to that time, and the last one).
     """
-    write_text(out_params, yaml.safe_dump(dict(params), sort_keys=False, default_flow_style=False))
+    params = dict(run.params)
+    write_text(out_params, yaml.safe_dump(params, sort_keys=False, default_flow_style=False))
+    p = simcore.make_params(params)
+    initial = perturbed_initial(p, run.perturb) if run.perturb else None
     ckpt = f"{out_run}.ckpt"
-    ds = run_point(params, threads, log=log, checkpoint=ckpt)
+    ds = run_point(p, threads, initial, log=log, checkpoint=ckpt, continue_from=run.continues)
+    if not ds.attrs["failed"] and run.keep_frames_until is not None:
+        keep = ds["frame_time"].values <= run.keep_frames_until * (1 + 1e-9)
+        keep[-1] = True
+        ds = ds.isel(frame=np.flatnonzero(keep))
+    if run.perturb and not ds.attrs["failed"]:
+        ds.attrs["perturb"] = float(run.perturb)
     with atomic_output(out_run) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
     remove_checkpoint(ckpt)
@@ -278,13 +293,17 @@ def global_attrs(study, sweep, dims, fixed, steady_fraction, attrs_list, kind):
     return attrs
 
 
-def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fraction, study, out, log):
-    """Run files -> ``out["timeseries"]`` and ``out["summary"]`` (see the module).
+def aggregate(spec, run_paths, out, log):
+    """The run files of study ``spec`` (a :class:`.spec.StudySpec`; one per point, in its
+    order) -> ``out["timeseries"]`` and ``out["summary"]`` (see the module).
 
-    ``points``: the sweep coordinates of each run; ``sweep``: {dim: values};
-    ``dims``: the dataset dimensions; ``coord_attrs``: {dim: attributes};
-    ``fixed``: the parameters shared by every run (global attributes).
+    Dimensions: ``spec.dims`` (attributes ``spec.coord_attrs``), by the sweep's
+    Cartesian product; global attributes: the study, its sweep, its steady
+    fraction and ``spec.fixed``, the parameters shared by every run.
     """
+    points = [spec.coords[p] for p in spec.points]
+    sweep, dims, coord_attrs = spec.sweep, spec.dims, spec.coord_attrs
+    steady_fraction, study = spec.steady_fraction, spec.name
     series, summaries, attrs_list, full_points = [], [], [], []
     for path, coords in zip(run_paths, points):
         ts, attrs = read_run(path, coords, log)
@@ -313,6 +332,7 @@ def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fractio
         log.error("%d of %d runs failed; they are NaN in the datasets, flagged by `failed`", n_failed, len(series))
     timeseries = combine(series, full_points, sweep, dims, coord_attrs)
     timeseries["time"].attrs.update(units="s", long_name="simulated time")
+    fixed = spec.fixed
     timeseries.attrs.update(global_attrs(study, sweep, dims, fixed, steady_fraction, attrs_list,
                                          "time series of every run"))
     summary = combine(summaries, full_points, sweep, dims, coord_attrs)
@@ -335,10 +355,9 @@ def aggregate(run_paths, points, sweep, dims, coord_attrs, fixed, steady_fractio
 
 # ---- Fig. 3's state ------------------------------------------------------------
 
-def final_state(paths, points, coords_list, out_path, log):
-    """The final frame of the first run of ``paths`` that did not fail, with its
-    chains labelled (networkx) -> ``out_path``; ``points``, ``coords_list``: the
-    runs' sweep points (names and coordinates), best first.
+def final_state(spec, paths, out_path, log):
+    """The final frame of the first run of ``paths`` (those of ``spec.final_state_points()``,
+    best first) that did not fail, with its chains labelled (networkx) -> ``out_path``.
 
     final_state.nc: position (particle, axis) [m] (float32, for rendering),
     pinned, chain_label (the particle's chain, numbered by decreasing size;
@@ -346,6 +365,8 @@ def final_state(paths, points, coords_list, out_path, log):
     run's parameters, the frame time, and the chain statistics next to the
     core's own last sample, and ``skipped_failed_runs`` (the better runs that failed).
     """
+    points = spec.final_state_points()
+    coords_list = [spec.coords[p] for p in points]
     skipped = []
     for path, point, coords in zip(paths, points, coords_list):
         with xr.open_dataset(path, engine="netcdf4") as ds:
@@ -419,8 +440,9 @@ COLUMNS = ("N", "h_mm", "seconds_per_step", "min", "max", "backend", "precision"
            "paper_gtx480_s", "ratio_to_gtx480", "steps", "repeats", "pairs_per_second")
 
 
-def table1(bench_paths, steps, repeats, out_path, log):
-    """Benchmark CSVs (one per N, from `python -m simcore bench`) -> table1.csv.
+def table1(bench_paths, bench, out_path, log):
+    """Benchmark CSVs (one per N, from `python -m simcore bench`) -> table1.csv; ``bench``:
+    the study's bench settings (steps, repeats).
 
     Columns: N, h_mm [mm], seconds_per_step [s] (median of the repeats), min and
     max [s], backend, precision, machine, paper_gtx480_s [s] (the paper's
@@ -428,6 +450,7 @@ def table1(bench_paths, steps, repeats, out_path, log):
     than the paper's GTX 480), steps and repeats of the timing, pairs_per_second.
     """
     rows = []
+    steps, repeats = bench["steps"], bench["repeats"]
     for path in bench_paths:
         found = read_csv(path)
         if not found:

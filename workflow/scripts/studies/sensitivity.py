@@ -27,10 +27,13 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
-from simcore import SPEC  # noqa: E402
+from simcore import SPEC, make_params  # noqa: E402
 from simcore.analysis import fit_power_law, local_exponents  # noqa: E402
+from simcore.timescales import aligned_dt  # noqa: E402
 
-from .common import save_figure, write_csv, write_text  # noqa: E402
+from .common import read_csv, write_csv, write_text  # noqa: E402
+from .plotkit import save_figure  # noqa: E402
+from .sensitivity_spec import BASE, SEARCH, figure_parameters, knob_parameters  # noqa: E402
 from .stability import read_trials, summarise  # noqa: E402
 
 QUANTITIES = ("stress_peak", "stress_steady", "c_over_c0_steady", "L_over_L0_steady", "n_spanning_steady",
@@ -40,9 +43,6 @@ TABLE_COLUMNS = ("knob", "parameter", "value", "N", "seed", "dt", "steps", "t_en
 FIT_QUANTITIES = ("stress_peak", "stress_steady")
 EXPONENT_COLUMNS = ("knob", "parameter", "N", "quantity", "exponent", "exponent_stderr", "prefactor", "points",
                     "value_min", "value_max", "local_exponents")
-
-
-# ---- fits: simcore.analysis.fit_power_law, local_exponents ----------------------------
 
 
 # ---- the table of every run --------------------------------------------------------
@@ -249,22 +249,72 @@ def describe(base):
             + f"dt {base['dt']:g} s, {base['t_end'] * 1e3:g} ms")
 
 
-def report(summaries, subs, runs, trial_paths, stab_settings, study_dt, fits, paper_peak, base, out, log):
-    """All sub-studies -> table.csv/.md, exponents.csv/.md, stability.csv, one figure per
-    knob parameter (``out["figures"]``: {parameter: {"png", "pdf", "caption"}}); ``base``:
-    the base's complete parameters."""
-    where = describe(base)
-    rows = table_rows(summaries, subs, runs)
+def report_inputs(spec):
+    """What the report reads of the study's spec (the family's, :mod:`.sensitivity_spec`):
+    (subs {part: {"parameter", "N"}}, runs {part: [{"coords", "dt", "steps", "t_end"}]},
+    stability settings {setting: its values}, {setting: the dt the study's runs with
+    those values use [s]})."""
+    subs, runs = {}, {}
+    for name, parameter in knob_parameters(spec).items():
+        part = spec.parts[name]
+        subs[name] = {"parameter": parameter, "N": part.fixed["N"]}
+        runs[name] = [{"coords": dict(part.coords[p]), "dt": prm["dt"], "steps": int(round(prm["t_end"] / prm["dt"])),
+                       "t_end": prm["t_end"]} for p, prm in part.points.items()]
+    search = spec.parts[SEARCH]
+    base_cfg = dict(spec.settings["base"])
+    base = make_params(base_cfg)
+    settings = {p: dict(c) for p, c in search.coords.items()}
+    study_dt = {p: aligned_dt(dict(base_cfg, **c), base) for p, c in settings.items()}
+    return subs, runs, settings, study_dt
+
+
+def report(spec, summaries, trials, out, log):
+    """Every sub-study's summary.nc (``summaries``: {part: path}) and the stability
+    trials (``trials``: one path per setting of the ``stability`` part) -> table.csv/.md,
+    exponents.csv/.md, stability.csv (``out``); the figures are drawn from table.csv
+    (:func:`figure`)."""
+    subs, runs, stab_settings, study_dt = report_inputs(spec)
+    cfg = spec.settings
+    paper_peak = cfg["paper_peak_stress"]
+    where = describe(make_params(cfg["base"]).as_dict())
+    rows = table_rows(summaries, subs, runs, base_name=BASE)
     write_csv(out["table"], rows, TABLE_COLUMNS)
     write_text(out["table_md"], render_table(rows, paper_peak, where))
-    exps = exponent_rows(rows, fits)
+    exps = exponent_rows(rows, cfg["fits"])
     write_csv(out["exponents"], exps, EXPONENT_COLUMNS)
-    stab = stability_rows(trial_paths, stab_settings, study_dt)
+    stab = stability_rows(trials, stab_settings, study_dt)
     write_csv(out["stability"], stab, list(stab[0]))
     write_text(out["exponents_md"], render_exponents(exps, stab, where))
-    for parameter, files in out["figures"].items():
-        knob_figure(rows, parameter, paper_peak, where, files)
-        log.info("figure %s", parameter)
     for r in exps:
         log.info("%s (N = %s): %s ~ ^%.3f +- %.3f", r["parameter"], r["N"], r["quantity"], r["exponent"],
                  r["exponent_stderr"])
+
+
+INTEGERS = ("N", "seed", "steps")
+
+
+def read_table(path):
+    """table.csv's rows, typed as :func:`table_rows` makes them (a knob's value a number
+    where it reads as one)."""
+    rows = read_csv(path)
+    for r in rows:
+        for k, v in r.items():
+            if k in INTEGERS:
+                r[k] = int(v)
+            elif k not in ("knob", "parameter", "value"):
+                r[k] = float(v)
+        try:
+            r["value"] = float(r["value"])
+        except ValueError:
+            pass
+    return rows
+
+
+def figure(spec, table_path, parameter, out, log):
+    """The figure of knob ``parameter`` (:func:`knob_figure`) from table.csv -> ``out`` png, pdf, caption."""
+    if parameter not in figure_parameters(spec):
+        raise ValueError(f"no knob of the study sweeps {parameter!r} (figures: {', '.join(figure_parameters(spec))})")
+    cfg = spec.settings
+    where = describe(make_params(cfg["base"]).as_dict())
+    knob_figure(read_table(table_path), parameter, cfg["paper_peak_stress"], where, out)
+    log.info("figure %s", parameter)

@@ -1,4 +1,5 @@
-"""Spectral radius of C_p T on chain states and close-packed clusters -> spectral.csv, .md, figure.
+"""Spectral radius of C_p T on chain states and close-packed clusters -> spectral.csv;
+spectral.md and the figure from it.
 
 Jacobi sweeps m <- C_p (H0 y + T m) converge only when rho(C_p T) < 1 (C_p T
 is symmetric; the error shrinks by rho per sweep). States:
@@ -32,7 +33,8 @@ import xarray as xr  # noqa: E402
 import simcore  # noqa: E402
 from simcore.analysis import cluster_state, minimum_image, spectral_radius  # noqa: E402
 
-from .common import save_figure, write_csv, write_text  # noqa: E402
+from .common import failure_error, read_csv, write_csv, write_text  # noqa: E402
+from .plotkit import save_figure  # noqa: E402
 
 # the material's physics (the registry's physics group without what a cluster sets itself)
 PHYSICAL = tuple(k for k in simcore.parameter_group("physics")
@@ -134,11 +136,18 @@ def render(rows, quick_path):
     return "\n".join(lines) + "\n"
 
 
-def spectral(chain_paths, chain_names, quick_final_state, clusters, base, sweeps, out, log):
-    """Every state of the module's list -> ``out`` csv, md and the figure (png, pdf, caption)."""
+def spectral(spec, chain_paths, quick_final_state, out_path, log):
+    """Every state of the module's list -> spectral.csv (``out_path``); ``spec``: the study's
+    (its ``chains`` part, whose run files are ``chain_paths``, and its ``spectral``
+    clusters and ``base``)."""
+    chains, sp, base = spec.parts["chains"], spec.settings["spectral"], spec.settings["base"]
+    sweeps = sp["sweeps"]
     rows = []
-    for name, path in zip(chain_names, chain_paths):
+    for point, path in zip(chains.points, chain_paths):
+        name = chains.coords[point]["state"]
         with xr.open_dataset(path) as ds:
+            if int(ds.attrs.get("failed", 0)):
+                raise failure_error(ds.attrs)
             prm = run_params(ds.attrs)
             for frame, label in ((0, "initial"), (-1, "final")):
                 t = float(ds["frame_time"][frame]) * 1e3
@@ -148,11 +157,23 @@ def spectral(chain_paths, chain_names, quick_final_state, clusters, base, sweeps
         prm = run_params(ds.attrs)
         rows.append(measure(f"quick final ({ds.attrs.get('point', '')}, t_end={ds.attrs['t_end']:g} s)",
                             "quick study final", prm, ds["position"].values.astype(np.float64), sweeps, log))
-    for name, spec in clusters.items():
+    for name, cluster in sp["clusters"].items():
         physics = {k: base[k] for k in PHYSICAL if k in base}
-        prm, pos = cluster_state(spec["lattice"], spec.get("radius", 0.0), spec.get("size", 0), physics)
-        rows.append(measure(name, f"cluster ({spec['lattice']})", prm, pos, sweeps, log))
-    write_csv(out["csv"], rows)
+        prm, pos = cluster_state(cluster["lattice"], cluster.get("radius", 0.0), cluster.get("size", 0), physics)
+        rows.append(measure(name, f"cluster ({cluster['lattice']})", prm, pos, sweeps, log))
+    write_csv(out_path, rows)
+
+
+NUMBERS = ("spectral_radius", "lambda_min", "lambda_max", "three_sweep_moment_error")
+
+
+def spectral_report(csv_path, quick_final_state, out, log):
+    """spectral.csv -> ``out`` md and the figure (png, pdf, caption)."""
+    rows = read_csv(csv_path)
+    for r in rows:
+        for key in NUMBERS:
+            r[key] = float(r[key])
+    log.info("%d states", len(rows))
     write_text(out["md"], render(rows, quick_final_state))
     fig, ax = plt.subplots(figsize=(7, 0.32 * len(rows) + 1.5))
     y = np.arange(len(rows))

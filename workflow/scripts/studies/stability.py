@@ -1,7 +1,8 @@
 """The stability study: the largest stable time step per setting, by bisection
-on dt (trials.csv per setting, then the map: trials.csv, table.csv, table.md
-and figures/map), and the short chain-forming runs the spectral measurement
-reads (docs/stability.md). The spectral radius itself: :mod:`.spectral`.
+on dt (trials.csv per setting, every setting's in one trials.csv, then the map:
+table.csv, table.md and figures/map), docs/stability.md. Its settings and the
+short chain-forming runs the spectral measurement reads: :mod:`.stability_spec`;
+the spectral radius itself: :mod:`.spectral`.
 
 A trial runs the setting for ``t_end`` [s] at time step dt [s] from the
 random initial state (:func:`.common.run_point`). It is stable when simcore
@@ -30,9 +31,10 @@ from scipy.spatial import cKDTree  # noqa: E402
 
 import simcore  # noqa: E402
 
-from .common import (atomic_output, failure_error, read_csv, remove_checkpoint, run_point, save_figure,  # noqa: E402
-                     write_csv, write_text)
+from .common import failure_error, read_csv, run_point, write_csv, write_text  # noqa: E402
+from .plotkit import save_figure  # noqa: E402
 
+PAPER_DT = 5.0e-8  # [s] the paper's time step, the map's unit
 TRIAL_COLUMNS = ("dt", "stable", "reason", "min_gap", "fail_step", "steps", "c_over_c0_end", "L_over_L0_end",
                  "wall_seconds")
 
@@ -117,8 +119,11 @@ def search_dt(is_stable, search):
     return tried
 
 
-def search(base, point, search_cfg, threads, out_path, log):
-    """The trials of one setting -> ``out_path`` (trials.csv: the setting's axes, then TRIAL_COLUMNS)."""
+def search(run, search_cfg, threads, out_path, log):
+    """The trials of one setting (``run``: its :class:`.spec.RunSpec`, the parameters of the
+    first trial and the setting's values as ``coords``) -> ``out_path`` (trials.csv: the
+    setting's axes, then TRIAL_COLUMNS)."""
+    base, point = dict(run.params), run.coords
     rows = []
 
     def is_stable(dt):
@@ -226,38 +231,35 @@ Table: table.md; every trial: trials.csv.
 """, bbox_inches="tight")
 
 
-def stability_map(trial_paths, settings, search_cfg, paper_dt, out, log):
-    """The trials of every setting -> ``out`` trials, table, md and the map figure (png, pdf, caption).
+def merge_trials(trial_paths, out_path, log):
+    """Every setting's trials.csv -> one trials.csv (the settings' rows in turn)."""
+    rows = []
+    for path in trial_paths:
+        rows += read_trials(path)
+        log.info("%s: %d trials", path, len(rows))
+    write_csv(out_path, rows)
+
+
+def stability_map(spec, trials_path, out, log):
+    """Every trial (trials.csv) -> ``out`` table, md and the map figure (png, pdf, caption);
+    ``spec``: the study's (its ``settings`` and ``search``).
 
     Per setting: ``dt_stable`` [s], the largest stable trial below the smallest
     unstable one; ``dt_unstable`` [s], that smallest unstable trial (the limit
-    lies between them); ``dt_stable_over_paper`` = dt_stable / paper_dt; the
+    lies between them); ``dt_stable_over_paper`` = dt_stable / the paper's dt; the
     smallest pair distance of the dt_stable trial (min r / 2a) and why the
     dt_unstable trial failed. ``monotone`` is false when some stable trial lies
     above an unstable one.
     """
-    keys = list(settings)
-    all_rows, table = [], []
-    for path in trial_paths:
-        rows = read_trials(path)
-        all_rows += rows
-        table.append(summarise(rows, keys + ["N"], paper_dt))
-        log.info("%s: dt_stable %.3g s", path, table[-1]["dt_stable"])
-    write_csv(out["trials"], all_rows)
+    keys = list(spec.settings["settings"])
+    search_cfg = spec.settings["search"]
+    settings = {}
+    for r in read_trials(trials_path):
+        settings.setdefault(tuple(r[k] for k in keys), []).append(r)
+    table = []
+    for rows in settings.values():
+        table.append(summarise(rows, keys + ["N"], PAPER_DT))
+        log.info("%s: dt_stable %.3g s", "/".join(str(rows[0][k]) for k in keys), table[-1]["dt_stable"])
     write_csv(out["table"], table)
     write_text(out["md"], render(table, keys, search_cfg))
-    figure(table, keys, out, paper_dt, search_cfg)
-
-
-# ---- the chain-forming runs of the spectral measurement ---------------------------------
-
-def chain_run(config, threads, out_path, log):
-    """A short chain-forming run -> ``out_path`` (run file, first and last frame; positions [m])."""
-    ds = run_point(config, threads, log=log, checkpoint=f"{out_path}.ckpt")
-    if ds.attrs["failed"]:
-        raise failure_error(ds.attrs)
-    log.info("N=%d shear_rate=%g: c/c0 = %.3f, L/L0 = %.3f at t = %g s", ds.attrs["N"], ds.attrs["shear_rate"],
-             float(ds["c_over_c0"][-1]), float(ds["L_over_L0"][-1]), float(ds["time"][-1]))
-    with atomic_output(out_path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
-    remove_checkpoint(f"{out_path}.ckpt")
+    figure(table, keys, out, PAPER_DT, search_cfg)

@@ -2,7 +2,7 @@
 over time beside the stress) and ``chain_sizes`` (the chain size distribution of the
 first and last snapshots).
 
-Dimensions as in :mod:`.paper_figures`: N is the colour, the first other sweep
+Dimensions as in the paper's figures (:mod:`.plotkit`): N is the colour, the first other sweep
 dimension the line style, seeds give bands; dimensions beyond that are shown
 at their first value (the caption says so). The time figure is at the
 study's shear rate nearest 500 1/s.
@@ -17,18 +17,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from .paper_figures import LINESTYLES, Layout, describe, join, nearest_rate, over_seeds, spread_sentence  # noqa: E402
-from .paper_figures import study_sentence, theory, theory_config  # noqa: E402
+from simcore import analysis  # noqa: E402
+
+from .plotkit import (LINESTYLES, Layout, describe, first_of_facets, join, nearest_rate, over_seeds,  # noqa: E402
+                      spread_sentence, study_sentence, theory, theory_config)
 
 TOPOLOGY_RATE = 500.0  # [1/s], as Fig. 9
-
-
-def _first_of_facets(ds, lay):
-    """Fix the facet dimensions at their first value: (selection, caption sentence)."""
-    fixed = {d: ds[d].values[0].item() for d in lay.facet_dims}
-    if not fixed:
-        return {}, ""
-    return fixed, "Shown at " + ", ".join(describe(ds, d, v) for d, v in fixed.items()) + " only."
 
 
 def _params(ds, sel):
@@ -37,13 +31,20 @@ def _params(ds, sel):
     return make_params(theory_config(ds, sel))
 
 
+def window_words(fraction, units_of_strain):
+    """The steady window in words: whole units of strain, or the last fraction of each run."""
+    if units_of_strain:
+        return f"the last {units_of_strain} unit{'s' if units_of_strain > 1 else ''} of strain of each run"
+    return "last half of each run" if fraction == 0.5 else f"last {100 * fraction:.0f}% of each run"
+
+
 def topology(ds):
     """Stress, load paths, force per load path over F0, loops and branch points per particle,
     and the largest chain's share, against time."""
     rate, rate_note = nearest_rate(ds, TOPOLOGY_RATE)
     sub = ds.sel(shear_rate=rate)
     lay = Layout(sub, sub["stress"])
-    fixed, fixed_note = _first_of_facets(sub, lay)
+    fixed, fixed_note = first_of_facets(sub, lay)
     rows = [
         ("shear stress τ [kPa]", lambda d, p: d["stress"] / 1e3),
         ("load paths", lambda d, p: d["n_load_paths"]),
@@ -53,6 +54,7 @@ def topology(ds):
     ]
     fig, axes = plt.subplots(len(rows), 1, figsize=(6.4, 2.0 * len(rows)), sharex=True, layout="constrained")
     per_path, lattice_notes = [], []
+    fraction = float(ds.attrs.get("steady_fraction", 0.5))
     for sel, style, label in lay.lines(fixed):
         run = sub.sel(sel)
         p = _params(ds, sel)
@@ -73,9 +75,9 @@ def topology(ds):
                              f"{lattice['force_per_chain'] / p.F0:.3g} F0 each at its yield")
         branch, _, _ = over_seeds(run["n_branch_points"] / p.N)
         axes[3].plot(branch["time"].values * 1e3, branch.values, color=style["color"], linestyle=":", lw=1.1)
-        # the steady window's force per path, for the caption
-        t = run["time"].values
-        window = run.sel(time=run["time"] >= t[-1] - float(ds.attrs.get("steady_fraction", 0.5)) * (t[-1] - t[0]))
+        # the steady window's force per path, for the caption (the summary's window: simcore.analysis)
+        mask, units_of_strain = analysis.strain_window_mask(run["time"].values, rate, fraction)
+        window = run.isel(time=np.flatnonzero(mask))
         paths = window["n_load_paths"].where(window["n_load_paths"] > 0)
         f_path, _, _ = over_seeds((window["stress"] * p.h**2 / paths).mean("time"))
         n_paths, _, _ = over_seeds(window["n_load_paths"].mean("time"))
@@ -103,7 +105,7 @@ def topology(ds):
         "Dotted, in each line's colour (second and third panel): the ideal chain lattice of Fig. 8 "
         "(straight chains of touching spheres at the study's φ and H0, mutual moments, affine tilt) "
         "over the same plate area h²: " + "; ".join(lattice_notes) + ".",
-        "Steady window (last half of each run): " + "; ".join(per_path) + ".",
+        f"Steady window ({window_words(fraction, units_of_strain)}): " + "; ".join(per_path) + ".",
     ])
     return fig, caption
 
@@ -111,7 +113,7 @@ def topology(ds):
 def chain_sizes(ds):
     """The share of the particles in chains of each size (logarithmic bins), first and last snapshot."""
     lay = Layout(ds, ds["chain_particles"].isel(shear_rate=0, frame_time=0, chain_size=0))
-    fixed, fixed_note = _first_of_facets(ds, lay)
+    fixed, fixed_note = first_of_facets(ds, lay)
     Ns = ds["N"].values.tolist()
     cols = min(2, len(Ns))
     fig, axes = plt.subplots(math.ceil(len(Ns) / cols), cols, figsize=(5.2 * cols, 3.8 * math.ceil(len(Ns) / cols)),

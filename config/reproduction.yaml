@@ -1,0 +1,66 @@
+# The reproduction study (issue 20): do the paper's forces carry no 1/(4 pi)?
+# simcore's force_convention: si (docs/MODEL.md) or paper (every magnetic and
+# contact force x 4 pi, moments and field unchanged). Every grid is an
+# ordinary study of the main pipeline, results/reproduction/<grid>/ (the
+# simulate and aggregate rules, the paper's Figs. 4-9), with force_convention
+# as a sweep dimension; the verdict, from every grid's summary.nc and
+# timeseries.nc: results/reproduction/REPRODUCTION.md and verdict.csv.
+#   snakemake reproduction --cores 2          (hours; N = 103100 runs last)
+# Read when a reproduction target is asked for, checked against
+# workflow/schemas/reproduction.schema.yaml, every grid against the main study
+# schema (config.schema.yaml); the keys sit under `reproduction:`.
+reproduction:
+  # The quick study's settings (config/config.yaml `fixed`: the accuracy
+  # study's dt 4e-7 s, one warm-started sweep, the far field held 8 steps
+  # beyond 4a) over the paper's 2 ms, the topology recorded (the verdict
+  # reads L under both readings). Every run is this with its grid's point.
+  base:
+    N: 1380
+    phi: 0.25
+    a: 3.5e-6                 # [m]
+    H0: 1.0e+5                # [A/m]
+    eta: 0.25                 # [Pa s]
+    k_rep: 20.0
+    cutoff: 8.0               # R_c in radii
+    contact: 2.2              # in radii
+    dipole_model: mutual
+    repulsion_Q: contact
+    dt: 4.0e-7                # [s] the reference time step, scaled per run (below)
+    moment_init: warm
+    dipole_iterations: 1
+    far_every: 8              # steps between far-field evaluations (kept in steps when dt is scaled)
+    r_split: 4.0              # in radii
+    t_end: 2.0e-3             # [s] the paper's span
+    precision: auto           # float64 on the CPU, float32 on CUDA; the profile sets the backend
+    metrics_every: 10         # at the reference dt: one sample every 4 us (kept per run)
+    topology: "on"
+    checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
+
+  # Time step per run: simcore.timescales.aligned_dt(run, base), as the
+  # sensitivity study scales it: force_convention paper makes every force 4 pi
+  # larger, so dt = 4e-7 s / 13 and metrics_every = 13 x 10 (every run samples
+  # every 4 us).
+  scale_dt: true
+  snapshots: first_last
+  steady_fraction: 0.5
+  figures: [fig4, fig5, fig6, fig7, fig8, fig9]
+
+  # grid -> its sweep (a directory level and a dataset dimension per key, as
+  # a study's sweep), the shear rates of config/paper.yaml; `min_strain`: run
+  # every rate to at least this strain (t_end = max(2 ms, min_strain / rate));
+  # `continues`: each run continues that grid's run of the same point instead
+  # of recomputing it; `priority`: Snakemake's, higher first.
+  grids:
+    n1380:
+      sweep: {N: [1380], shear_rate: [50, 100, 200, 500, 1000], force_convention: [si, paper], seed: [0, 1, 2]}
+    n10480:
+      sweep: {N: [10480], shear_rate: [50, 100, 200, 500, 1000], force_convention: [si, paper], seed: [0]}
+    # a strain of 2 at every rate (40 ms at 50 1/s), from the 2 ms runs of n1380
+    strain:
+      sweep: {N: [1380], shear_rate: [50, 100, 200, 500, 1000], force_convention: [si, paper], seed: [0]}
+      min_strain: 2.0
+      continues: n1380
+    # the longest run: last
+    n103100:
+      sweep: {N: [103100], shear_rate: [500], force_convention: [paper], seed: [0]}
+      priority: -10
