@@ -19,7 +19,7 @@ properties:
   sweep:
     type: object
     default: {}
-    # Keys are checked against simcore's parameters (workflow/rules/common.smk),
+    # Keys are checked against simcore's parameters (workflow/scripts/studies/validate.py),
     # and every run's values by simcore itself: a parameter simcore gains
     # before it is documented here can be swept already.
     additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {type: [number, string]}}
@@ -158,6 +158,7 @@ properties:
     default: false
     description: >
       treat the aggregated datasets (timeseries.nc, summary.nc,
-      final_state.nc, table1.csv) as given: no simulation, aggregation or
-      benchmark rule is defined, so figures and tables are rebuilt from what
-      is on disk (`snakemake figures --cores 1 --config from_datasets=True`)
+      final_state.nc, table1.csv, and the side studies') as given: no rule
+      that runs simcore or reads raw runs is defined, so figures and tables
+      are rebuilt from what is on disk (`snakemake figures --cores 1 --config
+      from_datasets=True`)
