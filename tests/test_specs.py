@@ -102,8 +102,9 @@ def test_the_sensitivity_runs_are_those_of_its_datasets(families):
         with xr.open_dataset(REPO / f"results/sensitivity/{name}/summary.nc") as ds:
             assert ds.attrs["study"] == part.name and tuple(ds.sizes)[:len(part.dims)] == part.dims
             recorded = {k: v for k, v in ds.attrs.items() if k in simcore.SPEC}
-        assert set(recorded) - later == set(part.fixed) - later
-        for key in set(recorded) - later:
+        # a sweep with one value (seeds: [0]) was an attribute too
+        assert set(recorded) - later - set(part.sweep) == set(part.fixed) - later
+        for key in set(part.fixed) - later:
             assert str(part.fixed[key]) == str(recorded[key]), (name, key)
         mine = [r for r in rows if r["knob"] == name]
         assert len(mine) == len(part.points)

@@ -233,9 +233,11 @@ class StudySpec:
 
     @property
     def fixed(self):
-        """The parameters that are the same in every run, in the runs' order."""
+        """The parameters that are the same in every run and not swept (a dimension of the
+        datasets, even with one value), in the runs' order."""
         runs = list(self.points.values())
-        return {k: v for k, v in runs[0].items() if all(r[k] == v for r in runs)} if runs else {}
+        return {k: v for k, v in runs[0].items()
+                if k not in self.sweep and all(r[k] == v for r in runs)} if runs else {}
 
     def run_file(self, point):
         return self.shared.get(point) or f"{self.results}/runs/{point}/run.nc"
