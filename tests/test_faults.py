@@ -29,7 +29,9 @@ from simcore.checkpoint import load as load_checkpoint
 from simcore.files import OutputError
 from simcore.io import write_atomic
 from simcore.resources import HOST_BASE_BYTES, HOST_BYTES_PER_PARTICLE, check_memory, host_bytes
-from studies import common, paper, paper_figures
+from studies import common, figures, paper
+from studies.plotkit import failed_sentence
+from studies.spec import RunSpec, sweep_study
 
 OK = {"N": 300, "dt": 4.0e-7, "t_end": 4 * 4.0e-7, "metrics_every": 2, "snapshot_every": 4, "backend": "cpu"}
 BAD = dict(OK, dt=1.0e-4, t_end=1.0e-4)  # diverges at step 0
@@ -59,24 +61,30 @@ def write_config(path, cfg):
 
 # ---- 1. a failed point never loses the others ----------------------------------------
 
+# the study: a sweep over shear_rate = 200 (runs) and 500 1/s (fails at step 0)
+SPEC = sweep_study("faults", "test", {"N": [300], "shear_rate": [200.0, 500.0]},
+                   lambda point, c: dict(OK if c["shear_rate"] == 200.0 else BAD, shear_rate=c["shear_rate"]))
+
+
+def simulate(cfg, rate, path, params_path):
+    paper.simulate(RunSpec("faults", f"N~300/shear_rate~{rate:g}", dict(cfg, shear_rate=rate)), 1, path, params_path)
+
+
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
-    """Run files of a sweep over shear_rate = 200 (ran) and 500 1/s (failed at step 0)."""
+    """Run files of the study's points, shear_rate = 200 (ran) and 500 1/s (failed at step 0)."""
     folder = tmp_path_factory.mktemp("runs")
     paths = []
     for rate, cfg in ((200.0, OK), (500.0, BAD)):
         path = folder / f"shear_rate~{rate:g}.nc"
-        paper.simulate(dict(cfg, shear_rate=rate), 1, str(path), str(folder / f"{rate:g}.yaml"))
+        simulate(cfg, rate, str(path), str(folder / f"{rate:g}.yaml"))
         paths.append(str(path))
     return paths
 
 
 def aggregate(paths, out_dir, log=None):
-    points = [{"shear_rate": 200.0}, {"shear_rate": 500.0}]
     out = {"timeseries": str(out_dir / "timeseries.nc"), "summary": str(out_dir / "summary.nc")}
-    paper.aggregate(paths, points, {"shear_rate": [200.0, 500.0]}, ["N", "shear_rate"],
-                    {"N": {"units": "1"}, "shear_rate": {"units": "1/s"}}, {"t_end": OK["t_end"]}, 0.5, "faults",
-                    out, log or Log())
+    paper.aggregate(SPEC, paths, out, log or Log())
     return out
 
 
@@ -109,22 +117,23 @@ def test_figures_leave_the_failed_point_out_and_say_so(two_runs, tmp_path):
     out = aggregate(two_runs, tmp_path)
     for fig, source in (("fig4", "summary"), ("fig8", "summary"), ("fig7", "timeseries")):
         files = {k: str(tmp_path / f"{fig}.{k if k != 'caption' else 'txt'}") for k in ("png", "pdf", "caption")}
-        paper_figures.figure(fig, out[source], files, Log())
+        figures.figure(fig, out[source], files, Log())
         caption = open(files["caption"]).read()
         assert "Left out: 1 failed run" in caption and "shear_rate = 500 1/s (step 0, particle" in caption, caption
     # the ran point alone in the dataset: no note
     summary = xr.open_dataset(out["summary"]).sel(shear_rate=[200.0])
-    assert paper_figures.failed_sentence(summary) == ""
+    assert failed_sentence(summary) == ""
 
 
 def test_final_state_and_trajectory_of_a_failed_run(two_runs, tmp_path):
     log = Log()
     # the failed run is the preferred one (nearest 500 1/s): the next one is shown
-    paper.final_state(two_runs[::-1], ["shear_rate~500", "shear_rate~200"],
-                      [{"shear_rate": 500.0}, {"shear_rate": 200.0}], str(tmp_path / "final.nc"), log)
+    assert SPEC.final_state_points() == ["N~300/shear_rate~500", "N~300/shear_rate~200"]
+    paper.final_state(SPEC, two_runs[::-1], str(tmp_path / "final.nc"), log)
     final = xr.open_dataset(tmp_path / "final.nc")
-    assert final.attrs["point"] == "shear_rate~200" and final.attrs["skipped_failed_runs"] == "shear_rate~500"
-    assert "Not shown, failed: shear_rate~500" in paper_figures.failed_sentence(final)
+    assert final.attrs["point"] == "N~300/shear_rate~200"
+    assert final.attrs["skipped_failed_runs"] == "N~300/shear_rate~500"
+    assert "Not shown, failed: N~300/shear_rate~500" in failed_sentence(final)
     assert paper.trajectory(two_runs[1], str(tmp_path / "traj.nc"), log) == 0
     note = xr.open_dataset(tmp_path / "traj.nc")
     assert note.attrs["failed"] == 1 and note.attrs["error"].startswith("step 0")
@@ -133,7 +142,7 @@ def test_final_state_and_trajectory_of_a_failed_run(two_runs, tmp_path):
 
 def test_every_run_failed_stops_the_aggregation(two_runs, tmp_path):
     also_bad = tmp_path / "shear_rate~200.nc"
-    paper.simulate(dict(BAD, shear_rate=200.0), 1, str(also_bad), str(tmp_path / "200.yaml"))
+    simulate(BAD, 200.0, str(also_bad), str(tmp_path / "200.yaml"))
     with pytest.raises(ValueError, match="every run of the study failed: .*shear_rate~500.nc: the run failed"):
         aggregate([str(also_bad), two_runs[1]], tmp_path)
     assert not (tmp_path / "timeseries.nc").exists()

@@ -215,6 +215,7 @@ def test_aggregation_carries_the_topology_and_the_size_distribution(tiny_run, tm
     import logging
 
     from studies.paper import aggregate
+    from studies.spec import sweep_study
     from test_conventions import check_cf_file
 
     paths = []
@@ -222,9 +223,8 @@ def test_aggregation_carries_the_topology_and_the_size_distribution(tiny_run, tm
         paths.append(str(tmp_path / f"run{rate:g}.nc"))
         ds.to_netcdf(paths[-1], engine="netcdf4")
     out = {"timeseries": str(tmp_path / "timeseries.nc"), "summary": str(tmp_path / "summary.nc")}
-    aggregate(paths, [{"shear_rate": 200.0}, {"shear_rate": 500.0}], {"shear_rate": [200.0, 500.0]},
-              ["N", "shear_rate"], {"N": {"units": "1"}, "shear_rate": {"units": "1/s"}}, {}, 0.5, "t", out,
-              logging.getLogger("test"))
+    spec = sweep_study("t", "test", {"N": [300], "shear_rate": [200.0, 500.0]}, lambda point, c: dict(TINY, **c))
+    aggregate(spec, paths, out, logging.getLogger("test"))
     for path in out.values():
         check_cf_file(path)
     import xarray as xr

@@ -68,11 +68,11 @@ def study(name):
     the sensitivity study)."""
     if name in _LOADED:
         return _LOADED[name]
-    if name == STUDY or catalog.family_of(name) is None:
-        if name != STUDY:
-            raise WorkflowError(f"no study {name!r}: the main study is {STUDY!r} (config), the side "
-                                f"studies {', '.join(catalog.FAMILIES)}")
+    if name == STUDY:
         spec = family(name)
+    elif catalog.family_of(name) is None:
+        raise WorkflowError(f"no study {name!r}: the main study is {STUDY!r} (config), the side "
+                            f"studies {', '.join(catalog.FAMILIES)}")
     else:
         head, _, rest = name.partition("/")
         spec = family(head)
@@ -83,10 +83,6 @@ def study(name):
             raise WorkflowError(str(e)) from None
     _LOADED[name] = spec
     return spec
-
-
-def run_file(point):
-    return f"{RESULTS}/runs/{point}/run.nc"
 
 
 def trajectory_files():
