@@ -43,9 +43,16 @@ READINGS = (("L_over_L0", "clusters of >= 2 particles"),
 
 # ---- reading the grids ------------------------------------------------------------------------
 
-def load(grids):
+class Grids(dict):
+    """{grid: (summary, timeseries)}, and which grids are extensions (``extensions``)."""
+
+    extensions = ()
+
+
+def load(grids, extensions=()):
     """{grid: (summary Dataset, timeseries Dataset)} of the grids' files, loaded."""
-    out = {}
+    out = Grids()
+    out.extensions = tuple(extensions)
     for name, paths in grids.items():
         with xr.open_dataset(paths["summary"], engine="netcdf4") as s, \
                 xr.open_dataset(paths["timeseries"], engine="netcdf4") as t:
@@ -53,19 +60,23 @@ def load(grids):
     return out
 
 
-def systems(data):
+def systems(data, extensions=()):
     """[(grid, N)] of the grids run over the paper's span that hold both conventions, in ascending
-    N: the extension grids (every rate to a strain of 2 or more) and single-convention grids are
+    N: the extension grids (every rate run to a strain) and single-convention grids are
     reported apart."""
     out = []
     for name, (s, _) in data.items():
         if "force_convention" not in s.dims or set(s["force_convention"].values) != set(CONVENTIONS):
             continue
-        if float(s["strain_end"].min()) >= 2.0 - 1e-9:
+        if name in extensions:
             continue
         for n in np.atleast_1d(s["N"].values):
             out.append((name, int(n)))
     return sorted(out, key=lambda x: x[1])
+
+
+def data_ext(data):
+    return getattr(data, "extensions", ())
 
 
 def pick(ds, name, conv, n, **sel):
@@ -119,7 +130,7 @@ def l_rows(data, reading, label):
     out = []
     for conv in CONVENTIONS:
         every = []
-        for grid, n in systems(data):
+        for grid, n in systems(data, data_ext(data)):
             s, ts = data[grid]
             means = [scalar(pick(s, f"{reading}_steady", conv, n, shear_rate=r)) for r in s["shear_rate"].values]
             vals = [m for m, _, _ in means]
@@ -147,7 +158,7 @@ def c_rows(data):
     2 ms at 500 1/s)."""
     out = []
     for conv in CONVENTIONS:
-        for grid, n in systems(data):
+        for grid, n in systems(data, data_ext(data)):
             s, ts = data[grid]
             rates = s["shear_rate"].values
             for r, target, tol, which in ((rates.min(), C_LOW, C_LOW_TOL, "lowest"),
@@ -180,7 +191,7 @@ def stress_rows(data):
     for conv in CONVENTIONS:
         peaks = {}
         for var, what in (("stress", "plate"), ("stress_bulk", "bulk")):
-            for grid, n in systems(data):
+            for grid, n in systems(data, data_ext(data)):
                 s, _ = data[grid]
                 name = f"{var}_peak_windowed" if f"{var}_peak_windowed" in s else f"{var}_peak"
                 vals = [scalar(pick(s, name, conv, n, shear_rate=r)) for r in s["shear_rate"].values]
@@ -201,7 +212,7 @@ def stress_rows(data):
                            "largest difference " + (f"{100 * max(dev):.0f} %" if dev else "–"),
                            bool(dev) and max(dev) <= STRESS_N_TOL))
         rel = {}
-        for grid, n in systems(data):
+        for grid, n in systems(data, data_ext(data)):
             s, _ = data[grid]
             m, _, _ = scalar(pick(s, "stress_steady", conv, n, shear_rate=FIG7_RATE))
             sd, _, _ = scalar(pick(s, "stress_steady_std", conv, n, shear_rate=FIG7_RATE))
@@ -220,7 +231,7 @@ def formation_rows(data):
     lo, hi = FORMATION * (1 - FORMATION_TOL), FORMATION * (1 + FORMATION_TOL)
     out = []
     for conv in CONVENTIONS:
-        for grid, n in systems(data):
+        for grid, n in systems(data, data_ext(data)):
             s, _ = data[grid]
             if "formation_time" not in s:
                 continue
@@ -238,7 +249,7 @@ def extension_rows(data):
     units of strain at every rate, and steady c/c0 and L/L0 there (informative: the paper ran 2 ms)."""
     out = []
     for name, (s, _) in data.items():
-        if "force_convention" not in s.dims or float(s["strain_end"].min()) < 2.0 - 1e-9:
+        if name not in data_ext(data) or "force_convention" not in s.dims:
             continue
         for conv in [c for c in CONVENTIONS if c in s["force_convention"].values]:
             for n in np.atleast_1d(s["N"].values):
@@ -324,7 +335,7 @@ def markdown(rows, extension, large, data):
     lines += _table(rows, ("figure", "claim", "paper", "tolerance", "force_convention", "N", "ours", "verdict"))
     if extension:
         cols = list(dict.fromkeys(k for r in extension for k in r))
-        lines += ["", "## Beyond the paper's 2 ms: every rate to a strain of at least 2 (N = 1380, seed 0)", ""]
+        lines += ["", "## Beyond the paper's 2 ms: every rate to a strain (the extension grids, one seed)", ""]
         lines += _table(extension, cols)
     if large:
         cols = list(dict.fromkeys(k for r in large for k in r))
@@ -333,12 +344,13 @@ def markdown(rows, extension, large, data):
     return "\n".join(lines) + "\n"
 
 
-def report(grids, out, log=None):
+def report(grids, out, log=None, extensions=()):
     """Judge every claim from the grids' datasets; write ``out["csv"]`` and ``out["md"]``.
 
-    ``grids``: {grid: {"summary": path, "timeseries": path}}.
+    ``grids``: {grid: {"summary": path, "timeseries": path}}; ``extensions``: the
+    grids that run every rate to a strain, reported apart.
     """
-    data = load(grids)
+    data = load(grids, extensions)
     rows = verdict_rows(data)
     write_csv(out["csv"], rows, fieldnames=list(rows[0]) if rows else list(row("", "", "", "", "", "", "", True)))
     extension, large = extension_rows(data), large_rows(data)
