@@ -5,6 +5,14 @@ both backends: the CPU loops call the njit dispatchers, the CUDA kernels
 compile ``fn.py_func`` as device functions. Arguments are scalars (a
 particle's components are passed one by one) so that the same code runs on
 both targets; ``c`` is the run's :class:`simcore.units.Consts`.
+
+The CPU loops call them inside element-wise loops over a neighbour row that
+LLVM vectorises (simcore/cpu/kernels.py): a formula that such a loop calls
+has no data-dependent control flow other than ``x if cond else y`` (a
+select) and no call that LLVM cannot vectorise. The one such call, the
+contact exponential, is a formula of its own (:func:`contact_exp`), which
+the CPU evaluates in the scalar gather loop and passes to
+:func:`pair_force_e`.
 """
 
 import math
@@ -20,11 +28,7 @@ def minimum_image(d, c):
     seen from both sides has exactly opposite separations.
     """
     hh = c.h * c.half
-    if d > hh:
-        return d - c.h
-    if d < -hh:
-        return d + c.h
-    return d
+    return d - c.h if d > hh else (d + c.h if d < -hh else d)
 
 
 @shared
@@ -61,6 +65,20 @@ def wrap(x, c):
 
 
 @shared
+def unit_separation(dx, dy, dz, c):
+    """(u_x, u_y, u_z, 1/r, r^2) of the separation (dx, dy, dz) [a]: u = r_hat_ij, 1/r [1/a], r^2 [a^2].
+
+    Zeros for u and 1/r when r >= R_c (or r^2 is NaN), so that every term of
+    a pair beyond the cutoff is an exact zero; r^2 is returned as it is.
+    """
+    r2 = dx * dx + dy * dy + dz * dz
+    ok = r2 < c.rc2
+    inv_r = c.one / math.sqrt(r2 if ok else c.one)
+    return (dx * inv_r if ok else c.zero, dy * inv_r if ok else c.zero, dz * inv_r if ok else c.zero,
+            inv_r if ok else c.zero, r2)
+
+
+@shared
 def dipole_field(mjx, mjy, mjz, ux, uy, uz, inv_r, c):
     """Field of dipole m_j at r_i, without the prefactor beta.
 
@@ -73,6 +91,37 @@ def dipole_field(mjx, mjy, mjz, ux, uy, uz, inv_r, c):
 
 
 @shared
+def contact_exp(inv_r, rep_inv_r, c):
+    """The contact exponential exp(k - k r / 2) at r = 1 / ``inv_r`` [a], or 0 where 1/r <= ``rep_inv_r``.
+
+    ``rep_inv_r`` (:func:`simcore.units.repulsion_inv_range`): beyond that
+    range the term is below the rounding of the dipole force and is dropped
+    (0 is what exp(-inf) gives, so the force is the same bits as with r = inf).
+    """
+    return math.exp(c.k - c.k_half * (c.one / inv_r)) if inv_r > rep_inv_r else c.zero
+
+
+@shared
+def pair_force_e(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, inv_r, e, c):
+    """:func:`pair_force` with the contact exponential ``e`` = exp(k - k r / 2) given [F_u].
+
+    No call and no branch: the form the CPU's element-wise force loops vectorise.
+    With u = 0 and 1/r = 0 (a pair beyond R_c) and e = 0 every component is an exact zero.
+    """
+    mi_u = mix * ux + miy * uy + miz * uz
+    mj_u = mjx * ux + mjy * uy + mjz * uz
+    mi_mj = mix * mjx + miy * mjy + miz * mjz
+    inv_r2 = inv_r * inv_r
+    inv_r4 = inv_r2 * inv_r2
+    radial = (mi_mj - c.five * mi_u * mj_u) * inv_r4 + c.q * mi_mj * e
+    return (
+        (mi_u * mjx + mj_u * mix) * inv_r4 + radial * ux,
+        (mi_u * mjy + mj_u * miy) * inv_r4 + radial * uy,
+        (mi_u * mjz + mj_u * miz) * inv_r4 + radial * uz,
+    )
+
+
+@shared
 def pair_force(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, r, inv_r, c):
     """Force on particle i from j: dipole force (Eq. 6) plus contact repulsion.
 
@@ -80,17 +129,7 @@ def pair_force(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, r, inv_r, c):
         + q (m_i.m_j) exp(k - k r / 2) u``  [F_u], u = r_hat_ij, r [a].
     Swapping i and j with u -> -u gives exactly the opposite force.
     """
-    mi_u = mix * ux + miy * uy + miz * uz
-    mj_u = mjx * ux + mjy * uy + mjz * uz
-    mi_mj = mix * mjx + miy * mjy + miz * mjz
-    inv_r2 = inv_r * inv_r
-    inv_r4 = inv_r2 * inv_r2
-    radial = (mi_mj - c.five * mi_u * mj_u) * inv_r4 + c.q * mi_mj * math.exp(c.k - c.k_half * r)
-    return (
-        (mi_u * mjx + mj_u * mix) * inv_r4 + radial * ux,
-        (mi_u * mjy + mj_u * miy) * inv_r4 + radial * uy,
-        (mi_u * mjz + mj_u * miz) * inv_r4 + radial * uz,
-    )
+    return pair_force_e(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, inv_r, math.exp(c.k - c.k_half * r), c)
 
 
 @shared

@@ -37,10 +37,12 @@ from numba import prange
 
 from ..jit import cpu_func, cpu_kernel
 from ..motion import velocity
-from ..pairs import dipole_field, in_contact, pair_energy, pair_force, separation
+from ..pairs import (contact_exp, dipole_field, in_contact, pair_energy, pair_force_e, separation,
+                     unit_separation)
 from .vmath import cast_like
 
 N_CHUNKS = 16
+U = np.uint64  # list and particle indices: no negative-index wraparound, so that LLVM vectorises
 
 
 @cpu_func
@@ -88,6 +90,15 @@ def _reduce_sum(bufs, win, c, out, extra):
         out[i, 2] = sz
 
 
+@cpu_func
+def _longest_row(start, i0, i1):
+    """The most entries in one of rows i0..i1-1 (the size of a block's scratch)."""
+    w = 0
+    for i in range(i0, i1):
+        w = max(w, start[i + 1] - start[i])
+    return w
+
+
 @cpu_kernel
 def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, m_src, bufs, win, rmin2):
     lo, hi, off = win
@@ -95,62 +106,124 @@ def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, m_src, bufs, win,
         i0, i1 = _chunk_rows(pos.shape[0], ch)
         if fuse:
             bufs[off[ch]:off[ch + 1], :] = c.zero
-        base = off[ch] - lo[ch]
+        base = U(off[ch] - lo[ch])
         best = c.rc2
-        for i in range(i0, i1):
+        w = _longest_row(start, i0, i1)
+        px = np.empty(w, pos.dtype)  # r_j, float64
+        py = np.empty(w, pos.dtype)
+        pz = np.empty(w, pos.dtype)
+        dxs = np.empty(w, ux.dtype)  # r_i - r_j in the run's precision
+        dys = np.empty(w, ux.dtype)
+        dzs = np.empty(w, ux.dtype)
+        rr = np.empty(w, ux.dtype)
+        bx = np.empty(w, ux.dtype)  # m_j (fuse 2)
+        by = np.empty(w, ux.dtype)
+        bz = np.empty(w, ux.dtype)
+        hxs = np.empty(w, ux.dtype)  # field at i from j
+        hys = np.empty(w, ux.dtype)
+        hzs = np.empty(w, ux.dtype)
+        gxs = np.empty(w, ux.dtype)  # field at j from i (fuse 2)
+        gys = np.empty(w, ux.dtype)
+        gzs = np.empty(w, ux.dtype)
+        for ii in range(i0, i1):
+            i = U(ii)
             xi = pos[i, 0]
             yi = pos[i, 1]
             zi = pos[i, 2]
-            mix = m_src[i, 0]
-            miy = m_src[i, 1]
-            miz = m_src[i, 2]
-            hx = c.zero
-            hy = c.zero
-            hz = c.zero
-            for q in range(start[i], start[i + 1]):
-                j = index[q]
-                sx, sy, sz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], c64)
-                dx = cast_like(sx, c.one)
-                dy = cast_like(sy, c.one)
-                dz = cast_like(sz, c.one)
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 < c.rc2:
-                    inv_r = c.one / math.sqrt(r2)
-                    ax = dx * inv_r
-                    ay = dy * inv_r
-                    az = dz * inv_r
+            s0 = U(start[i])
+            nk = U(start[i + U(1)]) - s0
+            for k in range(nk):  # (1) gather
+                j = U(index[s0 + k])
+                px[k] = pos[j, 0]
+                py[k] = pos[j, 1]
+                pz[k] = pos[j, 2]
+            if fuse == 2:
+                for k in range(nk):
+                    j = U(index[s0 + k])
+                    bx[k] = m_src[j, 0]
+                    by[k] = m_src[j, 1]
+                    bz[k] = m_src[j, 2]
+            for k in range(nk):  # (2a) the separation in float64, rounded once
+                sx, sy, sz = separation(xi, yi, zi, px[k], py[k], pz[k], c64)
+                dxs[k] = cast_like(sx, c.one)
+                dys[k] = cast_like(sy, c.one)
+                dzs[k] = cast_like(sz, c.one)
+            if fuse == 0:
+                for k in range(nk):  # (2b) the stored geometry
+                    q = s0 + k
+                    ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
                     ux[q] = ax
                     uy[q] = ay
                     uz[q] = az
                     ir[q] = inv_r
-                    if r2 < best:
-                        best = r2
-                    if fuse == 1:  # first sweep from m = y: the same field at i and at j
-                        fx, fy, fz = dipole_field(c.zero, c.one, c.zero, ax, ay, az, inv_r, c)
-                        hx += fx
-                        hy += fy
-                        hz += fz
-                        bufs[base + j, 0] += fx
-                        bufs[base + j, 1] += fy
-                        bufs[base + j, 2] += fz
-                    elif fuse == 2:  # first sweep from m_src (a warm start), as in _sweep
-                        fx, fy, fz = dipole_field(m_src[j, 0], m_src[j, 1], m_src[j, 2], ax, ay, az, inv_r, c)
-                        hx += fx
-                        hy += fy
-                        hz += fz
-                        gx, gy, gz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
-                        bufs[base + j, 0] += gx
-                        bufs[base + j, 1] += gy
-                        bufs[base + j, 2] += gz
-                else:
-                    ux[q] = c.zero
-                    uy[q] = c.zero
-                    uz[q] = c.zero
-                    ir[q] = c.zero
-            if fuse:
+                    rr[k] = r2
+                for k in range(nk):  # (3) the closest pair
+                    best = rr[k] if rr[k] < best else best
+                continue
+            if fuse == 1:
+                for k in range(nk):  # (2b) geometry and the first sweep from m = y (same field at i and j)
+                    q = s0 + k
+                    ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
+                    ux[q] = ax
+                    uy[q] = ay
+                    uz[q] = az
+                    ir[q] = inv_r
+                    rr[k] = r2
+                    fx, fy, fz = dipole_field(c.zero, c.one, c.zero, ax, ay, az, inv_r, c)
+                    hxs[k] = fx
+                    hys[k] = fy
+                    hzs[k] = fz
+                hx = c.zero
+                hy = c.zero
+                hz = c.zero
+                for k in range(nk):
+                    j = base + U(index[s0 + k])
+                    best = rr[k] if rr[k] < best else best
+                    hx += hxs[k]
+                    hy += hys[k]
+                    hz += hzs[k]
+                    bufs[j, 0] += hxs[k]
+                    bufs[j, 1] += hys[k]
+                    bufs[j, 2] += hzs[k]
                 bufs[base + i, 0] += hx
                 bufs[base + i, 1] += hy
                 bufs[base + i, 2] += hz
+                continue
+            else:
+                mix = m_src[i, 0]
+                miy = m_src[i, 1]
+                miz = m_src[i, 2]
+                for k in range(nk):  # (2b) geometry and the first sweep from m_src (a warm start)
+                    q = s0 + k
+                    ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
+                    ux[q] = ax
+                    uy[q] = ay
+                    uz[q] = az
+                    ir[q] = inv_r
+                    rr[k] = r2
+                    fx, fy, fz = dipole_field(bx[k], by[k], bz[k], ax, ay, az, inv_r, c)
+                    hxs[k] = fx
+                    hys[k] = fy
+                    hzs[k] = fz
+                    fx, fy, fz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                    gxs[k] = fx
+                    gys[k] = fy
+                    gzs[k] = fz
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            for k in range(nk):  # (3) the closest pair, sums and scatters in list order
+                j = base + U(index[s0 + k])
+                best = rr[k] if rr[k] < best else best
+                hx += hxs[k]
+                hy += hys[k]
+                hz += hzs[k]
+                bufs[j, 0] += gxs[k]
+                bufs[j, 1] += gys[k]
+                bufs[j, 2] += gzs[k]
+            bufs[base + i, 0] += hx
+            bufs[base + i, 1] += hy
+            bufs[base + i, 2] += hz
         rmin2[ch] = best
 
 
@@ -181,28 +254,54 @@ def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(n, ch)
         bufs[off[ch]:off[ch + 1], :] = c.zero
-        base = off[ch] - lo[ch]
-        for i in range(i0, i1):
+        base = U(off[ch] - lo[ch])
+        w = _longest_row(start, i0, i1)
+        bx = np.empty(w, m_old.dtype)  # m_j
+        by = np.empty(w, m_old.dtype)
+        bz = np.empty(w, m_old.dtype)
+        hxs = np.empty(w, m_old.dtype)  # field at i from j
+        hys = np.empty(w, m_old.dtype)
+        hzs = np.empty(w, m_old.dtype)
+        gxs = np.empty(w, m_old.dtype)  # field at j from i
+        gys = np.empty(w, m_old.dtype)
+        gzs = np.empty(w, m_old.dtype)
+        for ii in range(i0, i1):
+            i = U(ii)
             mix = m_old[i, 0]
             miy = m_old[i, 1]
             miz = m_old[i, 2]
-            hx = c.zero
-            hy = c.zero
-            hz = c.zero
-            for q in range(start[i], start[i + 1]):
-                j = index[q]
+            s0 = U(start[i])
+            nk = U(start[i + U(1)]) - s0
+            for k in range(nk):  # (1) gather m_j
+                j = U(index[s0 + k])
+                bx[k] = m_old[j, 0]
+                by[k] = m_old[j, 1]
+                bz[k] = m_old[j, 2]
+            for k in range(nk):  # (2) both fields, element-wise
+                q = s0 + k
                 ax = ux[q]
                 ay = uy[q]
                 az = uz[q]
                 inv_r = ir[q]
-                fx, fy, fz = dipole_field(m_old[j, 0], m_old[j, 1], m_old[j, 2], ax, ay, az, inv_r, c)
-                hx += fx
-                hy += fy
-                hz += fz
-                gx, gy, gz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
-                bufs[base + j, 0] += gx
-                bufs[base + j, 1] += gy
-                bufs[base + j, 2] += gz
+                fx, fy, fz = dipole_field(bx[k], by[k], bz[k], ax, ay, az, inv_r, c)
+                hxs[k] = fx
+                hys[k] = fy
+                hzs[k] = fz
+                fx, fy, fz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                gxs[k] = fx
+                gys[k] = fy
+                gzs[k] = fz
+            hx = c.zero
+            hy = c.zero
+            hz = c.zero
+            for k in range(nk):  # (3) sum and scatter, in list order
+                j = base + U(index[s0 + k])
+                hx += hxs[k]
+                hy += hys[k]
+                hz += hzs[k]
+                bufs[j, 0] += gxs[k]
+                bufs[j, 1] += gys[k]
+                bufs[j, 2] += gzs[k]
             bufs[base + i, 0] += hx
             bufs[base + i, 1] += hy
             bufs[base + i, 2] += hz
@@ -226,30 +325,54 @@ def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
     for ch in prange(N_CHUNKS):
         i0, i1 = _chunk_rows(n, ch)
         bufs[off[ch]:off[ch + 1], :] = c.zero
-        base = off[ch] - lo[ch]
-        for i in range(i0, i1):
+        base = U(off[ch] - lo[ch])
+        w = _longest_row(start, i0, i1)
+        bx = np.empty(w, m.dtype)  # m_j
+        by = np.empty(w, m.dtype)
+        bz = np.empty(w, m.dtype)
+        ex = np.empty(w, m.dtype)  # the contact exponential
+        near = np.empty(w, U)
+        ox = np.empty(w, m.dtype)  # force on i from j
+        oy = np.empty(w, m.dtype)
+        oz = np.empty(w, m.dtype)
+        for ii in range(i0, i1):
+            i = U(ii)
             mix = m[i, 0]
             miy = m[i, 1]
             miz = m[i, 2]
+            s0 = U(start[i])
+            nk = U(start[i + U(1)]) - s0
+            ne = U(0)
+            for k in range(nk):
+                q = s0 + k
+                j = U(index[q])
+                bx[k] = m[j, 0]
+                by[k] = m[j, 1]
+                bz[k] = m[j, 2]
+                ex[k] = c.zero
+                near[ne] = k
+                ne += U(1) if ir[q] > rep_inv_r else U(0)
+            for t in range(ne):
+                k = near[t]
+                ex[k] = contact_exp(ir[s0 + k], rep_inv_r, c)
+            for k in range(nk):  # (2) the force, element-wise (exact zeros beyond R_c)
+                q = s0 + k
+                gx, gy, gz = pair_force_e(mix, miy, miz, bx[k], by[k], bz[k], ux[q], uy[q], uz[q], ir[q],
+                                          ex[k], c)
+                ox[k] = gx
+                oy[k] = gy
+                oz[k] = gz
             fx = c.zero
             fy = c.zero
             fz = c.zero
-            for q in range(start[i], start[i + 1]):
-                inv_r = ir[q]
-                if inv_r == c.zero:  # beyond R_c
-                    continue
-                j = index[q]
-                # beyond the repulsion range the exponential is dropped (r = inf)
-                r = c.one / inv_r if inv_r > rep_inv_r else c.inf
-                gx, gy, gz = pair_force(
-                    mix, miy, miz, m[j, 0], m[j, 1], m[j, 2], ux[q], uy[q], uz[q], r, inv_r, c
-                )
-                fx += gx
-                fy += gy
-                fz += gz
-                bufs[base + j, 0] -= gx
-                bufs[base + j, 1] -= gy
-                bufs[base + j, 2] -= gz
+            for k in range(nk):  # (3) sum and scatter, in list order
+                j = base + U(index[s0 + k])
+                fx += ox[k]
+                fy += oy[k]
+                fz += oz[k]
+                bufs[j, 0] -= ox[k]
+                bufs[j, 1] -= oy[k]
+                bufs[j, 2] -= oz[k]
             bufs[base + i, 0] += fx
             bufs[base + i, 1] += fy
             bufs[base + i, 2] += fz
@@ -274,44 +397,82 @@ def _far(start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, rep_inv_r, ir_spl
         i0, i1 = _chunk_rows(n, ch)
         bufs[off[ch]:off[ch + 1], :] = c.zero
         fbufs[off[ch]:off[ch + 1], :] = c.zero
-        base = off[ch] - lo[ch]
-        for i in range(i0, i1):
+        base = U(off[ch] - lo[ch])
+        w = _longest_row(start, i0, i1)
+        bx = np.empty(w, m.dtype)  # m_j
+        by = np.empty(w, m.dtype)
+        bz = np.empty(w, m.dtype)
+        ex = np.empty(w, m.dtype)  # the contact exponential
+        near = np.empty(w, U)
+        hxs = np.empty(w, m.dtype)  # field at i from j
+        hys = np.empty(w, m.dtype)
+        hzs = np.empty(w, m.dtype)
+        gxs = np.empty(w, m.dtype)  # field at j from i
+        gys = np.empty(w, m.dtype)
+        gzs = np.empty(w, m.dtype)
+        ox = np.empty(w, m.dtype)  # force on i from j
+        oy = np.empty(w, m.dtype)
+        oz = np.empty(w, m.dtype)
+        for ii in range(i0, i1):
+            i = U(ii)
             mix = m[i, 0]
             miy = m[i, 1]
             miz = m[i, 2]
+            s0 = U(start[i])
+            nk = U(start[i + U(1)]) - s0
+            ne = U(0)
+            for k in range(nk):  # (1) gather m_j; the exponential of the far pairs
+                q = s0 + k
+                j = U(index[q])
+                bx[k] = m[j, 0]
+                by[k] = m[j, 1]
+                bz[k] = m[j, 2]
+                inv_r = ir[q]
+                ex[k] = c.zero
+                near[ne] = k
+                ne += U(1) if (inv_r > rep_inv_r) & (inv_r <= ir_split) else U(0)
+            for t in range(ne):
+                k = near[t]
+                ex[k] = contact_exp(ir[s0 + k], rep_inv_r, c)
+            for k in range(nk):  # (2) both fields and the force; near pairs masked to 1/r = 0
+                q = s0 + k
+                inv_r = ir[q]
+                inv_r = inv_r if inv_r <= ir_split else c.zero
+                ax = ux[q]
+                ay = uy[q]
+                az = uz[q]
+                fx, fy, fz = dipole_field(bx[k], by[k], bz[k], ax, ay, az, inv_r, c)
+                hxs[k] = fx
+                hys[k] = fy
+                hzs[k] = fz
+                fx, fy, fz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
+                gxs[k] = fx
+                gys[k] = fy
+                gzs[k] = fz
+                fx, fy, fz = pair_force_e(mix, miy, miz, bx[k], by[k], bz[k], ax, ay, az, inv_r, ex[k], c)
+                ox[k] = fx
+                oy[k] = fy
+                oz[k] = fz
             hx = c.zero
             hy = c.zero
             hz = c.zero
             fx = c.zero
             fy = c.zero
             fz = c.zero
-            for q in range(start[i], start[i + 1]):
-                inv_r = ir[q]
-                if inv_r == c.zero or inv_r > ir_split:  # beyond R_c, or a near pair
-                    continue
-                j = index[q]
-                ax = ux[q]
-                ay = uy[q]
-                az = uz[q]
-                mjx = m[j, 0]
-                mjy = m[j, 1]
-                mjz = m[j, 2]
-                ex, ey, ez = dipole_field(mjx, mjy, mjz, ax, ay, az, inv_r, c)
-                hx += ex
-                hy += ey
-                hz += ez
-                ex, ey, ez = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
-                bufs[base + j, 0] += ex
-                bufs[base + j, 1] += ey
-                bufs[base + j, 2] += ez
-                r = c.one / inv_r if inv_r > rep_inv_r else c.inf
-                gx, gy, gz = pair_force(mix, miy, miz, mjx, mjy, mjz, ax, ay, az, r, inv_r, c)
-                fx += gx
-                fy += gy
-                fz += gz
-                fbufs[base + j, 0] -= gx
-                fbufs[base + j, 1] -= gy
-                fbufs[base + j, 2] -= gz
+            for k in range(nk):  # (3) sums and scatters, in list order
+                j = base + U(index[s0 + k])
+                hx += hxs[k]
+                hy += hys[k]
+                hz += hzs[k]
+                bufs[j, 0] += gxs[k]
+                bufs[j, 1] += gys[k]
+                bufs[j, 2] += gzs[k]
+                fx += ox[k]
+                fy += oy[k]
+                fz += oz[k]
+                fbufs[j, 0] -= ox[k]
+                fbufs[j, 1] -= oy[k]
+                fbufs[j, 2] -= oz[k]
             bufs[base + i, 0] += hx
             bufs[base + i, 1] += hy
             bufs[base + i, 2] += hz

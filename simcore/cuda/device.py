@@ -72,7 +72,8 @@ def _rebind(fn, table):
 
 # the shared formulas, callees before their callers
 SHARED = (
-    (pairs, ("minimum_image", "wrap", "separation", "in_contact", "dipole_field", "pair_force")),
+    (pairs, ("minimum_image", "wrap", "separation", "in_contact", "unit_separation", "dipole_field",
+             "contact_exp", "pair_force_e", "pair_force")),
     (motion, ("velocity", "predict", "correct", "pin")),
 )
 
