@@ -160,9 +160,22 @@ def read_arrays(path: str) -> tuple:
 
 
 def to_bytes(state: dict) -> bytes:
-    """The checkpoint of ``state`` as the bytes of a compressed .npz archive."""
+    """The checkpoint of ``state`` as the bytes of an .npz archive, its integer arrays compressed.
+
+    Integers (indices, the neighbour lists, pinning) shrink several times under
+    deflate; floating-point state barely does, and compressing it took 10 s of a
+    2-step run at N = 10^6, so it is stored as it is. ``numpy.load`` reads both.
+    """
     buf = io.BytesIO()
-    np.savez_compressed(buf, **pack(state))
+    with zipfile.ZipFile(buf, "w", allowZip64=True) as zf:
+        for name, value in pack(state).items():
+            a = np.asanyarray(value)
+            member = io.BytesIO()
+            np.lib.format.write_array(member, a, allow_pickle=False)
+            info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+            deflate = a.dtype.kind in "biu" and a.nbytes > 1024
+            zf.writestr(info, member.getvalue(), compress_type=zipfile.ZIP_DEFLATED if deflate else zipfile.ZIP_STORED,
+                        compresslevel=1 if deflate else None)
     return buf.getvalue()
 
 

@@ -9,12 +9,18 @@ sweep every overlapping pair pushes each of its particles apart by half the
 overlap along r_hat_ij (displacements of all pairs summed, then applied at
 once, y clamped to [a, h - a]), until the largest overlap is below 0.1 % of
 2a. Nothing is pinned at t = 0.
+
+Each particle's displacement sums its pairs in ascending order of the other
+particle's index. The push-off works on the particles in cell order (so
+that a particle's neighbours are near in memory; the drawn order is random
+in space) with each row still in ascending original index, so the result is
+the same, bit for bit, as in the drawn order.
 """
 
 import numpy as np
 from numba import prange
 
-from .cpu.neighbors import build_verlet, max_displacement2
+from .cpu.neighbors import bin_particles, build_verlet, max_displacement2
 from .jit import cpu_kernel
 from .pairs import separation, wrap
 
@@ -23,8 +29,24 @@ TOLERANCE = 1e-3  # of the contact distance 2a
 
 
 @cpu_kernel
-def _push_off(pos, start, index, c, out):
-    """One push-off sweep; returns the largest overlap 2 - r before it [a]."""
+def _sort_rows(start, index, ident):
+    """Sort each row of a CSR list by ``ident`` of its entries (insertion sort: rows are short)."""
+    for i in prange(start.shape[0] - 1):
+        for q in range(start[i] + 1, start[i + 1]):
+            j = index[q]
+            k = q
+            while k > start[i] and ident[index[k - 1]] > ident[j]:
+                index[k] = index[k - 1]
+                k -= 1
+            index[k] = j
+
+
+@cpu_kernel
+def _push_off(pos, start, index, ident, c, out):
+    """One push-off sweep; returns the largest overlap 2 - r before it [a].
+
+    ``ident`` (N,): each particle's index in the drawn order (coincident pairs
+    separate by it)."""
     n = pos.shape[0]
     worst = np.zeros(n)
     for i in prange(n):
@@ -44,7 +66,7 @@ def _push_off(pos, start, index, c, out):
                     sy += s * dy
                     sz += s * dz
                 else:  # coincident: separate along y, by index order
-                    sy += 0.5 * ov if i > j else -0.5 * ov
+                    sy += 0.5 * ov if ident[i] > ident[j] else -0.5 * ov
                 if ov > w:
                     w = ov
         out[i, 0] = wrap(pos[i, 0] + sx, c)
@@ -60,17 +82,21 @@ def remove_overlaps(pos, c):
     ``pos`` (N, 3) float64 [a] is not modified; returns the new positions.
     Raises RuntimeError when the push-off does not converge (phi too high).
     """
-    pos = np.array(pos, dtype=np.float64)
+    r_list, ref = 2.5, None  # list radius 2.5a: valid while nobody moved 0.25a
+    drawn = np.array(pos, dtype=np.float64)
+    order = bin_particles(drawn, float(c.h), r_list)[3]  # cell order, kept for the whole push-off
+    pos = np.ascontiguousarray(drawn[order])
     out = np.empty_like(pos)
     tol = TOLERANCE * 2.0
-    r_list, ref = 2.5, None  # list radius 2.5a: valid while nobody moved 0.25a
     for sweep in range(MAX_SWEEPS):
         if ref is None or max_displacement2(pos, ref, c) > 0.25**2:
             start, index = build_verlet(pos, r_list, c)
+            _sort_rows(start, index, order)  # each row in ascending drawn index
             ref = pos.copy()
-        worst = _push_off(pos, start, index, c, out)
+        worst = _push_off(pos, start, index, order, c, out)
         if worst < tol:
-            return pos
+            drawn[order] = pos
+            return drawn
         pos, out = out, pos
     raise RuntimeError(f"overlap removal did not converge in {MAX_SWEEPS} sweeps")
 

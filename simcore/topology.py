@@ -105,19 +105,87 @@ def branch_points(n, pairs):
 
 
 @cpu_func
+def _reachable_order(n, pairs, pinned):
+    """The particles reachable over contacts from a top-pinned one, in breadth-first order.
+
+    Returns (order (m,) int64: the reached particles, new (n,) int64: each
+    particle's place in ``order`` or -1). Only these can carry a path to the
+    bottom plate; numbered in this order, the max-flow searches visit memory
+    almost in sequence instead of at random (the particles' own numbering
+    follows the initial state, not space).
+    """
+    deg = np.zeros(n + 1, np.int64)
+    for q in range(pairs.shape[0]):
+        deg[pairs[q, 0] + 1] += 1
+        deg[pairs[q, 1] + 1] += 1
+    for v in range(n):
+        deg[v + 1] += deg[v]
+    fill = deg[:-1].copy()
+    nbr = np.empty(2 * pairs.shape[0], np.int64)
+    for q in range(pairs.shape[0]):
+        i, j = pairs[q, 0], pairs[q, 1]
+        nbr[fill[i]] = j
+        fill[i] += 1
+        nbr[fill[j]] = i
+        fill[j] += 1
+    new = np.full(n, -1, np.int64)
+    order = np.empty(n, np.int64)
+    m = 0
+    for i in range(n):
+        if pinned[i] > 0:
+            new[i] = m
+            order[m] = i
+            m += 1
+    lo = 0
+    while lo < m:
+        v = order[lo]
+        lo += 1
+        for e in range(deg[v], deg[v + 1]):
+            w = nbr[e]
+            if new[w] < 0:
+                new[w] = m
+                order[m] = w
+                m += 1
+    return order[:m], new
+
+
+@cpu_func
 def load_paths(n, pairs, pinned):
     """Edge-disjoint contact paths from the top- to the bottom-pinned particles (max flow).
 
     ``pairs`` (c, 2) int64 contact pairs; ``pinned`` (n,) int8 (+1 top, -1
-    bottom). Each contact is one undirected edge of capacity 1: arcs i->j and
-    j->i of capacity 1, each the other's residual; source s = n links to
+    bottom). The flow network holds the particles reachable from the top
+    plate (:func:`_reachable_order`, numbered in that order; no other
+    particle lies on a path) and their contacts. Each contact is one undirected edge of capacity 1: arcs i->j and
+    j->i of capacity 1, each the other's residual; source s links to
     every top-pinned particle and every bottom-pinned one links to the sink
-    t = n + 1, with capacity c + 1 (more than any cut). Dinic's algorithm:
+    t, with capacity c + 1 (more than any cut). Dinic's algorithm:
     breadth-first levels over the residual arcs, then a blocking flow of
     depth-first paths along level-increasing arcs; every source-sink path
     crosses at least one contact, so each path adds exactly 1. Each phase's
     search costs O(N + c) (it stops at the sink's level).
     """
+    order, new = _reachable_order(n, pairs, pinned)
+    reached = 0
+    for q in range(pairs.shape[0]):
+        if new[pairs[q, 0]] >= 0:
+            reached += 1
+    sub = np.empty((reached, 2), np.int64)  # both ends are reached when one is
+    k = 0
+    for q in range(pairs.shape[0]):
+        if new[pairs[q, 0]] >= 0:
+            sub[k, 0] = new[pairs[q, 0]]
+            sub[k, 1] = new[pairs[q, 1]]
+            k += 1
+    sub_pinned = np.empty(order.shape[0], np.int8)
+    for v in range(order.shape[0]):
+        sub_pinned[v] = pinned[order[v]]
+    return _max_flow(order.shape[0], sub, sub_pinned)
+
+
+@cpu_func
+def _max_flow(n, pairs, pinned):
+    """Dinic's max flow of :func:`load_paths` on ``n`` particles and their contacts ``pairs``."""
     c = pairs.shape[0]
     s = n
     t = n + 1

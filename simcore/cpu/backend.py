@@ -77,6 +77,7 @@ class CPUBackend(Backend):
         self.rmin2 = np.inf
         self.step_index = 0
         self.sweeps = 0  # dipole sweeps done, for benchmarks
+        self._contacts = None  # contact_pairs() of the current x_n (a sample and a frame both ask)
 
     @classmethod
     def supports(cls, p):
@@ -279,6 +280,7 @@ class CPUBackend(Backend):
     # ---- the Heun step -------------------------------------------------------------
     def begin_step(self):
         """First evaluation at x_n (moments, forces into ``self.force[0]``)."""
+        self._contacts = None
         if self.p.far_every == 1:
             self._update_list(at_step_start=True)
             self.evaluate(self.pos, 0)
@@ -292,6 +294,7 @@ class CPUBackend(Backend):
     def finish_step(self):
         """Predictor, second evaluation, corrector and pinning: x_n -> x_{n+1}."""
         c = self.c64
+        self._contacts = None
         v1, v2 = self.vel
         kernels.velocities(self.pos, self.force[0], self.pinned, c, v1)
         integrate.predict(self.pos, v1, c, self.x_pred)
@@ -338,9 +341,11 @@ class CPUBackend(Backend):
 
     def contact_pairs(self):
         """Connected pairs (n, 2) int64, i < j, rows ascending, original indices, at x_n."""
-        pairs = self.perm[kernels.contact_pairs(self.pos, self.nl.start, self.nl.index, self.c64)]
-        pairs = np.sort(pairs.reshape(-1, 2), axis=1)
-        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].astype(np.int64)
+        if self._contacts is None:
+            pairs = self.perm[kernels.contact_pairs(self.pos, self.nl.start, self.nl.index, self.c64)]
+            pairs = np.sort(pairs.reshape(-1, 2), axis=1)
+            self._contacts = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].astype(np.int64)
+        return self._contacts.copy()
 
     def chain_counts(self):
         """Contacts, chains and pinned counts at x_n (host union-find, :mod:`simcore.measure`)."""

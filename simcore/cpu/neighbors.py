@@ -85,40 +85,44 @@ def bin_particles(pos, h, r_list):
     return nc, size, start, order
 
 
+SCAN_BLOCKS = 64  # the scans' parallel blocks: scratch allocated once per block, not per particle
+
+
 @cpu_kernel
 def _scan_rows(pos, nc, size, cell_start, cell_particles, r_list2, c, row_start, index, fill, half):
     """Count (fill=False) or write (fill=True) each particle's neighbours within r_list."""
     n = pos.shape[0]
-    for i in prange(n):
+    for blk in prange(SCAN_BLOCKS):
         xs = np.empty(3, np.int64)
         ys = np.empty(3, np.int64)
         zs = np.empty(3, np.int64)
-        cx = _cell_of(pos[i, 0], size, nc)
-        cy = _cell_of(pos[i, 1], size, nc)
-        cz = _cell_of(pos[i, 2], size, nc)
-        nx = _periodic_neighbours(cx, nc, xs)
-        ny = _clamped_neighbours(cy, nc, ys)
-        nz = _periodic_neighbours(cz, nc, zs)
-        k = row_start[i] if fill else 0
-        for a in range(nx):
-            for b in range(ny):
-                for d in range(nz):
-                    cc = (xs[a] * nc + ys[b]) * nc + zs[d]
-                    for q in range(cell_start[cc], cell_start[cc + 1]):
-                        j = cell_particles[q]
-                        if j == i or (half and j < i):
-                            continue
-                        dx, dy, dz = separation(
-                            pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c
-                        )
-                        if dx * dx + dy * dy + dz * dz < r_list2:
-                            if fill:
-                                index[k] = j
-                            k += 1
-        if fill:
-            index[row_start[i]:k].sort()
-        else:
-            row_start[i + 1] = k
+        for i in range((n * blk) // SCAN_BLOCKS, (n * (blk + 1)) // SCAN_BLOCKS):
+            cx = _cell_of(pos[i, 0], size, nc)
+            cy = _cell_of(pos[i, 1], size, nc)
+            cz = _cell_of(pos[i, 2], size, nc)
+            nx = _periodic_neighbours(cx, nc, xs)
+            ny = _clamped_neighbours(cy, nc, ys)
+            nz = _periodic_neighbours(cz, nc, zs)
+            k = row_start[i] if fill else 0
+            for a in range(nx):
+                for b in range(ny):
+                    for d in range(nz):
+                        cc = (xs[a] * nc + ys[b]) * nc + zs[d]
+                        for q in range(cell_start[cc], cell_start[cc + 1]):
+                            j = cell_particles[q]
+                            if j == i or (half and j < i):
+                                continue
+                            dx, dy, dz = separation(
+                                pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c
+                            )
+                            if dx * dx + dy * dy + dz * dz < r_list2:
+                                if fill:
+                                    index[k] = j
+                                k += 1
+            if fill:
+                index[row_start[i]:k].sort()
+            else:
+                row_start[i + 1] = k
 
 
 def build_verlet(pos, r_list, c, half=False):
@@ -180,21 +184,29 @@ def _forward_cells(cx, cy, cz, nc, out):
 def _scan_sorted(pos, nc, size, cell_start, r_list2, c, row_start, index, fill):
     """Half-list rows of cell-ordered particles: j > i, ascending without sorting."""
     n = pos.shape[0]
-    for i in prange(n):
+    for blk in prange(SCAN_BLOCKS):
         cells = np.empty(27, np.int64)
-        ncl = _forward_cells(_cell_of(pos[i, 0], size, nc), _cell_of(pos[i, 1], size, nc),
-                             _cell_of(pos[i, 2], size, nc), nc, cells)
-        k = row_start[i] if fill else 0
-        for a in range(ncl):
-            cc = cells[a]
-            for j in range(max(cell_start[cc], i + 1), cell_start[cc + 1]):
-                dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
-                if dx * dx + dy * dy + dz * dz < r_list2:
-                    if fill:
-                        index[k] = j
-                    k += 1
-        if not fill:
-            row_start[i + 1] = k
+        last = -1
+        ncl = 0
+        for i in range((n * blk) // SCAN_BLOCKS, (n * (blk + 1)) // SCAN_BLOCKS):
+            cx = _cell_of(pos[i, 0], size, nc)
+            cy = _cell_of(pos[i, 1], size, nc)
+            cz = _cell_of(pos[i, 2], size, nc)
+            own = (cx * nc + cy) * nc + cz
+            if own != last:  # particles come cell by cell: the same cells as the one before
+                ncl = _forward_cells(cx, cy, cz, nc, cells)
+                last = own
+            k = row_start[i] if fill else 0
+            for a in range(ncl):
+                cc = cells[a]
+                for j in range(max(cell_start[cc], i + 1), cell_start[cc + 1]):
+                    dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c)
+                    if dx * dx + dy * dy + dz * dz < r_list2:
+                        if fill:
+                            index[k] = j
+                        k += 1
+            if not fill:
+                row_start[i + 1] = k
 
 
 def build_sorted(pos, r_list, c):
