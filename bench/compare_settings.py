@@ -10,6 +10,13 @@ each per round, so that a change in the machine's load falls on all alike.
 Prints each block's ms/step, then per setting the median and its ratio to
 the first setting (the base alone). Choose ``--steps`` as a multiple of every
 far_every compared, so each block holds whole multirate cycles.
+
+Two settings of the CPU backend that are not config keys can be set the same
+way: ``skin=0.3`` (the Verlet skin [a], simcore.cpu.backend.SKIN, read when
+the run's backend is made) and ``chunksize=1`` (numba's parallel chunk size,
+set before each of the run's blocks: 0 splits the blocks of a pass evenly
+between the threads in advance, 1 hands them out one at a time).
+The column ``rebuilds`` counts the run's neighbour-list builds so far.
 """
 
 import argparse
@@ -20,8 +27,30 @@ from simcore.bench import StepTimer, bench_config, machine_name
 from simcore.params import parse_assignment
 
 
+BACKEND_KEYS = ("skin", "chunksize")
+
+
 def settings(text):
     return dict(parse_assignment(item) for item in text.split())
+
+
+def split(cfg):
+    """(config keys, backend settings) of one setting's assignments."""
+    return ({k: v for k, v in cfg.items() if k not in BACKEND_KEYS},
+            {k: v for k, v in cfg.items() if k in BACKEND_KEYS})
+
+
+def make_timer(N, precision, cfg):
+    from simcore.cpu import backend
+
+    config, tune = split(cfg)
+    skin = backend.SKIN
+    backend.SKIN = float(tune.get("skin", skin))
+    try:
+        timer = StepTimer(bench_config(N, "cpu", precision, **config))
+    finally:
+        backend.SKIN = skin
+    return timer, int(tune.get("chunksize", 0))
 
 
 def main(argv=None):
@@ -35,19 +64,27 @@ def main(argv=None):
     args = ap.parse_args(argv)
     base = settings(args.base)
     labels = ["base"] + args.variant
-    timers = [StepTimer(bench_config(args.N, "cpu", args.precision, **{**base, **settings(v)}))
-              for v in [""] + args.variant]
-    print(f"machine: {machine_name('cpu')}; N = {args.N}; base: {args.base or '(paper)'}")
+    timers = [make_timer(args.N, args.precision, {**base, **settings(v)}) for v in [""] + args.variant]
+    import numba
+
+    with open("/proc/loadavg") as fh:
+        load = " ".join(fh.read().split()[:3])
+    print(f"machine: {machine_name('cpu')}; N = {args.N}; base: {args.base or '(paper)'}; load average {load}")
     times = [[] for _ in timers]
     for r in range(args.rounds):
-        for k, t in enumerate(timers):
+        for k, (t, chunk) in enumerate(timers):
+            numba.set_parallel_chunksize(chunk)
             times[k].append(t.block(args.steps)[0])
+            numba.set_parallel_chunksize(0)
             print(f"round {r + 1} {labels[k]:>28}: {times[k][-1] * 1e3:8.2f} ms/step", file=sys.stderr, flush=True)
     med0 = statistics.median(times[0])
-    print(f"{'setting':>32} {'ms/step (median)':>17} {'range':>17} {'speed-up':>9}")
-    for label, ts in zip(labels, times):
+    with open("/proc/loadavg") as fh:
+        load = " ".join(fh.read().split()[:3])
+    print(f"{'setting':>32} {'ms/step (median)':>17} {'range':>17} {'speed-up':>9} {'rebuilds':>8}  (load average {load})")
+    for label, ts, (t, _) in zip(labels, times, timers):
         med = statistics.median(ts)
-        print(f"{label:>32} {med * 1e3:17.2f} {min(ts) * 1e3:8.2f}-{max(ts) * 1e3:<8.2f} {med0 / med:9.2f}")
+        print(f"{label:>32} {med * 1e3:17.2f} {min(ts) * 1e3:8.2f}-{max(ts) * 1e3:<8.2f} {med0 / med:9.2f} "
+              f"{t.backend.neighbour_list_rebuilds():8d}")
     return 0
 
 

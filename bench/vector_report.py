@@ -33,8 +33,9 @@ SCALAR = re.compile(r"^v?" + ARITH + r"s[sd]$")
 
 #: The loops each hot kernel is written to vectorise, per precision: (the element-wise loops of the
 #: gather-compute-sum pattern, of them with packed square roots and divisions). _geometry: the
-#: separation and the geometry alone, with the cold field, with the warm sweep (fuse 0, 1, 2).
-EXPECTED = {"_geometry": (4, 3), "_sweep": (1, 0), "_forces": (1, 0), "_far": (1, 0)}
+#: separation and the geometry alone, with the cold field, with the warm sweep (fuse 0, 1, 2);
+#: _geometry_forces (the fixed model's one pass): the separation, the geometry, the force.
+EXPECTED = {"_geometry": (4, 3), "_sweep": (1, 0), "_forces": (1, 0), "_far": (1, 0), "_geometry_forces": (3, 1)}
 MIN_PACKED = 8  # packed arithmetic instructions that make a loop count as vectorised
 
 
@@ -104,7 +105,8 @@ def child(N, check):
     from simcore.units import make_consts
 
     for prec in ("float64", "float32"):
-        for extra in ({}, {"far_every": 2, "moment_init": "warm", "dipole_iterations": 1}):
+        for extra in ({}, {"far_every": 2, "moment_init": "warm", "dipole_iterations": 1},
+                      {"dipole_model": "fixed"}):
             p = make_params({"N": N, "precision": prec, "shear_rate": 500.0, **extra})
             be = CPUBackend(p, np.dtype(prec), random_state(p, make_consts(p, np.float64)), np.zeros(N, np.int8))
             for _ in range(3):

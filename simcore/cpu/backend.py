@@ -144,21 +144,31 @@ class CPUBackend(Backend):
         nl = self.nl
         m, f = self._evaluate_list(pos, slot, nl.start, nl.index, self.geom,
                                    (nl.lo, nl.hi, nl.offset), self.zeros, self.zeros)
-        self.geom_stale = False
+        self.geom_stale = not self._mutual()  # the fixed model's pass stores no geometry
         return m, f
 
     def _evaluate_list(self, pos, slot, start, index, geom, win, h_extra, f_extra):
         """One evaluation over the pair list (start, index), plus a held field and force."""
-        m = self._moments_list(pos, start, index, geom, win, h_extra)
         f = self.force[slot]
+        if not self._mutual():  # the moments need no geometry: one pass, none stored
+            self.rmin2 = kernels.geometry_forces(pos, start, index, self.c, self.c64, self.cold, self.bufs, win, f,
+                                                 self.rep_inv_r, f_extra)
+            self._m = self.cold
+            self.geom_stale = True
+            self._check(pos, f)
+            return self.cold, f
+        m = self._moments_list(pos, start, index, geom, win, h_extra)
         kernels.pair_forces(start, index, geom, m, self.c, self.bufs, win, f, self.rep_inv_r, f_extra)
         self._check(pos, f)
         return m, f
 
+    def _mutual(self):
+        return self.p.dipole_model == "mutual" and self.p.dipole_iterations > 0
+
     def _moments_list(self, pos, start, index, geom, win, h_extra):
         """Pair geometry of the list at ``pos`` and the moments from it (plus the held field)."""
         p, c = self.p, self.c
-        mutual = p.dipole_model == "mutual" and p.dipole_iterations > 0
+        mutual = self._mutual()
         warm = p.moment_init == "warm" and self._m is not None
         # the first Jacobi sweep is fused into the geometry pass, from y (cold) or from the
         # last moments (warm), into the buffer that does not hold them
@@ -355,13 +365,20 @@ class CPUBackend(Backend):
         """y + beta T v (N, 3) float64 [m0] at x_n (the full list, also in a multirate run)."""
         nl = self.nl
         win = (nl.lo, nl.hi, nl.offset)
-        if self.geom_stale:  # the last evaluation was a near one: full geometry at x_n
-            kernels.pair_geometry(self.pos, nl.start, nl.index, self.c, self.c64, self.geom, self.bufs, win, self.zeros)
-            self.geom_stale = False
+        self._current_geometry()
         src = np.ascontiguousarray(np.asarray(v, self.dtype)[self.perm])
         dst = np.empty_like(src)
         kernels.dipole_sweep(nl.start, nl.index, self.geom, src, dst, self.c, self.bufs, win, self.zeros)
         return self._original(dst).astype(np.float64)
+
+    def _current_geometry(self):
+        """The full list's geometry at x_n, computed if the last evaluation left none (a near
+        evaluation, or the fixed model's single pass)."""
+        if self.geom_stale:
+            nl = self.nl
+            kernels.pair_geometry(self.pos, nl.start, nl.index, self.c, self.c64, self.geom, self.bufs,
+                                  (nl.lo, nl.hi, nl.offset), self.zeros)
+            self.geom_stale = False
 
     def neighbour_list_rebuilds(self):
         return int(self.nl.builds)
@@ -372,6 +389,7 @@ class CPUBackend(Backend):
     def pair_count_within_cutoff(self):
         """Unordered pairs closer than R_c at the current positions."""
         self.begin_step()
+        self._current_geometry()
         return int(np.count_nonzero(self.geom[3]))
 
     def provenance(self):

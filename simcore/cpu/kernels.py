@@ -390,6 +390,107 @@ def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r, extra):
 
 
 @cpu_kernel
+def _geometry_forces(pos, start, index, c, c64, m, bufs, win, rep_inv_r, rmin2):
+    """:func:`_geometry` and :func:`_forces` in one pass, the geometry kept in scratch (fixed moments)."""
+    lo, hi, off = win
+    for ch in prange(N_CHUNKS):
+        i0, i1 = _chunk_rows(pos.shape[0], ch)
+        bufs[off[ch]:off[ch + 1], :] = c.zero
+        base = U(off[ch] - lo[ch])
+        best = c.rc2
+        w = _longest_row(start, i0, i1)
+        px = np.empty(w, pos.dtype)  # r_j, float64
+        py = np.empty(w, pos.dtype)
+        pz = np.empty(w, pos.dtype)
+        dxs = np.empty(w, m.dtype)  # r_i - r_j in the run's precision
+        dys = np.empty(w, m.dtype)
+        dzs = np.empty(w, m.dtype)
+        sux = np.empty(w, m.dtype)  # u and 1/r
+        suy = np.empty(w, m.dtype)
+        suz = np.empty(w, m.dtype)
+        sir = np.empty(w, m.dtype)
+        rr = np.empty(w, m.dtype)
+        bx = np.empty(w, m.dtype)  # m_j
+        by = np.empty(w, m.dtype)
+        bz = np.empty(w, m.dtype)
+        ex = np.empty(w, m.dtype)  # the contact exponential
+        near = np.empty(w, U)  # the entries inside the repulsion range
+        ox = np.empty(w, m.dtype)  # force on i from j
+        oy = np.empty(w, m.dtype)
+        oz = np.empty(w, m.dtype)
+        for ii in range(i0, i1):
+            i = U(ii)
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            mix = m[i, 0]
+            miy = m[i, 1]
+            miz = m[i, 2]
+            s0 = U(start[i])
+            nk = U(start[i + U(1)]) - s0
+            for k in range(nk):  # (1) gather r_j, m_j
+                j = U(index[s0 + k])
+                px[k] = pos[j, 0]
+                py[k] = pos[j, 1]
+                pz[k] = pos[j, 2]
+                bx[k] = m[j, 0]
+                by[k] = m[j, 1]
+                bz[k] = m[j, 2]
+            for k in range(nk):  # (2a) the separation in float64, rounded once
+                sx, sy, sz = separation(xi, yi, zi, px[k], py[k], pz[k], c64)
+                dxs[k] = cast_like(sx, c.one)
+                dys[k] = cast_like(sy, c.one)
+                dzs[k] = cast_like(sz, c.one)
+            for k in range(nk):  # (2b) u, 1/r (zeros beyond R_c)
+                ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
+                sux[k] = ax
+                suy[k] = ay
+                suz[k] = az
+                sir[k] = inv_r
+                rr[k] = r2
+            ne = U(0)
+            for k in range(nk):  # the closest pair; the entries that need the contact exponential
+                best = rr[k] if rr[k] < best else best
+                ex[k] = c.zero
+                near[ne] = k
+                ne += U(1) if sir[k] > rep_inv_r else U(0)
+            for t in range(ne):  # the exponential, a libm call (scalar), without a branch per entry
+                k = near[t]
+                ex[k] = contact_exp(sir[k], rep_inv_r, c)
+            for k in range(nk):  # (2c) the force, element-wise
+                gx, gy, gz = pair_force_e(mix, miy, miz, bx[k], by[k], bz[k], sux[k], suy[k], suz[k], sir[k],
+                                          ex[k], c)
+                ox[k] = gx
+                oy[k] = gy
+                oz[k] = gz
+            fx = c.zero
+            fy = c.zero
+            fz = c.zero
+            for k in range(nk):  # (3) sum and scatter, in list order
+                j = base + U(index[s0 + k])
+                fx += ox[k]
+                fy += oy[k]
+                fz += oz[k]
+                bufs[j, 0] -= ox[k]
+                bufs[j, 1] -= oy[k]
+                bufs[j, 2] -= oz[k]
+            bufs[base + i, 0] += fx
+            bufs[base + i, 1] += fy
+            bufs[base + i, 2] += fz
+        rmin2[ch] = best
+
+
+def geometry_forces(pos, start, index, c, c64, m, bufs, win, force, rep_inv_r, extra):
+    """:func:`pair_geometry` then :func:`pair_forces` in one pass, storing no geometry: for
+    moments that do not depend on it (the fixed model). The same forces, bit for bit, into
+    ``force``; returns the smallest pair distance squared [a^2]."""
+    rmin2 = np.empty(N_CHUNKS, m.dtype)
+    _geometry_forces(pos, start, index, c, c64, m, bufs, win, force.dtype.type(rep_inv_r), rmin2)
+    _reduce_sum(bufs, win, c, force, extra)
+    return float(rmin2.min())
+
+
+@cpu_kernel
 def _far(start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, rep_inv_r, ir_split):
     lo, hi, off = win
     n = m.shape[0]
