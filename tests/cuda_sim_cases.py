@@ -130,18 +130,18 @@ def _quick_study_matches_cpu(precision):
     pin = np.zeros(p.N, np.int8)
     cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
     gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
-    worst = dict.fromkeys(("force", "moment", "position", "plate"), 0.0)
+    worst = dict.fromkeys(("forces", "moments", "heun_step", "plate_forces"), 0.0)
     far_steps = []
     for step in range(QUICK_STEPS[precision]):
         cpu.begin_step()
         gpu.begin_step()
         assert gpu.far["step"] == int(cpu.far["step"]), step  # the same far evaluations
         far_steps.append(gpu.far["step"])
-        err = {"force": rel_err(gpu.forces(), cpu.forces()), "moment": rel_err(gpu.moments(), cpu.moments())}
+        err = {"forces": rel_err(gpu.forces(), cpu.forces()), "moments": rel_err(gpu.moments(), cpu.moments())}
         fc = cpu.forces()
         pinned = cpu.state()[1]
         ref = np.array([fc[pinned > 0, 0].sum(), fc[pinned < 0, 0].sum()])
-        err["plate"] = rel_err(gpu.plate_forces(), ref)
+        err["plate_forces"] = rel_err(gpu.plate_forces(), ref)
         a, b = pair_set(cpu.contact_pairs()), pair_set(gpu.contact_pairs())
         assert len(a) > 300
         assert len(a ^ b) <= (0 if precision == "float64" else 2), step
@@ -151,7 +151,7 @@ def _quick_study_matches_cpu(precision):
         xc, pc = cpu.state()
         xg, pg = gpu.state()
         np.testing.assert_array_equal(pg, pc)
-        err["position"] = np.abs(folded(xg - xc, h)).max() / np.abs(folded(xc - x0, h)).max()
+        err["heun_step"] = np.abs(folded(xg - xc, h)).max() / np.abs(folded(xc - x0, h)).max()
         for key, value in err.items():
             assert value <= tol[key], (step, key, value)
             worst[key] = max(worst[key], value)
