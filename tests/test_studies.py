@@ -165,8 +165,8 @@ def test_time_step_far_above_the_limit_stops_cleanly_and_keeps_the_checkpoint(tm
         assert np.isfinite(state["backend"]["moments"]).all()
     for _, metrics in state["samples"]:
         assert all(np.isfinite(v) for v in metrics.values())
-    for _, pos, mom, _ in state["frames"]:
-        assert np.isfinite(pos).all() and np.isfinite(mom).all()
+    for frame in state["frames"]:  # (step, position, moment, pinned, chain sizes...)
+        assert np.isfinite(frame[1]).all() and np.isfinite(frame[2]).all()
     # the same command again resumes from it and fails again, at the same step, cleanly
     again = cli("run", str(config), "--out", str(out), "--quiet")
     assert again.returncode == 1
