@@ -3,7 +3,7 @@
 
 The public API, what the studies, the bench scripts and users call:
 
-* :func:`run` - a whole run, as an xarray.Dataset (README, "The run file");
+* :func:`run` - a whole run, as an xarray.Dataset (docs/running.md, "The run file");
 * :func:`evaluate` - one force evaluation at fixed positions (:class:`Evaluation`);
 * :mod:`simcore.bench` - timings: :func:`simcore.bench.time_steps`,
   :class:`simcore.bench.StepTimer`, :func:`simcore.bench.time_evaluations`;

@@ -1,7 +1,7 @@
 """Run files: the netCDF schema and its writer, initial-state files.
 
 The run file (netCDF4, SI units) has dims ``time`` (samples), ``frame``
-(snapshots), ``particle`` and ``axis`` (x, y, z); see README "Run file".
+(snapshots), ``particle`` and ``axis`` (x, y, z); see docs/running.md, "The run file".
 """
 
 from __future__ import annotations

@@ -108,7 +108,7 @@ def _stop_requests():
 
 
 def run(config, initial=None, *, checkpoint=None, progress=False, progress_every=2.0, continue_from=None):
-    """Run the model and return the run Dataset (schema: README "Run file").
+    """Run the model and return the run Dataset (schema: docs/running.md, "The run file").
 
     ``config``: a flat mapping of parameters (or a :class:`Params`); missing
     keys take their defaults. ``initial``: None for the random initial state,

@@ -1,6 +1,7 @@
 """The study under faults, with Snakemake: a point that fails with a model
 error, a crash that is not the model's, kill -9 of the whole `snakemake
---cores 2` process group and the README's recovery, SIGINT (Ctrl-C). All slow.
+--cores 2` process group and the documented recovery (docs/pipeline.md, "When something
+fails"), SIGINT (Ctrl-C). All slow.
 
 Each test runs a tiny study (N = 300) in a copy of the workflow (test_workflow.workdir).
 """
@@ -131,7 +132,7 @@ def test_kill_9_then_the_readme_recovery_resumes_and_equals_an_uninterrupted_run
     assert plain.returncode != 0 and "IncompleteFilesException" in plain.stderr, plain.stderr[-2000:]
     locked = snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "--rerun-incomplete", check=False)
     assert locked.returncode != 0 and "Directory cannot be locked" in locked.stderr, locked.stderr[-2000:]
-    # the README's recovery
+    # the documented recovery (docs/pipeline.md, "When something fails")
     snakemake(wd, "--unlock", "--configfile", "study.yaml")
     snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "--rerun-incomplete")
     steps = resumed_steps(res)
