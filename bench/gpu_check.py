@@ -86,10 +86,11 @@ class Sizes:
 
 SIZES = {
     "gpu": Sizes(agree_n=(1380, 10480), time_n=(1380, 10480, 103100, 10**6)),
-    # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles
+    # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles;
+    # the quick study's multirate split moves inside that cutoff, to 3a
     "simulator": Sizes(agree_n=(100, 160), time_n=(100,), physics_n=100, physics_steps=2,
                        physics_precisions=("float32",), largest=160, largest_min=0,
-                       extra={"cutoff": 4.0}, budget=240.0, shares=(0.70, 0.08), skip_by_estimate=False),
+                       extra={"cutoff": 4.0, "r_split": 3.0}, budget=240.0, shares=(0.70, 0.08), skip_by_estimate=False),
 }
 
 

@@ -21,7 +21,7 @@ from .jit import shared
 
 
 @shared
-def minimum_image(d, c):
+def periodic_fold(d, c):
     """Fold a periodic difference ``d`` in (-h, h) into [-h/2, h/2] [a].
 
     Exact and antisymmetric: folding -d gives exactly -(folded d), so a pair
@@ -34,7 +34,7 @@ def minimum_image(d, c):
 @shared
 def separation(xi, yi, zi, xj, yj, zj, c):
     """r = r_i - r_j with the minimum image in x and z (walls in y) [a]."""
-    return (minimum_image(xi - xj, c), yi - yj, minimum_image(zi - zj, c))
+    return (periodic_fold(xi - xj, c), yi - yj, periodic_fold(zi - zj, c))
 
 
 @shared

@@ -94,7 +94,7 @@ def rejit(family, fm):
 
 @numba.njit(inline="always", error_model="numpy")
 def _mimage(d, h, hh):
-    # simcore.pairs.minimum_image as selects (the same values)
+    # simcore.pairs.periodic_fold as selects (the same values)
     return d - h if d > hh else (d + h if d < -hh else d)
 
 

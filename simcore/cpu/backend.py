@@ -133,7 +133,7 @@ class CPUBackend(Backend):
         return at_step_start  # re-sorted
 
     # ---- one force evaluation -------------------------------------------------
-    def evaluate(self, pos, slot):
+    def _evaluate_full(self, pos, slot):
         """Moments and pair forces at ``pos`` (internal order; list current).
 
         Moments: C_p H0 y for the fixed model; otherwise ``dipole_iterations``
@@ -293,7 +293,7 @@ class CPUBackend(Backend):
         self._contacts = None
         if self.p.far_every == 1:
             self._update_list(at_step_start=True)
-            self.evaluate(self.pos, 0)
+            self._evaluate_full(self.pos, 0)
         elif self._far_due():
             # the Verlet list is needed (and updated, re-sorting the particles) only here
             self._update_list(at_step_start=True)
@@ -310,7 +310,7 @@ class CPUBackend(Backend):
         integrate.predict(self.pos, v1, c, self.x_pred)
         if self.p.far_every == 1:
             self._update_list(at_step_start=False)
-            _, f2 = self.evaluate(self.x_pred, 1)
+            _, f2 = self._evaluate_full(self.x_pred, 1)
         else:
             _, f2 = self._near_evaluation(self.x_pred, 1)
         kernels.velocities(self.x_pred, f2, self.pinned, c, v2)

@@ -3,7 +3,7 @@
 The pair formulas of :mod:`simcore.pairs` and the per-particle formulas of
 :mod:`simcore.motion` are compiled here as CUDA device functions from their
 plain Python source (``fn.py_func``), so both backends run the same physics. A formula that calls another (``separation`` calls
-``minimum_image``) is re-bound to the device version of the callee, so that
+``periodic_fold``) is re-bound to the device version of the callee, so that
 the whole call tree is compiled for the GPU from the same source.
 
 Under numba's CUDA simulator the formulas are called as plain Python
@@ -72,7 +72,7 @@ def _rebind(fn, table):
 
 # the shared formulas, callees before their callers
 SHARED = (
-    (pairs, ("minimum_image", "wrap", "separation", "in_contact", "unit_separation", "dipole_field",
+    (pairs, ("periodic_fold", "wrap", "separation", "in_contact", "unit_separation", "dipole_field",
              "contact_exp", "pair_force_e", "pair_force")),
     (motion, ("velocity", "predict", "correct", "pin")),
 )
