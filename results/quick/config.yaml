@@ -25,7 +25,6 @@ fixed:
   r_split: 4.0
   t_end: 0.002
   seed: 0
-  backend: cpu
   precision: auto
   metrics_every: 10
   checkpoint_every: 500
@@ -39,3 +38,4 @@ bench:
   repeats: 5
   backend: cpu
   precision: null
+backend: auto
