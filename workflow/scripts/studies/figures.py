@@ -29,4 +29,4 @@ def figure(name, path, out, log):
         ds.load()
     log.info("%s from %s: dims %s", name, path, dict(ds.sizes))
     fig, caption = FIGURES[name](ds)
-    save_figure(fig, out, join([caption, failed_sentence(ds)]))
+    save_figure(fig, out, join([caption, failed_sentence(ds)]), bbox_inches="tight")

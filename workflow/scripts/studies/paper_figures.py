@@ -19,7 +19,7 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from .plotkit import (REF, Layout, describe, join, legend, n_seeds, nearest_rate, over_seeds,  # noqa: E402
+from .plotkit import (REF, Layout, describe, join, legend, n_seeds, nearest_rate, outside_legend, over_seeds,  # noqa: E402
                       spread_sentence, steady_sentence, study_sentence, theory)
 
 # The paper's values (Sherman, Paley & Wereley 2011; MODEL.md).
@@ -190,11 +190,18 @@ def fig8(ds):
                        label="experiments ≈ 5 kPa" if first and ax is ax_plate else None, **REF)
             ax.set_xlabel("shear rate [1/s]")
         ax_plate.set_ylabel("shear stress [kPa]")
+    peaks = np.concatenate([np.ravel(ds[v].values) for v in ("stress_peak_windowed", "stress_steady")
+                            if v in ds]) if "stress_steady" in ds else np.array([])
+    peaks = peaks[np.isfinite(peaks) & (peaks > 0)]
+    log_axis = bool(peaks.size and peaks.max() > 20 * peaks.min())  # e.g. both force conventions
+    if log_axis:
+        for ax in (a for pair in pairs for a in pair):
+            ax.set_yscale("log")
     legend([pairs[0][0]])
     if "stress_steady" in ds and "stress_bulk_steady" in ds:
         handles, labels = pairs[0][1].get_legend_handles_labels()
         if handles:
-            pairs[0][1].legend(handles, labels, fontsize=7, loc="best")
+            outside_legend(pairs[0][1], handles, labels)
     bars = ("standard deviation over seeds" if seeds
             else "standard deviation of the stress over the steady window (peak: none)")
     caption = join([
@@ -215,6 +222,7 @@ def fig8(ds):
         + "; ".join(dipole_notes) + ".",
         convention_sentence(ds),
         "Grey: the paper's peak stress ≈ 6 kPa (dashed) and the experimental yield stress ≈ 5 kPa (dotted).",
+        "Logarithmic stress axis: the stresses span more than a factor 20." if log_axis else "",
     ])
     return fig, caption
 
@@ -326,7 +334,7 @@ def fig9(ds):
     legend([pairs[0][0]])
     handles, labels = pairs[0][1].get_legend_handles_labels()
     if handles:
-        pairs[0][1].legend(handles, labels, fontsize=7, loc="best")
+        outside_legend(pairs[0][1], handles, labels)
     caption = join([
         f"Fig. 9: shear stress against time, {rate_note}.",
         stress_sentence() if "stress_bulk" in ds else

@@ -31,7 +31,7 @@ def describe(ds, dim, value):
     """``H0 = 50000 A/m``: a coordinate value with its units."""
     units = ds[dim].attrs.get("units", "1")
     text = f"{value:g}" if isinstance(value, float) else str(value)
-    return f"{dim} = {text}" + (f" {units}" if units not in ("1", "") else "")
+    return f"{dim} = {text}" + (f" {units}" if units not in ("1", "", "–", "-") else "")
 
 
 class Layout:
@@ -148,7 +148,14 @@ def join(sentences):
 def legend(axes):
     handles, labels = axes[0].get_legend_handles_labels()
     if handles:
-        axes[0].legend(handles, labels, fontsize=7, loc="best")
+        outside_legend(axes[0], handles, labels)
+
+
+def outside_legend(ax, handles, labels):
+    """The legend below the axes, where it covers no data (the figure is saved with
+    bbox_inches="tight", which keeps it)."""
+    ax.legend(handles, labels, fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.2),
+              ncol=1, frameon=False)
 
 
 def theory_config(ds, sel):
