@@ -104,7 +104,8 @@ def test_claim_in_process_takes_a_free_slot_and_holds_it_while_open(tmp_path, mo
 
 
 def dry_run(*args) -> str:
-    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-p", *args],
+    """Every job of the DAG (--forceall: whatever results the checkout already holds)."""
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-p", "--forceall", *args],
                           cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     return proc.stdout
