@@ -34,7 +34,7 @@ def report(tmp_path_factory):
     (wd / "results" / "quick").mkdir(parents=True)
     for name in DATASETS:  # what a fresh clone has: the committed datasets, no runs
         shutil.copy(REPO / "results" / "quick" / name, wd / "results" / "quick" / name)
-    snakemake(wd, "figures", "--cores", "1", "--config", "from_datasets=True", "--forceall")
+    snakemake(wd, "figures", "--cores", "2", "--config", "from_datasets=True", "--forceall")  # independent figure jobs
     out = snakemake(wd, "--report", "report.html", "--config", "from_datasets=True")
     assert "Report created" in out.stdout + out.stderr
     return wd, (wd / "report.html").read_text()
