@@ -4,7 +4,7 @@ summary.nc as a local run.
 
 Marked ``slurm`` (not in the default run): it needs root, and installs
 slurmctld, slurmd, slurm-client and munge with apt-get when they are absent.
-Run it with ``python -m pytest -m slurm``; .ci/run does.
+Run it with ``python -m pytest -m slurm -n 0``; .ci/run does.
 """
 
 import os
