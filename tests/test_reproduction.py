@@ -97,3 +97,18 @@ def test_the_numbers_in_the_table_are_the_ones_put_in(grids, tmp_path):
     assert find("peak plate stress, N = 10480", "paper", "both")["ours"] == "largest difference 8 %"
     assert find("chain-formation time", "si", 1380)["ours"].startswith("0.501 ± 0.0005")
     assert "N = 1380: 0.06" in find("relative stress fluctuation", "paper", "both")["ours"]
+
+
+def test_the_verdict_names_its_grids_whole_partial_or_absent(grids, tmp_path):
+    with xr.open_dataset(grids["n10480"]["summary"]) as s:  # as finished_aggregate.py marks a partial grid
+        part = s.load()
+    part.attrs["partial_of"] = "reproduction/n10480 (shear_rate: [50, 100, 200, 500, 1000, 2000])"
+    part.to_netcdf(tmp_path / "part.nc")
+    grids = dict(grids, n10480=dict(grids["n10480"], summary=str(tmp_path / "part.nc")))
+    out = {"md": str(tmp_path / "R.md"), "csv": str(tmp_path / "v.csv")}
+    rep.report(grids, out, absent={"n103100": "not run"})
+    md = open(out["md"]).read()
+    assert "- `n1380`: N 1380; shear_rate 50, 100, 200, 500, 1000; force_convention si, paper; seed 0, 1, 2 (complete)" in md
+    assert ("- `n10480`: N 10480; shear_rate 50, 100, 200, 500, 1000; force_convention si, paper; seed 0 "
+            "(the finished runs of the sweep reproduction/n10480 (shear_rate: [50, 100, 200, 500, 1000, 2000]))") in md
+    assert "- `n103100`: not in this verdict (not run)" in md

@@ -311,7 +311,23 @@ def tally(rows):
                 sum(1 for r in rows if r["force_convention"] == c)) for c in CONVENTIONS}
 
 
-def markdown(rows, extension, large, data):
+def grid_lines(data, absent=None):
+    """One line per grid of the verdict: its sweep (the summary's coordinates), and whether it
+    is the whole grid or the finished part of one (the ``partial_of`` attribute that
+    workflow/scripts/finished_aggregate.py writes); then the grids ``absent`` names, with why."""
+    out = []
+    for name, (s, _) in data.items():
+        dims = [d for d in ("N", "shear_rate", "force_convention", "seed") if d in s.coords]
+        sweep = "; ".join(f"{d} " + ", ".join(f"{v:g}" if isinstance(v, (float, np.floating)) else str(v)
+                                              for v in np.atleast_1d(s[d].values).tolist()) for d in dims)
+        part = s.attrs.get("partial_of")
+        out.append(f"- `{name}`: {sweep} " + (f"(the finished runs of the sweep {part})" if part else "(complete)"))
+    for name, why in (absent or {}).items():
+        out.append(f"- `{name}`: not in this verdict ({why})")
+    return out
+
+
+def markdown(rows, extension, large, data, absent=None):
     counts = tally(rows)
     lines = [
         "# Reproducing Sherman, Paley & Wereley (SMASIS 2011), Figs. 4-9: the verdict",
@@ -329,6 +345,10 @@ def markdown(rows, extension, large, data):
         "\"mean size of the graphs formed by particle connections\"; chain-formation time = the first",
         "time after its early minimum that c/c0 recovers 90 % of its rise to its 0.4 ms value.",
         "",
+        "**Grids in this verdict:**",
+        "",
+        *grid_lines(data, absent),
+        "",
         "## The claims, point by point",
         "",
     ]
@@ -344,17 +364,18 @@ def markdown(rows, extension, large, data):
     return "\n".join(lines) + "\n"
 
 
-def report(grids, out, log=None, extensions=()):
+def report(grids, out, log=None, extensions=(), absent=None):
     """Judge every claim from the grids' datasets; write ``out["csv"]`` and ``out["md"]``.
 
     ``grids``: {grid: {"summary": path, "timeseries": path}}; ``extensions``: the
-    grids that run every rate to a strain, reported apart.
+    grids that run every rate to a strain, reported apart; ``absent``: {grid: why} of
+    the study's grids left out of a partial verdict, named in its list of grids.
     """
     data = load(grids, extensions)
     rows = verdict_rows(data)
     write_csv(out["csv"], rows, fieldnames=list(rows[0]) if rows else list(row("", "", "", "", "", "", "", True)))
     extension, large = extension_rows(data), large_rows(data)
-    write_text(out["md"], markdown(rows, extension, large, data))
+    write_text(out["md"], markdown(rows, extension, large, data, absent))
     if log:
         for c, (p, n) in tally(rows).items():
             log.info("force_convention %s: %d of %d claims pass", c, p, n)
