@@ -29,3 +29,14 @@ def test_every_run_there_keeps_the_whole_sweep_and_none_gives_none():
     files = {spec.run_file(p) for p in spec.points}
     assert fa.largest_complete(spec, files.__contains__) == {k: list(v) for k, v in spec.sweep.items()}
     assert fa.largest_complete(spec, lambda f: False) is None
+
+
+def test_a_partial_dataset_names_its_full_sweep(tmp_path):
+    import numpy as np
+    import xarray as xr
+    path = tmp_path / "summary.nc"
+    xr.Dataset({"x": (("shear_rate",), np.arange(2.0))}, coords={"shear_rate": [50.0, 200.0]}).to_netcdf(path)
+    fa.mark_partial([str(path)], "reproduction/x (shear_rate: [50.0, 100.0, 200.0])")
+    with xr.open_dataset(path) as ds:
+        assert ds.attrs["partial_of"] == "reproduction/x (shear_rate: [50.0, 100.0, 200.0])"
+        np.testing.assert_array_equal(ds["x"].values, [0.0, 1.0])

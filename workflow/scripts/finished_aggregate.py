@@ -7,7 +7,8 @@ aggregate rule needs every run, this takes the runs on disk. It drops values of 
 swept dimensions, fewest runs lost first, until every remaining point has its run file,
 then writes OUT_DIR/summary.nc and OUT_DIR/timeseries.nc (studies.paper.aggregate, as
 the rule does) and prints which values it kept. The datasets' ``partial_of`` attribute
-names the full sweep. Exits 1 when no run of the study has finished.
+names the full sweep when runs are missing (with every run there the datasets are the
+aggregate rule's). Exits 1 when no run of the study has finished.
 """
 
 from __future__ import annotations
@@ -51,6 +52,16 @@ def largest_complete(spec, exists):
     return best
 
 
+def mark_partial(paths, full):
+    """Name the full sweep ``full`` in the ``partial_of`` attribute of each dataset file, in place."""
+    for path in paths:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+        ds.attrs["partial_of"] = full
+        ds.to_netcdf(path + ".tmp")
+        os.replace(path + ".tmp", path)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("study")
@@ -69,13 +80,9 @@ def main(argv=None):
     os.makedirs(a.out, exist_ok=True)
     out = {"timeseries": os.path.join(a.out, "timeseries.nc"), "summary": os.path.join(a.out, "summary.nc")}
     aggregate(sub, [str(root / sub.run_file(p)) for p in points], out, setup_log(None, "finished_aggregate"))
-    full = "; ".join(f"{d}: {list(v)}" for d, v in spec.sweep.items())
-    for path in out.values():
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
-        ds.attrs["partial_of"] = f"{a.study} ({full})"
-        ds.to_netcdf(path + ".tmp")
-        os.replace(path + ".tmp", path)
+    if len(points) < len(spec.points):  # every run there: the datasets are the aggregate rule's
+        full = "; ".join(f"{d}: {list(v)}" for d, v in spec.sweep.items())
+        mark_partial(out.values(), f"{a.study} ({full})")
     print(f"{a.study}: {len(points)} of {len(spec.points)} runs; kept "
           + "; ".join(f"{d}: {v}" for d, v in keep.items()))
     return 0
