@@ -28,6 +28,7 @@ dependencies:
       - PyYAML==6.0.3
       - jsonschema==4.26.0
       - pytest==9.0.3
+      - pytest-xdist==3.8.0
       - hypothesis==6.155.2
       - ovito==3.17.2
       - MDAnalysis==2.11.0
