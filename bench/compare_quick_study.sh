@@ -14,12 +14,8 @@
 set -euo pipefail
 old=$1; new=$2; rounds=${3:-1}; cache=${4:-cold}
 [[ "$cache" == cold || "$cache" == warm ]] || { echo "cache state must be cold or warm, not '$cache'" >&2; exit 2; }
-repo=$(git rev-parse --show-toplevel)
-tmp=$(mktemp -d)
-trap 'git -C "$repo" worktree remove --force "$tmp/old" >/dev/null 2>&1 || true;
-      git -C "$repo" worktree remove --force "$tmp/new" >/dev/null 2>&1 || true; rm -rf "$tmp"' EXIT
-git -C "$repo" worktree add --detach "$tmp/old" "$old" >/dev/null
-git -C "$repo" worktree add --detach "$tmp/new" "$new" >/dev/null
+source "$(dirname "$0")/worktrees.sh"
+two_worktrees "$old" "$new"
 log="$tmp/times.txt"
 
 one_run() {  # one_run TAG CACHE_DIR -> seconds on stdout

@@ -14,12 +14,8 @@ old=$1; new=$2; rounds=${3:-3}
 shift $(( $# >= 3 ? 3 : $# ))
 [[ "${1:-}" == "--" ]] && shift
 opts=("$@"); [[ ${#opts[@]} -eq 0 ]] && opts=(--N 10480 --repeats 3 --steps 20)
-repo=$(git rev-parse --show-toplevel)
-tmp=$(mktemp -d)
-trap 'git -C "$repo" worktree remove --force "$tmp/old" >/dev/null 2>&1 || true;
-      git -C "$repo" worktree remove --force "$tmp/new" >/dev/null 2>&1 || true; rm -rf "$tmp"' EXIT
-git -C "$repo" worktree add --detach "$tmp/old" "$old" >/dev/null
-git -C "$repo" worktree add --detach "$tmp/new" "$new" >/dev/null
+source "$(dirname "$0")/worktrees.sh"
+two_worktrees "$old" "$new"
 log="$tmp/runs.txt"
 for r in $(seq "$rounds"); do
   for tag in old new; do

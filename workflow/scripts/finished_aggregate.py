@@ -22,6 +22,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from simcore.files import atomic_output
 from studies import catalog
 from studies.common import setup_log
 from studies.paper import aggregate
@@ -58,8 +59,8 @@ def mark_partial(paths, full):
         with xr.open_dataset(path) as ds:
             ds = ds.load()
         ds.attrs["partial_of"] = full
-        ds.to_netcdf(path + ".tmp")
-        os.replace(path + ".tmp", path)
+        with atomic_output(path) as tmp:
+            ds.to_netcdf(tmp, engine="netcdf4")
 
 
 def main(argv=None):
