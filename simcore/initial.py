@@ -82,14 +82,18 @@ def remove_overlaps(pos, c):
     ``pos`` (N, 3) float64 [a] is not modified; returns the new positions.
     Raises RuntimeError when the push-off does not converge (phi too high).
     """
-    r_list, ref = 2.5, None  # list radius 2.5a: valid while nobody moved 0.25a
+    # list radius 3a, valid while nobody moved 0.5a: any list that holds every
+    # pair within 2a gives the same sums in the same order (rows sorted by
+    # drawn index), so the radius changes only the cost: at N = 10^6, 3a took
+    # 0.7x the time of 2.5a (fewer rebuilds outweigh the longer rows)
+    r_list, ref = 3.0, None
     drawn = np.array(pos, dtype=np.float64)
     order = bin_particles(drawn, float(c.h), r_list)[3]  # cell order, kept for the whole push-off
     pos = np.ascontiguousarray(drawn[order])
     out = np.empty_like(pos)
     tol = TOLERANCE * 2.0
     for sweep in range(MAX_SWEEPS):
-        if ref is None or max_displacement2(pos, ref, c) > 0.25**2:
+        if ref is None or max_displacement2(pos, ref, c) > (0.5 * (r_list - 2.0))**2:
             start, index = build_verlet(pos, r_list, c)
             _sort_rows(start, index, order)  # each row in ascending drawn index
             ref = pos.copy()

@@ -25,10 +25,12 @@ particles, so bin 0 counts the particles in no chain; the same bins for
 every N, so runs of different N aggregate on one ``chain_size`` axis).
 
 Cost: the degrees and the components are O(N + c); the max flow is
-Dinic's algorithm, a breadth-first search of O(N + c) per phase, one phase
-per distinct length of the shortest augmenting paths (33 phases for the 189 load paths of the quick
-study's final state at N = 10480), all compiled with numba
-(``bench/topology_cost.py`` times it against networkx).
+Dinic's algorithm on the contacts that can carry a path (dead ends peeled
+off, runs of two-contact particles contracted to one contact), a
+breadth-first search of O(N + c) per phase, one phase per distinct length
+of the shortest augmenting paths, all compiled with numba
+(``bench/topology_cost.py`` times it against networkx and against the
+unreduced search).
 """
 
 import numpy as np
@@ -105,6 +107,98 @@ def branch_points(n, pairs):
 
 
 @cpu_func
+def _adjacency(n, pairs):
+    """Contacts per particle in compressed rows: (start (n + 1,), nbr (2c,)) int64.
+
+    Particle i's contacts are ``nbr[start[i]:start[i + 1]]``, in the order of ``pairs``.
+    """
+    start = np.zeros(n + 1, np.int64)
+    for q in range(pairs.shape[0]):
+        start[pairs[q, 0] + 1] += 1
+        start[pairs[q, 1] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    nbr = np.empty(2 * pairs.shape[0], np.int64)
+    for q in range(pairs.shape[0]):
+        i, j = pairs[q, 0], pairs[q, 1]
+        nbr[fill[i]] = j
+        fill[i] += 1
+        nbr[fill[j]] = i
+        fill[j] += 1
+    return start, nbr
+
+
+@cpu_func
+def _carrying_contacts(n, pairs, pinned):
+    """The contact graph reduced to what can carry a load path, as contact pairs (k, 2) int64.
+
+    Two reductions that leave the number of edge-disjoint plate-to-plate
+    paths unchanged:
+
+    * an unpinned particle with at most one contact lies on no path (a
+      path enters and leaves it by two different contacts); removing it may
+      leave its neighbour with one, so they are peeled off repeatedly (what
+      is left is the 2-core plus the pinned particles);
+    * an unpinned particle with exactly two contacts passes a path straight
+      through: every maximal run of them between two other particles u, v
+      is a series of capacity-1 contacts, which carries what one contact
+      u-v carries. Each run becomes one pair (u, v) (parallel runs stay
+      parallel pairs); a run from u back to u carries nothing and is dropped.
+
+    In a chain-forming fluid most particles of a chain have two contacts, so
+    the graph the max flow searches shrinks severalfold (at N = 10^6 in the
+    random initial state: 918,000 reachable particles to 440,000).
+    """
+    start, nbr = _adjacency(n, pairs)
+    deg = np.empty(n, np.int64)
+    alive = np.ones(n, np.bool_)
+    stack = np.empty(n, np.int64)
+    top = 0
+    for v in range(n):
+        deg[v] = start[v + 1] - start[v]
+        if deg[v] <= 1 and pinned[v] == 0:
+            alive[v] = False
+            stack[top] = v
+            top += 1
+    while top > 0:
+        top -= 1
+        v = stack[top]
+        for e in range(start[v], start[v + 1]):
+            w = nbr[e]
+            if alive[w]:
+                deg[w] -= 1
+                if deg[w] <= 1 and pinned[w] == 0:
+                    alive[w] = False
+                    stack[top] = w
+                    top += 1
+    out = np.empty((pairs.shape[0], 2), np.int64)
+    k = 0
+    for u in range(n):
+        if not alive[u] or (deg[u] == 2 and pinned[u] == 0):
+            continue  # runs start only at the particles that stay
+        for e in range(start[u], start[u + 1]):
+            prev = u
+            v = nbr[e]
+            if not alive[v]:
+                continue
+            while deg[v] == 2 and pinned[v] == 0:  # walk the run to its far end
+                nxt = prev
+                for f in range(start[v], start[v + 1]):
+                    w = nbr[f]
+                    if alive[w] and w != prev:
+                        nxt = w
+                        break
+                prev = v
+                v = nxt
+            if u < v:  # each run is walked from both ends: keep it once
+                out[k, 0] = u
+                out[k, 1] = v
+                k += 1
+    return out[:k]
+
+
+@cpu_func
 def _reachable_order(n, pairs, pinned):
     """The particles reachable over contacts from a top-pinned one, in breadth-first order.
 
@@ -114,20 +208,7 @@ def _reachable_order(n, pairs, pinned):
     almost in sequence instead of at random (the particles' own numbering
     follows the initial state, not space).
     """
-    deg = np.zeros(n + 1, np.int64)
-    for q in range(pairs.shape[0]):
-        deg[pairs[q, 0] + 1] += 1
-        deg[pairs[q, 1] + 1] += 1
-    for v in range(n):
-        deg[v + 1] += deg[v]
-    fill = deg[:-1].copy()
-    nbr = np.empty(2 * pairs.shape[0], np.int64)
-    for q in range(pairs.shape[0]):
-        i, j = pairs[q, 0], pairs[q, 1]
-        nbr[fill[i]] = j
-        fill[i] += 1
-        nbr[fill[j]] = i
-        fill[j] += 1
+    start, nbr = _adjacency(n, pairs)
     new = np.full(n, -1, np.int64)
     order = np.empty(n, np.int64)
     m = 0
@@ -140,7 +221,7 @@ def _reachable_order(n, pairs, pinned):
     while lo < m:
         v = order[lo]
         lo += 1
-        for e in range(deg[v], deg[v + 1]):
+        for e in range(start[v], start[v + 1]):
             w = nbr[e]
             if new[w] < 0:
                 new[w] = m
@@ -154,28 +235,27 @@ def load_paths(n, pairs, pinned):
     """Edge-disjoint contact paths from the top- to the bottom-pinned particles (max flow).
 
     ``pairs`` (c, 2) int64 contact pairs; ``pinned`` (n,) int8 (+1 top, -1
-    bottom). The flow network holds the particles reachable from the top
-    plate (:func:`_reachable_order`, numbered in that order; no other
-    particle lies on a path) and their contacts. Each contact is one undirected edge of capacity 1: arcs i->j and
-    j->i of capacity 1, each the other's residual; source s links to
-    every top-pinned particle and every bottom-pinned one links to the sink
-    t, with capacity c + 1 (more than any cut). Dinic's algorithm:
-    breadth-first levels over the residual arcs, then a blocking flow of
-    depth-first paths along level-increasing arcs; every source-sink path
-    crosses at least one contact, so each path adds exactly 1. Each phase's
-    search costs O(N + c) (it stops at the sink's level).
+    bottom). The flow network holds the contacts that can carry a path
+    (:func:`_carrying_contacts`: dead ends peeled off, runs of two-contact
+    particles contracted) among the particles reachable from the top plate
+    (:func:`_reachable_order`, numbered in that order). Each contact is one
+    undirected edge of capacity 1: arcs i->j and j->i of capacity 1, each
+    the other's residual; source s links to every top-pinned particle and
+    every bottom-pinned one links to the sink t, with capacity c + 1 (more
+    than any cut). Dinic's algorithm (:func:`_max_flow`).
     """
-    order, new = _reachable_order(n, pairs, pinned)
+    carrying = _carrying_contacts(n, pairs, pinned)
+    order, new = _reachable_order(n, carrying, pinned)
     reached = 0
-    for q in range(pairs.shape[0]):
-        if new[pairs[q, 0]] >= 0:
+    for q in range(carrying.shape[0]):
+        if new[carrying[q, 0]] >= 0:
             reached += 1
     sub = np.empty((reached, 2), np.int64)  # both ends are reached when one is
     k = 0
-    for q in range(pairs.shape[0]):
-        if new[pairs[q, 0]] >= 0:
-            sub[k, 0] = new[pairs[q, 0]]
-            sub[k, 1] = new[pairs[q, 1]]
+    for q in range(carrying.shape[0]):
+        if new[carrying[q, 0]] >= 0:
+            sub[k, 0] = new[carrying[q, 0]]
+            sub[k, 1] = new[carrying[q, 1]]
             k += 1
     sub_pinned = np.empty(order.shape[0], np.int8)
     for v in range(order.shape[0]):
@@ -185,7 +265,19 @@ def load_paths(n, pairs, pinned):
 
 @cpu_func
 def _max_flow(n, pairs, pinned):
-    """Dinic's max flow of :func:`load_paths` on ``n`` particles and their contacts ``pairs``."""
+    """Dinic's max flow of :func:`load_paths` on ``n`` particles and their contacts ``pairs``.
+
+    Each phase: a breadth-first search from the sink t backwards over the
+    arcs with residual capacity gives every node its residual distance to t
+    (stopping at the source's distance); then a blocking flow of
+    depth-first paths from s along arcs that lower that distance by one,
+    with a current-arc pointer per node and dead ends closed for the rest of
+    the phase. Searching from t (rather than levels from s) confines the
+    depth-first part to the nodes on shortest paths. Every source-sink path
+    crosses at least one contact, so each path adds exactly 1. Arrays are
+    int32 (half the memory traffic of the searches), so the network may
+    hold fewer than 2^31 arcs.
+    """
     c = pairs.shape[0]
     s = n
     t = n + 1
@@ -199,9 +291,11 @@ def _max_flow(n, pairs, pinned):
     if n_top == 0 or n_bottom == 0 or c == 0:
         return 0
     n_arcs = 2 * c + 2 * (n_top + n_bottom)
-    tail = np.empty(n_arcs, np.int64)
-    head = np.empty(n_arcs, np.int64)
-    cap = np.empty(n_arcs, np.int64)
+    if n_arcs >= 2**31 - 1:
+        raise ValueError("the contact graph has too many contacts for the int32 max flow")
+    tail = np.empty(n_arcs, np.int32)
+    head = np.empty(n_arcs, np.int32)
+    cap = np.empty(n_arcs, np.int32)
     big = c + 1
     k = 0
     for q in range(c):  # arc 2q+0: i->j, 2q+1: j->i; each the reverse of the other (k ^ 1)
@@ -220,52 +314,57 @@ def _max_flow(n, pairs, pinned):
             k += 2
     # arcs in compressed rows by tail
     n_nodes = n + 2
-    start = np.zeros(n_nodes + 1, np.int64)
+    start = np.zeros(n_nodes + 1, np.int32)
     for a in range(n_arcs):
         start[tail[a] + 1] += 1
     for v in range(n_nodes):
         start[v + 1] += start[v]
     fill = start[:-1].copy()
-    slot = np.empty(n_arcs, np.int64)  # each arc's place in the rows
+    slot = np.empty(n_arcs, np.int32)  # each arc's place in the rows
     for a in range(n_arcs):
         slot[a] = fill[tail[a]]
         fill[tail[a]] += 1
-    # the arcs' heads, tails, capacities and reverse arcs in row order (no indirection in the loops)
-    to = np.empty(n_arcs, np.int64)
-    frm = np.empty(n_arcs, np.int64)
-    res = np.empty(n_arcs, np.int64)
-    rev = np.empty(n_arcs, np.int64)
+    # the arcs' heads, tails, capacities, reverse arcs and the reverse arcs'
+    # capacities in row order (no indirection in the searches)
+    to = np.empty(n_arcs, np.int32)
+    frm = np.empty(n_arcs, np.int32)
+    res = np.empty(n_arcs, np.int32)
+    rev = np.empty(n_arcs, np.int32)
     for a in range(n_arcs):
         e = slot[a]
         to[e] = head[a]
         frm[e] = tail[a]
         res[e] = cap[a]
         rev[e] = slot[a ^ 1]
-    level = np.empty(n_nodes, np.int64)
-    queue = np.empty(n_nodes, np.int64)
-    current = np.empty(n_nodes, np.int64)  # the next arc to try out of each node in this phase
-    path = np.empty(n_nodes, np.int64)  # arcs of the path being searched
+    rres = np.empty(n_arcs, np.int32)  # rres[e] = res[rev[e]], kept in step
+    for e in range(n_arcs):
+        rres[e] = res[rev[e]]
+    dist = np.empty(n_nodes, np.int32)
+    queue = np.empty(n_nodes, np.int32)
+    current = np.empty(n_nodes, np.int32)  # the next arc to try out of each node in this phase
+    path = np.empty(n_nodes, np.int32)  # arcs of the path being searched
+    dead = n_nodes + 2  # the distance of a closed dead end: no arc leads down to it
     flow = 0
     while True:
-        # breadth-first levels from s over arcs with residual capacity
-        level[:] = -1
-        level[s] = 0
-        queue[0] = s
+        # residual distances to t, breadth-first over the arcs u->w with residual capacity
+        dist[:] = -1
+        dist[t] = 0
+        queue[0] = t
         lo, hi = 0, 1
         while lo < hi:
-            v = queue[lo]
+            w = queue[lo]
             lo += 1
-            if level[t] >= 0 and level[v] >= level[t]:
-                break  # no shortest path goes deeper than the sink
-            for e in range(start[v], start[v + 1]):
-                w = to[e]
-                if res[e] > 0 and level[w] < 0:
-                    level[w] = level[v] + 1
-                    queue[hi] = w
+            if dist[s] >= 0 and dist[w] >= dist[s]:
+                break  # no shortest path passes a node this far from t
+            for e in range(start[w], start[w + 1]):
+                u = to[e]
+                if dist[u] < 0 and rres[e] > 0:  # the arc u->w is rev[e]
+                    dist[u] = dist[w] + 1
+                    queue[hi] = u
                     hi += 1
-        if level[t] < 0:
+        if dist[s] < 0:
             return flow
-        # blocking flow: depth-first along level-increasing arcs, one unit per path
+        # blocking flow: depth-first from s, one unit per path, each arc one step closer to t
         for v in range(n_nodes):
             current[v] = start[v]
         while True:
@@ -276,7 +375,7 @@ def _max_flow(n, pairs, pinned):
                 while current[v] < start[v + 1]:
                     e = current[v]
                     w = to[e]
-                    if res[e] > 0 and level[w] == level[v] + 1:
+                    if res[e] > 0 and dist[w] == dist[v] - 1:
                         path[depth] = e
                         depth += 1
                         v = w
@@ -286,7 +385,7 @@ def _max_flow(n, pairs, pinned):
                 if not advanced:
                     if v == s:
                         break
-                    level[v] = -1  # a dead end for the rest of the phase
+                    dist[v] = dead  # a dead end for the rest of the phase
                     depth -= 1
                     v = frm[path[depth]]
                     current[v] += 1
@@ -294,8 +393,11 @@ def _max_flow(n, pairs, pinned):
                 break
             for k in range(depth):
                 e = path[k]
+                r = rev[e]
                 res[e] -= 1
-                res[rev[e]] += 1
+                rres[r] -= 1
+                res[r] += 1
+                rres[e] += 1
             flow += 1
 
 

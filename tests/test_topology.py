@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import simcore
 from simcore.measure import contact_pairs, host_chain_counts, metrics
 from simcore.params import make_params
-from simcore.topology import SIZE_BINS, load_paths, size_bin_lower, size_histogram, topology
+from simcore.topology import SIZE_BINS, _carrying_contacts, load_paths, size_bin_lower, size_histogram, topology
 
 
 def graph(n, pairs):
@@ -139,6 +139,82 @@ def test_load_paths_on_a_large_lattice():
     for (row, col), k in index.items():
         pinned[k] = 1 if row == 0 else (-1 if row == 29 else 0)
     assert load_paths(900, pairs, pinned) == 30 == nx_load_paths(900, pairs, pinned)
+
+
+def subdivide(n, pairs, rng, longest=4):
+    """Each contact replaced by a run of 0..longest new (unpinned, two-contact) particles."""
+    out, m = [], n
+    for i, j in np.asarray(pairs).reshape(-1, 2).tolist():
+        run = list(range(m, m + int(rng.integers(0, longest + 1))))
+        m += len(run)
+        out += chain([i, *run, j])
+    return m, out
+
+
+def sorted_pairs(pairs):
+    return sorted(tuple(sorted(map(int, e))) for e in np.asarray(pairs).reshape(-1, 2).tolist())
+
+
+# (n, pairs, pinned, the carrying contacts), worked out by hand
+CARRYING = {
+    # a spanning chain contracts to one contact between its pinned ends
+    "chain": (5, chain([0, 1, 2, 3, 4]), {0: 1, 4: -1}, [(0, 4)]),
+    # a pinned particle inside a run stays: the run is cut there
+    "pinned inside": (5, chain([0, 1, 2, 3, 4]), {0: 1, 2: 1, 4: -1}, [(0, 2), (2, 4)]),
+    # a dangling tree (2-5, 5-6, 5-7) hangs off the chain: peeled off whole
+    "dangling tree": (8, chain([0, 1, 2, 3, 4]) + [(2, 5), (5, 6), (5, 7)], {0: 1, 4: -1}, [(0, 4)]),
+    # two parallel runs 0-1-3 and 0-2-3 between the plates: two parallel contacts
+    "parallel runs": (4, [(0, 1), (1, 3), (0, 2), (2, 3)], {0: 1, 3: -1}, [(0, 3), (0, 3)]),
+    # a loop 2-5-6-2 through the branch point 2 carries nothing: dropped
+    "loop back": (7, chain([0, 1, 2, 3, 4]) + [(2, 5), (5, 6), (6, 2)], {0: 1, 4: -1}, [(0, 2), (2, 4)]),
+    # a ring with no pinned particle and no branch point: nothing
+    "free ring": (4, [(0, 1), (1, 2), (2, 3), (0, 3)], {}, []),
+}
+
+
+@pytest.mark.parametrize("name", list(CARRYING))
+def test_the_carrying_contacts_by_hand(name):
+    n, pairs, pins, want = CARRYING[name]
+    pinned = np.zeros(n, np.int8)
+    for i, v in pins.items():
+        pinned[i] = v
+    got = _carrying_contacts(n, np.asarray(pairs, np.int64).reshape(-1, 2), pinned)
+    assert sorted_pairs(got) == sorted(want)
+    assert load_paths(n, np.asarray(pairs, np.int64).reshape(-1, 2), pinned) == nx_load_paths(n, pairs, pinned)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_runs_of_two_contact_particles_carry_what_one_contact_carries(seed):
+    """Subdividing every contact into a run of new particles (and hanging dead-end
+    trees on it) leaves the load paths unchanged: the reductions of the max flow
+    against networkx on the subdivided graph and against the original."""
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(4, 60))
+    g = nx.gnm_random_graph(n, int(rng.integers(n, 3 * n)), seed=seed)
+    pairs = sorted_pairs(list(g.edges()))
+    pinned = rng.choice(np.array([-1, 0, 0, 0, 1], np.int8), size=n)
+    m, sub = subdivide(n, pairs, rng)
+    for _ in range(int(rng.integers(0, 10))):  # dead-end trees
+        root = int(rng.integers(0, m))
+        sub += chain([root, *range(m, m + int(rng.integers(1, 4)))])
+        m = max(m, max(sub[-1]) + 1)
+    sub_pinned = np.concatenate([pinned, np.zeros(m - n, np.int8)])
+    sub = np.array(sorted_pairs(sub), np.int64)
+    want = nx_load_paths(n, pairs, pinned)
+    assert load_paths(m, sub, sub_pinned) == want == nx_load_paths(m, sub, sub_pinned)
+
+
+def test_load_paths_on_a_random_contact_graph():
+    """A contact graph of 3000 random points in a box of side 30a (contact 2.2a, 3 radii per side
+    pinned at each wall): the reduced max flow agrees with networkx on the whole graph."""
+    rng = np.random.default_rng(7)
+    h = 30.0  # 0.11 points per a^3: above the percolation threshold of a 2.2a contact
+    pos = rng.uniform([0.0, 1.0, 0.0], [h, h - 1.0, h], size=(3000, 3))
+    pairs = contact_pairs(pos, h, 2.2)
+    pinned = np.where(pos[:, 1] > h - 3.0, 1, np.where(pos[:, 1] < 3.0, -1, 0)).astype(np.int8)
+    got = load_paths(len(pos), pairs, pinned)
+    assert got == nx_load_paths(len(pos), pairs, pinned)
+    assert got > 0
 
 
 def test_size_histogram_bins():
