@@ -353,8 +353,11 @@ class CPUBackend(Backend):
         """Connected pairs (n, 2) int64, i < j, rows ascending, original indices, at x_n."""
         if self._contacts is None:
             pairs = self.perm[kernels.contact_pairs(self.pos, self.nl.start, self.nl.index, self.c64)]
-            pairs = np.sort(pairs.reshape(-1, 2), axis=1)
-            self._contacts = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].astype(np.int64)
+            n = np.int64(self.p.N)
+            lo = np.minimum(pairs[:, 0], pairs[:, 1]).astype(np.int64)
+            hi = np.maximum(pairs[:, 0], pairs[:, 1]).astype(np.int64)
+            key = np.sort(lo * n + hi)  # rows by (i, j): one sort of one key (N^2 < 2^63)
+            self._contacts = np.stack([key // n, key % n], axis=1)
         return self._contacts.copy()
 
     def chain_counts(self):

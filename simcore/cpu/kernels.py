@@ -660,24 +660,36 @@ def velocities(pos, force, pinned, c, vel):
         vel[i, 2] = vz
 
 
-@cpu_func
+@cpu_kernel
 def contact_pairs(pos, start, index, c):
     """Connected pairs i < j of the half list (:func:`simcore.pairs.in_contact`, float64 ``c``):
-    (n_pairs, 2) int64."""
+    (n_pairs, 2) int64, in row order and list order within a row.
+
+    One test per list entry, in parallel over the rows, into a flag per entry
+    (1 byte each); then a prefix sum of the rows' counts places each row's
+    pairs, filled in parallel. The output does not depend on the thread count.
+    """
     n = pos.shape[0]
-    count = 0
-    for i in range(n):
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
+    flag = np.empty(index.shape[0], np.uint8)
+    count = np.zeros(n + 1, np.int64)
+    for i in prange(n):
+        k = 0
+        for q in range(start[i], start[i + 1]):
+            j = index[q]
             if in_contact(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c):
-                count += 1
-    out = np.empty((count, 2), np.int64)
-    q = 0
+                flag[q] = 1
+                k += 1
+            else:
+                flag[q] = 0
+        count[i + 1] = k
     for i in range(n):
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            if in_contact(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c):
-                out[q, 0] = i
-                out[q, 1] = j
-                q += 1
+        count[i + 1] += count[i]
+    out = np.empty((count[n], 2), np.int64)
+    for i in prange(n):
+        w = count[i]
+        for q in range(start[i], start[i + 1]):
+            if flag[q]:
+                out[w, 0] = i
+                out[w, 1] = index[q]
+                w += 1
     return out
