@@ -61,6 +61,14 @@ def core(n, pairs, pinned):
     return m["n_branch_points"], m["cycle_rank"], m["n_load_paths"], largest
 
 
+def pinning(n, pins):
+    """(n,) int8 pinning from {particle: +1 top / -1 bottom}."""
+    pinned = np.zeros(n, np.int8)
+    for i, v in pins.items():
+        pinned[i] = v
+    return pinned
+
+
 def chain(nodes):
     return [(nodes[k], nodes[k + 1]) for k in range(len(nodes) - 1)]
 
@@ -95,9 +103,7 @@ HAND = {
 @pytest.mark.parametrize("name", list(HAND))
 def test_hand_made_states(name):
     n, pairs, pins, want = HAND[name]
-    pinned = np.zeros(n, np.int8)
-    for i, v in pins.items():
-        pinned[i] = v
+    pinned = pinning(n, pins)
     assert core(n, pairs, pinned) == want
     assert nx_reference(n, pairs, pinned) == want  # the reference agrees with the hand count
     tops, bottoms = np.nonzero(pinned > 0)[0], np.nonzero(pinned < 0)[0]
@@ -175,9 +181,7 @@ CARRYING = {
 @pytest.mark.parametrize("name", list(CARRYING))
 def test_the_carrying_contacts_by_hand(name):
     n, pairs, pins, want = CARRYING[name]
-    pinned = np.zeros(n, np.int8)
-    for i, v in pins.items():
-        pinned[i] = v
+    pinned = pinning(n, pins)
     got = _carrying_contacts(n, np.asarray(pairs, np.int64).reshape(-1, 2), pinned)
     assert sorted_pairs(got) == sorted(want)
     assert load_paths(n, np.asarray(pairs, np.int64).reshape(-1, 2), pinned) == nx_load_paths(n, pairs, pinned)
