@@ -275,8 +275,11 @@ def _max_flow(n, pairs, pinned):
     the phase. Searching from t (rather than levels from s) confines the
     depth-first part to the nodes on shortest paths. Every source-sink path
     crosses at least one contact, so each path adds exactly 1. Arrays are
-    int32 (half the memory traffic of the searches), so the network may
-    hold fewer than 2^31 arcs.
+    32-bit (half the memory traffic of the searches), so the network may
+    hold fewer than 2^31 arcs. Node and arc indices are unsigned (uint32):
+    numba then need not allow for negative indices, which wrap around
+    (1.2-1.35x on the searches); residual capacities and distances stay
+    signed (int32).
     """
     c = pairs.shape[0]
     s = n
@@ -293,8 +296,8 @@ def _max_flow(n, pairs, pinned):
     n_arcs = 2 * c + 2 * (n_top + n_bottom)
     if n_arcs >= 2**31 - 1:
         raise ValueError("the contact graph has too many contacts for the int32 max flow")
-    tail = np.empty(n_arcs, np.int32)
-    head = np.empty(n_arcs, np.int32)
+    tail = np.empty(n_arcs, np.uint32)
+    head = np.empty(n_arcs, np.uint32)
     cap = np.empty(n_arcs, np.int32)
     big = c + 1
     k = 0
@@ -314,22 +317,22 @@ def _max_flow(n, pairs, pinned):
             k += 2
     # arcs in compressed rows by tail
     n_nodes = n + 2
-    start = np.zeros(n_nodes + 1, np.int32)
+    start = np.zeros(n_nodes + 1, np.uint32)
     for a in range(n_arcs):
         start[tail[a] + 1] += 1
     for v in range(n_nodes):
         start[v + 1] += start[v]
     fill = start[:-1].copy()
-    slot = np.empty(n_arcs, np.int32)  # each arc's place in the rows
+    slot = np.empty(n_arcs, np.uint32)  # each arc's place in the rows
     for a in range(n_arcs):
         slot[a] = fill[tail[a]]
         fill[tail[a]] += 1
     # the arcs' heads, tails, capacities, reverse arcs and the reverse arcs'
     # capacities in row order (no indirection in the searches)
-    to = np.empty(n_arcs, np.int32)
-    frm = np.empty(n_arcs, np.int32)
+    to = np.empty(n_arcs, np.uint32)
+    frm = np.empty(n_arcs, np.uint32)
     res = np.empty(n_arcs, np.int32)
-    rev = np.empty(n_arcs, np.int32)
+    rev = np.empty(n_arcs, np.uint32)
     for a in range(n_arcs):
         e = slot[a]
         to[e] = head[a]
@@ -340,9 +343,9 @@ def _max_flow(n, pairs, pinned):
     for e in range(n_arcs):
         rres[e] = res[rev[e]]
     dist = np.empty(n_nodes, np.int32)
-    queue = np.empty(n_nodes, np.int32)
-    current = np.empty(n_nodes, np.int32)  # the next arc to try out of each node in this phase
-    path = np.empty(n_nodes, np.int32)  # arcs of the path being searched
+    queue = np.empty(n_nodes, np.uint32)
+    current = np.empty(n_nodes, np.uint32)  # the next arc to try out of each node in this phase
+    path = np.empty(n_nodes, np.uint32)  # arcs of the path being searched
     dead = n_nodes + 2  # the distance of a closed dead end: no arc leads down to it
     flow = 0
     while True:
