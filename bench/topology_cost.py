@@ -9,8 +9,8 @@ On a snapshot (position, pinned; attributes h, a, contact), or with
 defaults and 500 1/s after one time step (the plates pinned): the contact
 pairs, then the core's topology (degrees, components, max flow), the same
 max flow without the reduction of the graph to its carrying contacts
-(``_carrying_contacts``), and networkx's maximum_flow_value on the same
-graph (unless ``--no-networkx``: it takes minutes at N = 10^6), each the
+(``reachable_max_flow`` on every contact), and networkx's
+maximum_flow_value on the same graph (unless ``--no-networkx``: it takes minutes at N = 10^6), each the
 median of ``repeats`` timings after a warm-up call; all must give the same
 number of load paths. ``--save-graph`` writes the contact pairs and the
 pinning (npz: pairs, pinned), so that another version's ``load_paths`` can
@@ -30,7 +30,7 @@ import numpy as np
 import xarray as xr
 
 from simcore.measure import contact_pairs
-from simcore.topology import _max_flow, _reachable_order, topology
+from simcore.topology import reachable_max_flow, topology
 
 
 def nx_load_paths(n, pairs, pinned):
@@ -44,14 +44,6 @@ def nx_load_paths(n, pairs, pinned):
     for i in np.nonzero(pinned < 0)[0].tolist():
         d.add_edge(i, "t")
     return int(nx.maximum_flow_value(d, "s", "t"))
-
-
-def unreduced_load_paths(n, pairs, pinned):
-    """The core's max flow on every contact reachable from the top plate (no peeling, no contraction)."""
-    order, new = _reachable_order(n, pairs, pinned)
-    keep = new[pairs[:, 0]] >= 0
-    sub = np.ascontiguousarray(np.stack([new[pairs[keep, 0]], new[pairs[keep, 1]]], axis=1))
-    return int(_max_flow(len(order), sub, np.ascontiguousarray(pinned[order])))
 
 
 def median_time(fn, repeats):
@@ -91,7 +83,7 @@ def main():
     if args.save_graph:
         np.savez(args.save_graph, pairs=pairs, pinned=pinned)
     t_core, topo = median_time(lambda: topology(n, pairs, pinned), args.repeats)
-    t_full, full = median_time(lambda: unreduced_load_paths(n, pairs, pinned), args.repeats)
+    t_full, full = median_time(lambda: int(reachable_max_flow(n, pairs, pinned)), args.repeats)
     if full != topo[2]:
         raise SystemExit(f"load paths differ: core {topo[2]}, unreduced {full}")
     print(f"N = {n}, contacts {len(pairs)}, pinned top {(pinned > 0).sum()}, bottom {(pinned < 0).sum()}")

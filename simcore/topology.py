@@ -238,24 +238,34 @@ def load_paths(n, pairs, pinned):
     bottom). The flow network holds the contacts that can carry a path
     (:func:`_carrying_contacts`: dead ends peeled off, runs of two-contact
     particles contracted) among the particles reachable from the top plate
-    (:func:`_reachable_order`, numbered in that order). Each contact is one
-    undirected edge of capacity 1: arcs i->j and j->i of capacity 1, each
-    the other's residual; source s links to every top-pinned particle and
-    every bottom-pinned one links to the sink t, with capacity c + 1 (more
-    than any cut). Dinic's algorithm (:func:`_max_flow`).
+    (:func:`reachable_max_flow`). Each contact is one undirected edge of
+    capacity 1: arcs i->j and j->i of capacity 1, each the other's residual;
+    source s links to every top-pinned particle and every bottom-pinned one
+    links to the sink t, with capacity c + 1 (more than any cut). Dinic's
+    algorithm (:func:`_max_flow`).
     """
-    carrying = _carrying_contacts(n, pairs, pinned)
-    order, new = _reachable_order(n, carrying, pinned)
+    return reachable_max_flow(n, _carrying_contacts(n, pairs, pinned), pinned)
+
+
+@cpu_func
+def reachable_max_flow(n, pairs, pinned):
+    """:func:`_max_flow` on the particles reachable from the top plate and their contacts ``pairs``.
+
+    The particles are renumbered in :func:`_reachable_order`'s order; no
+    other particle lies on a path. :func:`load_paths` calls it on the
+    carrying contacts; on all contacts it gives the same number.
+    """
+    order, new = _reachable_order(n, pairs, pinned)
     reached = 0
-    for q in range(carrying.shape[0]):
-        if new[carrying[q, 0]] >= 0:
+    for q in range(pairs.shape[0]):
+        if new[pairs[q, 0]] >= 0:
             reached += 1
     sub = np.empty((reached, 2), np.int64)  # both ends are reached when one is
     k = 0
-    for q in range(carrying.shape[0]):
-        if new[carrying[q, 0]] >= 0:
-            sub[k, 0] = new[carrying[q, 0]]
-            sub[k, 1] = new[carrying[q, 1]]
+    for q in range(pairs.shape[0]):
+        if new[pairs[q, 0]] >= 0:
+            sub[k, 0] = new[pairs[q, 0]]
+            sub[k, 1] = new[pairs[q, 1]]
             k += 1
     sub_pinned = np.empty(order.shape[0], np.int8)
     for v in range(order.shape[0]):

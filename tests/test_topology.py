@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 import simcore
 from simcore.measure import contact_pairs, host_chain_counts, metrics
 from simcore.params import make_params
-from simcore.topology import SIZE_BINS, _carrying_contacts, load_paths, size_bin_lower, size_histogram, topology
+from simcore.topology import (SIZE_BINS, _carrying_contacts, load_paths, reachable_max_flow, size_bin_lower,
+                              size_histogram, topology)
 
 
 def graph(n, pairs):
@@ -206,6 +207,7 @@ def test_runs_of_two_contact_particles_carry_what_one_contact_carries(seed):
     sub = np.array(sorted_pairs(sub), np.int64)
     want = nx_load_paths(n, pairs, pinned)
     assert load_paths(m, sub, sub_pinned) == want == nx_load_paths(m, sub, sub_pinned)
+    assert reachable_max_flow(m, sub, sub_pinned) == want  # the same search without the reduction
 
 
 def test_load_paths_on_a_random_contact_graph():
