@@ -164,6 +164,33 @@ def source_hash(package_dir: str = PACKAGE_DIR, memo_path: str | None = None) ->
     return h.hexdigest()
 
 
+def package_hash(package_dir: str = PACKAGE_DIR, memo_path: str | None = None) -> str:
+    """SHA-256 (hex) of the normalised source of every simcore module, compiling or not:
+    what a run's numbers can depend on in simcore (docstrings and comments left out)."""
+    h = hashlib.sha256()
+    for rel, (_, digest) in sorted(_digests(package_dir, memo_path).items()):
+        h.update(f"{rel}\0{digest}\0".encode())
+    return h.hexdigest()
+
+
+def build_hash(package_dir: str = PACKAGE_DIR, memo_path: str | None = None) -> str:
+    """The build a run's bits come from (SHA-256 hex): :func:`package_hash` and numba's
+    code-generation settings and versions (:func:`codegen_settings`: the CPU among them).
+
+    A checkpoint or run file of another build is continued only after a replay
+    (:mod:`simcore.replay`) reproduces its last stored interval bit for bit.
+    """
+    blob = json.dumps([package_hash(package_dir, memo_path), codegen_settings(), host_cpu()], sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def host_cpu() -> str:
+    """The CPU that LLVM compiles for on this host (``znver3``, ...), unless NUMBA_CPU_NAME says otherwise."""
+    import llvmlite.binding as llvm
+
+    return str(llvm.get_host_cpu_name())
+
+
 def codegen_settings() -> dict:
     """numba's resolved code-generation settings (:data:`CODEGEN_SETTINGS`) and the versions."""
     import llvmlite
@@ -260,6 +287,7 @@ class Cache:
             memo = None
         self.source_hash = source_hash(memo_path=memo)
         self.key = source_key(memo_path=memo)
+        self.build_hash = build_hash(memo_path=memo)
         try:
             make_private_dir(root)
             path = os.path.join(root, self.key)

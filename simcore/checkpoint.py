@@ -6,11 +6,19 @@ bytes, and nothing in it can run. It holds
 
 * ``format`` ("simcore-checkpoint"), ``format_version`` (:data:`FORMAT_VERSION`);
 * ``key``: the run's key (config without ``t_end`` and ``checkpoint_every``,
-  initial state, simcore version, numerics id and the source hash of
-  :mod:`simcore.cache`), ``backend`` and ``precision``, ``step``;
+  initial state and numerics id), ``numerics_id``, ``backend`` and
+  ``precision``, ``step``;
+* ``builds.hash``, ``builds.step``, ``builds.version``: every build
+  (:func:`simcore.cache.build_hash`) that computed part of the run, with the
+  step at which it took over and its simcore version; the last one wrote
+  the file;
 * ``backend.*``: the backend's state (positions, pinning, permutation,
   warm-start moments, the neighbour list's reference positions, the held
   multirate far field), nested keys joined by dots; an absent key is None;
+* ``replay.step`` and ``replay.backend.*``: the backend's state at an earlier
+  step (the run's last sample step before ``step``), from which another
+  build replays the interval up to ``step`` before it continues the run
+  (:mod:`simcore.replay`); absent when the run has no such step yet;
 * ``samples.step`` and ``samples.<metric>``: the measurements so far;
 * ``frames.step``, ``frames.position`` [m], ``frames.moment`` [A m2],
   ``frames.pinned``, ``frames.chain_count``, ``frames.chain_particles``:
@@ -35,7 +43,7 @@ import numpy as np
 from .files import atomic_output
 
 FORMAT = "simcore-checkpoint"
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 ZIP_MAGIC = b"PK\x03\x04"
 
 
@@ -73,15 +81,23 @@ def _unflatten(prefix: str, flat: dict) -> dict:
 
 
 def pack(state: dict) -> dict:
-    """The arrays of a checkpoint from the runner's ``state``: {key, step, backend_name,
-    precision, backend (dict), samples [(step, {metric: scalar})], frames [(step, pos, mom, pin,
-    chain_count, chain_particles)]}."""
+    """The arrays of a checkpoint from the runner's ``state``: {key, numerics_id, step,
+    backend_name, precision, builds [(build hash, step, version)], backend (dict), replay
+    (None or {step, backend}), samples [(step, {metric: scalar})], frames [(step, pos, mom,
+    pin, chain_count, chain_particles)]}."""
     out = {
         "format": np.array(FORMAT), "format_version": np.array(FORMAT_VERSION, np.int64),
-        "key": np.array(state["key"]), "step": np.array(state["step"], np.int64),
+        "key": np.array(state["key"]), "numerics_id": np.array(state["numerics_id"]),
+        "step": np.array(state["step"], np.int64),
         "backend": np.array(state["backend_name"]), "precision": np.array(state["precision"]),
+        "builds.hash": np.array([b[0] for b in state["builds"]], dtype="U64"),
+        "builds.step": np.array([b[1] for b in state["builds"]], np.int64),
+        "builds.version": np.array([b[2] for b in state["builds"]], dtype="U32"),
     }
     _flatten("backend", state["backend"], out)
+    if state.get("replay") is not None:
+        out["replay.step"] = np.array(state["replay"]["step"], np.int64)
+        _flatten("replay.backend", state["replay"]["backend"], out)
     samples = state["samples"]
     out["samples.step"] = np.array([s for s, _ in samples], np.int64)
     names = list(samples[0][1]) if samples else []
@@ -106,6 +122,11 @@ def pack(state: dict) -> dict:
 def unpack(arrays: dict) -> dict:
     """The runner's state from a checkpoint's arrays (inverse of :func:`pack`)."""
     backend = _unflatten("backend", arrays)
+    replay = None
+    if "replay.step" in arrays:
+        replay = {"step": int(arrays["replay.step"]), "backend": _unflatten("replay.backend", arrays)}
+    builds = [(str(h), int(k), str(v)) for h, k, v in
+              zip(arrays["builds.hash"], arrays["builds.step"], arrays["builds.version"])]
     steps = arrays["samples.step"]
     names = [str(n) for n in arrays["samples.names"]]
     samples = []
@@ -120,8 +141,9 @@ def unpack(arrays: dict) -> dict:
         frames.append((int(step), arrays["frames.position"][k].copy(), arrays["frames.moment"][k].copy(),
                        arrays["frames.pinned"][k].copy(), arrays["frames.chain_count"][k].copy(),
                        arrays["frames.chain_particles"][k].copy()))
-    return {"key": str(arrays["key"]), "step": int(arrays["step"]), "backend_name": str(arrays["backend"]),
-            "precision": str(arrays["precision"]), "backend": backend, "samples": samples, "frames": frames}
+    return {"key": str(arrays["key"]), "numerics_id": str(arrays["numerics_id"]), "step": int(arrays["step"]),
+            "backend_name": str(arrays["backend"]), "precision": str(arrays["precision"]), "builds": builds,
+            "backend": backend, "replay": replay, "samples": samples, "frames": frames}
 
 
 def checksum(arrays: dict) -> str:

@@ -151,7 +151,10 @@ def run_attrs(p, backend, precision, seconds_per_step, extra=None) -> dict:
 
     Provenance: ``simcore_version``; ``simcore_source_hash``, the hash of the
     compiling modules' source the kernels were compiled from (:mod:`simcore.cache`);
-    ``numerics_id``, the floating-point behaviour (docs/numerics.md).
+    ``numerics_id``, the floating-point behaviour (docs/numerics.md). The runner
+    adds ``simcore_build_hash`` (this build: every module's source, numba's
+    settings, the CPU) and ``simcore_builds``, every build that computed part
+    of the run with the step from which it did (:mod:`simcore.replay`).
     """
     from .cache import active
 

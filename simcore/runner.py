@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from . import backends
-from . import continuation
+from . import continuation, replay
 from ._version import NUMERICS_ID, __version__
 from .cache import active
 from .checkpoint import load as load_checkpoint
@@ -53,12 +53,13 @@ def run_key(p: Params, initial_digest: str) -> str:
     """The key of a run's trajectory: what a checkpoint or a continuation must match.
 
     The config without ``t_end`` (a longer run passes through the same states)
-    and ``checkpoint_every`` (checkpoints change nothing), the initial state,
-    simcore's version, the numerics id and the source hash of the compiled
-    kernels (:mod:`simcore.cache`).
+    and ``checkpoint_every`` (checkpoints change nothing), the initial state
+    and the numerics id. The build (source, compiler, CPU) is not in the key:
+    a state of another build continues only after a replay proves the bits
+    unchanged (:mod:`simcore.replay`).
     """
     cfg = {k: v for k, v in p.as_dict().items() if k not in ("t_end", "checkpoint_every")}
-    blob = json.dumps([cfg, initial_digest, __version__, NUMERICS_ID, active().source_hash], sort_keys=True)
+    blob = json.dumps([cfg, initial_digest, NUMERICS_ID], sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -152,15 +153,33 @@ def _initial(p, initial):
     return pos0_si, pinned0, hashlib.sha256(pos0_si.tobytes() + pinned0.tobytes()).hexdigest()
 
 
-def _usable(state, key, backend_name, precision, n_steps):
-    """The reason a checkpoint state cannot continue this run, or ""."""
+def _usable(p, state, key, backend_name, precision, advance):
+    """The reason a checkpoint state cannot continue this run, or "".
+
+    A state of another build (:func:`simcore.cache.build_hash`) with this
+    run's key is replayed first (:func:`simcore.replay.verify`); when it
+    holds, this build is added to ``state["builds"]`` from the state's step.
+    """
     if state["backend_name"] != backend_name or state["precision"] != precision:
         return (f"it was written by the {state['backend_name']} backend in {state['precision']}, "
                 f"this run uses {backend_name} in {precision}")
+    if state["numerics_id"] != NUMERICS_ID:
+        return (f"it was computed with numerics {state['numerics_id']}, this simcore computes numerics "
+                f"{NUMERICS_ID} (docs/numerics.md): not replayed, the bits differ by design")
     if state["key"] != key:
-        return "it belongs to another run (another config, initial state, simcore version or source)"
-    if state["step"] > n_steps:
-        return f"it is at step {state['step']}, past this run's last step {n_steps}"
+        return "it belongs to another run (another config or initial state)"
+    if state["step"] > p.n_steps:
+        return f"it is at step {state['step']}, past this run's last step {p.n_steps}"
+    build = active().build_hash
+    last, last_step, last_version = state["builds"][-1]
+    if last != build:
+        why = replay.verify(p, backend_name, state, advance)
+        if why:
+            return (f"it was written by build {last[:16]} (simcore {last_version}), and this build "
+                    f"{build[:16]} (simcore {__version__}) does not reproduce it: {why}")
+        print(f"simcore: build {build[:16]} (simcore {__version__}) reproduced the last interval of "
+              f"build {last[:16]} (simcore {last_version}) bit for bit: continuing", file=sys.stderr)
+        state["builds"] = list(state["builds"]) + [(build, state["step"], __version__)]
     return ""
 
 
@@ -173,8 +192,12 @@ def _run(p, backend_name, selection, precision, initial, checkpoint, progress, p
     else:
         pos0_si, pinned0, digest = _initial(p, initial)
     key = run_key(p, digest)
+
+    def advance(backend, n, samples, frames):
+        _advance(p, backend, s, n, samples, frames)
+
     if continue_from is not None:
-        why = _usable(state, key, backend_name, precision, p.n_steps)
+        why = _usable(p, state, key, backend_name, precision, advance)
         if why:
             raise ConfigError("continue", f"{continuation.describe(continue_from)} cannot be continued: {why}")
         source = continuation.describe(continue_from)
@@ -182,7 +205,7 @@ def _run(p, backend_name, selection, precision, initial, checkpoint, progress, p
     else:
         state, why = load_checkpoint(checkpoint) if checkpoint else (None, "")
         if state is not None:
-            why = _usable(state, key, backend_name, precision, p.n_steps)
+            why = _usable(p, state, key, backend_name, precision, advance)
             state = None if why else state
         if why:
             print(f"simcore: checkpoint {checkpoint} not used: {why}; starting afresh", file=sys.stderr)
@@ -190,11 +213,13 @@ def _run(p, backend_name, selection, precision, initial, checkpoint, progress, p
     if state is not None:
         start_step = state["step"]
         samples, frames = state["samples"], state["frames"]
+        builds, base = state["builds"], state.get("replay")
         backend = backends.restore(backend_name, p, state["backend"])
         if continue_from is None:
             print(f"simcore: resuming from {checkpoint} at step {start_step}", file=sys.stderr)
     else:
         start_step, samples, frames = 0, [], []
+        builds, base = [(active().build_hash, 0, __version__)], None
         if pos0_si is None:
             pos = random_state(p, make_consts(p, np.float64))
             pinned0 = np.zeros(p.N, np.int8)
@@ -202,7 +227,8 @@ def _run(p, backend_name, selection, precision, initial, checkpoint, progress, p
             pos = pos0_si / s.length
         backend = backends.create(backend_name, p, pos, pinned0)
     backend.step_index = start_step
-    info = {"key": key, "backend_name": backend_name, "precision": precision}
+    info = {"key": key, "numerics_id": NUMERICS_ID, "backend_name": backend_name, "precision": precision,
+            "builds": builds, "replay": base}
 
     n_steps = p.n_steps
     bar = Progress(n_steps, start_step, progress, every=progress_every)
@@ -217,6 +243,8 @@ def _run(p, backend_name, selection, precision, initial, checkpoint, progress, p
     if continue_from is not None:
         extra["continued_from"] = str(source)
     extra["neighbour_list_rebuilds"] = backend.neighbour_list_rebuilds()  # in this process (since the resume)
+    extra["simcore_build_hash"] = active().build_hash
+    extra["simcore_builds"] = "; ".join(f"from step {k}: build {h} (simcore {v})" for h, k, v in builds)
     attrs = run_attrs(p, backend_name, precision, elapsed / steps_done, extra)
     ds = make_dataset(p, samples, frames, attrs, profile)
     continuation.attach(ds, final)
@@ -228,7 +256,9 @@ def _loop(p, backend, s, info, checkpoint, start_step, samples, frames, bar, sto
 
     Returns (the backend's state at the start of the last step, before its
     evaluation: what a continuation of the run starts from; the profile
-    across the gap at the last step).
+    across the gap at the last step). ``info["replay"]`` follows the run: the
+    backend's state at the last sample step so far, which every checkpoint
+    written later carries for a replay by another build (:mod:`simcore.replay`).
     """
     n_steps = p.n_steps
     bar.t_loop = time.perf_counter()
@@ -243,27 +273,56 @@ def _loop(p, backend, s, info, checkpoint, start_step, samples, frames, bar, sto
             save_checkpoint(checkpoint, _checkpoint_state(backend, info, n, samples, frames))
         if n == n_steps:
             final = _checkpoint_state(backend, info, n, [], [])
-        want_metrics = n % p.metrics_every == 0 or n == n_steps
-        want_frame = p.snapshot_every > 0 and (n % p.snapshot_every == 0 or n == n_steps)
-        backend.begin_step()
-        if want_metrics:
-            samples.append((n, sample(p, backend)))
-        if want_frame:
-            pos_now, pin_now = backend.state()
-            frames.append((n, pos_now * s.length, backend.moments() * s.moment, pin_now.copy(),
-                           *frame_sizes(p, backend)))
+        elif _base_due(p, n, bool(checkpoint), info["replay"] is not None):
+            info["replay"] = {"step": n, "backend": backend.checkpoint_state()}
+        _advance(p, backend, s, n, samples, frames)
         if n == n_steps:
             pos_now, pin_now = backend.state()
             return final, gap_profile(p, pos_now * s.length, backend.forces() * s.force, pin_now)
-        backend.finish_step()
         if n == start_step:  # the first step pays the compile (or cache load): not timed
             bar.t_loop = time.perf_counter()
         bar.update(n + 1)
     raise AssertionError("the time loop ends at its last step")
 
 
+def _sampled(p, n):
+    return n % p.metrics_every == 0 or n == p.n_steps
+
+
+def _base_due(p, n, checkpointing, have_base):
+    """Whether step n's state becomes the replay base: n is a sample step and either no base is
+    held yet or no other sample step comes before the next file that carries a base (the next
+    checkpoint, the run's end). A checkpoint written on a signal carries the last base taken."""
+    if not _sampled(p, n):
+        return False
+    if not have_base:
+        return True
+    next_sample = min(n - n % p.metrics_every + p.metrics_every, p.n_steps)
+    next_save = p.n_steps
+    if checkpointing and p.checkpoint_every:
+        next_save = min(next_save, n - n % p.checkpoint_every + p.checkpoint_every)
+    return next_sample >= next_save
+
+
+def _advance(p, backend, s, n, samples, frames):
+    """Step n: its first evaluation, its sample and frame when the schedule asks for them
+    (appended to ``samples``, ``frames``), then, unless n is the last step, the step to n + 1."""
+    want_frame = p.snapshot_every > 0 and (n % p.snapshot_every == 0 or n == p.n_steps)
+    backend.begin_step()
+    if _sampled(p, n):
+        samples.append((n, sample(p, backend)))
+    if want_frame:
+        pos_now, pin_now = backend.state()
+        frames.append((n, pos_now * s.length, backend.moments() * s.moment, pin_now.copy(),
+                       *frame_sizes(p, backend)))
+    if n < p.n_steps:
+        backend.finish_step()
+
+
 def _checkpoint_state(backend, info, step, samples, frames):
-    return dict(info, step=step, backend=backend.checkpoint_state(), samples=list(samples), frames=list(frames))
+    replay_base = info["replay"] if info["replay"] is not None and info["replay"]["step"] < step else None
+    return dict(info, step=step, replay=replay_base, backend=backend.checkpoint_state(), samples=list(samples),
+                frames=list(frames))
 
 
 __all__ = ["run", "run_key"]

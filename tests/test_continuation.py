@@ -11,6 +11,7 @@ import xarray as xr
 import yaml
 
 import simcore
+from simcore import cache, checkpoint, continuation, replay
 
 # far_every 4 with 7 steps: the far field held at the boundary is 3 steps old;
 # metrics_every 3: the short run's last sample (step 7) is not on the long run's schedule
@@ -86,3 +87,79 @@ def test_a_file_without_continuation_is_refused(runs, tmp_path):
                           "--out", str(tmp_path / "x.nc")], capture_output=True, text=True, timeout=600)
     assert res.returncode == 2 and "continue: " in res.stderr and "holds no continuation" in res.stderr, res.stderr
     assert not (tmp_path / "x.nc").exists()
+
+
+# ---- another build: replay, then continue or refuse (simcore/replay.py) -------------------------
+# The real edits of the source are in tests/test_cross_build.py (slow: cold compiles); here the
+# stored build is renamed, so that this build replays its own run.
+
+def as_other_build(state):
+    state = dict(state)
+    state["builds"] = [("0" * 64, 0, "0.0.0")]
+    return state
+
+
+def rewrite_continuation(ds, change):
+    arrays, _ = checkpoint.from_bytes(ds["continuation"].values.tobytes())
+    state = change(checkpoint.unpack(arrays))
+    out = ds.drop_vars("continuation")
+    continuation.attach(out, state)
+    return out
+
+
+def test_another_build_that_reproduces_the_last_interval_continues(runs, capfd):
+    short, direct = runs
+    other = rewrite_continuation(short, as_other_build)
+    cont = simcore.run(dict(BASE, t_end=LONG * BASE["dt"]), continue_from=other)
+    assert "reproduced the last interval of build 0000000000000000 (simcore 0.0.0)" in capfd.readouterr().err
+    same_run(cont, direct)
+    build = cache.active().build_hash
+    assert cont.attrs["simcore_builds"] == \
+        f"from step 0: build {'0' * 64} (simcore 0.0.0); from step {SHORT}: build {build} (simcore {simcore.__version__})"
+
+
+@pytest.mark.parametrize("where, name", [("backend", "backend.pos"), ("replay", "backend.moments"),
+                                         ("sample", "sample stress at step 6")])
+def test_another_build_that_does_not_reproduce_it_is_refused(runs, where, name):
+    short, _ = runs
+
+    def perturb(state):
+        state = as_other_build(state)
+        if where == "sample":  # the stored sample at the replay's first step
+            return state
+        tree = state["backend"] if where == "backend" else state["replay"]["backend"]
+        tree["pos"] = tree["pos"].copy()
+        tree["pos"][5, 0] = np.nextafter(tree["pos"][5, 0], np.inf)  # one ulp
+        return state
+
+    other = rewrite_continuation(short, perturb)
+    if where == "sample":
+        other["stress"].values[short["step"].values.tolist().index(6)] *= 1 + 2 ** -52
+    with pytest.raises(simcore.ConfigError, match="does not reproduce it") as e:
+        simcore.run(dict(BASE, t_end=LONG * BASE["dt"]), continue_from=other)
+    msg = str(e.value)
+    assert "build 0000000000000000 (simcore 0.0.0)" in msg and cache.active().build_hash[:16] in msg
+    assert name in msg and "after replaying steps 6-6" in msg, msg
+
+
+def test_a_state_of_another_numerics_id_is_refused_without_a_replay(runs, monkeypatch):
+    short, _ = runs
+    other = rewrite_continuation(short, lambda st: dict(as_other_build(st), numerics_id="n0"))
+    monkeypatch.setattr(replay, "verify", lambda *a: pytest.fail("replayed"))
+    with pytest.raises(simcore.ConfigError, match="computed with numerics n0, this simcore computes numerics"):
+        simcore.run(dict(BASE, t_end=LONG * BASE["dt"]), continue_from=other)
+
+
+def test_a_checkpoint_of_another_build_is_replayed_and_resumed(tmp_path, capsys):
+    cfg = dict(BASE, t_end=LONG * BASE["dt"], checkpoint_every=6)
+    ckpt = tmp_path / "run.ckpt"
+    simcore.run(dict(cfg, t_end=SHORT * BASE["dt"]), checkpoint=str(ckpt))
+    state, _ = checkpoint.load(str(ckpt))
+    assert state["step"] == 6 and state["replay"]["step"] == 3  # the last sample step before it
+    checkpoint.save(str(ckpt), as_other_build(state))
+    capsys.readouterr()
+    got = simcore.run(cfg, checkpoint=str(ckpt))
+    err = capsys.readouterr().err
+    assert "reproduced the last interval" in err and "resuming from" in err, err
+    assert got.attrs["resumed_from_step"] == 6
+    same_run(got, simcore.run(dict(BASE, t_end=LONG * BASE["dt"])))

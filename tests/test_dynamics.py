@@ -1,5 +1,9 @@
 """Time integration: Heun's order, energy descent, determinism, runtime guards."""
 
+import os
+import subprocess
+import sys
+
 import numba
 import numpy as np
 import pytest
@@ -62,18 +66,26 @@ def test_fixed_dipole_energy_never_rises_without_shear():
     assert (np.diff(e) <= 1e-12 * np.abs(e).max()).all()
 
 
+THREADS = """
+import hashlib, numba, simcore
+assert numba.config.NUMBA_NUM_THREADS == 2, numba.config.NUMBA_NUM_THREADS
+cfg = {"N": 300, "t_end": 20 * 5e-8, "shear_rate": 500.0, "metrics_every": 5, "snapshot_every": 10}
+for threads in (1, 2):
+    numba.set_num_threads(threads)
+    ds = simcore.run(cfg)
+    assert ds.attrs["numba_threads"] == threads
+    print(threads, *(hashlib.sha256(ds[n].values.tobytes()).hexdigest() for n in ("position", "moment", "stress", "c", "L")))
+"""
+
+
 def test_same_result_with_one_or_two_threads():
-    cfg = {"N": 300, "t_end": 20 * 5e-8, "shear_rate": 500.0, "metrics_every": 5, "snapshot_every": 10}
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = simcore.run(cfg)
-        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        two = simcore.run(cfg)
-    finally:
-        numba.set_num_threads(before)
-    for name in ("position", "moment", "stress", "c", "L"):
-        np.testing.assert_array_equal(one[name].values, two[name].values)
+    # a subprocess with two numba threads whatever this host offers (one core still runs both)
+    env = dict(os.environ, NUMBA_NUM_THREADS="2")
+    res = subprocess.run([sys.executable, "-c", THREADS], env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    one, two = (line.split() for line in res.stdout.strip().splitlines())
+    assert one[0] == "1" and two[0] == "2"
+    assert one[1:] == two[1:]
 
 
 def test_too_large_time_step_stops_with_a_clear_error():

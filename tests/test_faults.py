@@ -297,9 +297,10 @@ def test_a_checkpoint_is_plain_data_with_a_checksum(tmp_path):
     _foreign_checkpoint(ckpt)
     with np.load(ckpt, allow_pickle=False) as z:  # no object arrays: loads without pickle
         names = set(z.files)
-        assert str(z["format"]) == "simcore-checkpoint" and int(z["format_version"]) == 3
-    for name in ("key", "step", "backend", "precision", "checksum", "backend.pos", "backend.perm",
-                 "backend.moments", "backend.ref", "samples.step", "samples.stress", "frames.step"):
+        assert str(z["format"]) == "simcore-checkpoint" and int(z["format_version"]) == 4
+    for name in ("key", "numerics_id", "step", "backend", "precision", "checksum", "backend.pos", "backend.perm",
+                 "backend.moments", "backend.ref", "builds.hash", "builds.step", "replay.step", "replay.backend.pos",
+                 "samples.step", "samples.stress", "frames.step"):
         assert name in names, name
     arrays, why = simcore.checkpoint.read_arrays(str(ckpt))
     assert why == ""

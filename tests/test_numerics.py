@@ -39,13 +39,27 @@ def test_the_numerics_id_has_a_changelog_entry():
     assert simcore.NUMERICS_ID in TABLE
 
 
+GOLDEN_IN_A_NEW_PROCESS = ("import simcore; from golden_trajectory import CONFIG, golden_hash; "
+                           "print(golden_hash(simcore.run(CONFIG)))")
+
+
 def test_the_golden_trajectory_matches_this_numerics_id(golden):
+    """On a CPU with a recorded hash: that hash. On another CPU (whose bits may differ from every
+    recorded one) what still holds there: the run names a recorded numerics id, and a second run,
+    in a new process, gives the same bits; the hash to record is printed."""
+    assert golden.attrs["numerics_id"] in TABLE
     recorded = TABLE[simcore.NUMERICS_ID]
     cpu = cpu_name()
-    if cpu not in recorded:
-        pytest.skip(f"no golden hash of numerics {simcore.NUMERICS_ID} recorded for CPU {cpu}: "
-                    "record `python tests/golden_trajectory.py` in tests/golden/numerics.json")
-    assert golden_hash(golden) == recorded[cpu]
+    got = golden_hash(golden)
+    if cpu in recorded:
+        assert got == recorded[cpu]
+        return
+    res = subprocess.run([sys.executable, "-c", GOLDEN_IN_A_NEW_PROCESS], cwd=HERE, capture_output=True, text=True,
+                         timeout=900)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == got
+    print(f"no golden hash of numerics {simcore.NUMERICS_ID} recorded for CPU {cpu}: record "
+          f'"{cpu}": "{got}" in tests/golden/numerics.json')
 
 
 @pytest.mark.slow

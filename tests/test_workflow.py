@@ -141,9 +141,16 @@ def test_figures_from_datasets_without_simulating(tiny_study, tmp_path):
                     "--config", "from_datasets=True")
     assert "rule simulate" not in out.stdout + out.stderr
     assert not (results / "runs").exists()
-    for fig in FIGURES:
-        assert (results / "figures" / f"{fig}.png").exists()
+    for fig in FIGURES:  # the same datasets drawn again: the same bytes (no dates in a figure file)
+        for ext in ("png", "pdf", "txt"):
+            assert (results / "figures" / f"{fig}.{ext}").read_bytes() == \
+                (tiny_study / "figures" / f"{fig}.{ext}").read_bytes(), f"{fig}.{ext}"
     assert (results / "table1.md").exists()
+    before = {f.name: f.read_bytes() for f in (results / "figures").iterdir()}
+    out = snakemake(wd, "figures", "--cores", "1", "--configfile", "study.yaml", "--config", "from_datasets=True",
+                    "--forcerun", "figure")
+    assert "rule figure:" in out.stdout + out.stderr  # the rule ran again
+    assert {f.name: f.read_bytes() for f in (results / "figures").iterdir()} == before
 
 
 @pytest.mark.slow

@@ -195,12 +195,17 @@ def first_of_facets(ds, lay):
     return fixed, "Shown at " + ", ".join(describe(ds, d, v) for d, v in fixed.items()) + " only."
 
 
+# No creation date in a figure file (matplotlib writes one into every PDF): a redraw of
+# unchanged data gives the same bytes, so an unchanged figure never shows as modified.
+FIXED_METADATA = {"png": {}, "pdf": {"CreationDate": None}}
+
+
 def save_figure(fig, out, caption, **savefig):
     """Write ``fig`` to ``out["png"]`` (150 dpi) and ``out["pdf"]``, ``caption`` to
     ``out["caption"]``, atomically, and close the figure. ``savefig``: extra
     arguments of matplotlib's savefig (e.g. bbox_inches="tight")."""
     for key in ("png", "pdf"):
         with atomic_output(out[key]) as tmp:
-            fig.savefig(tmp, format=key, dpi=150, **savefig)
+            fig.savefig(tmp, format=key, dpi=150, metadata=FIXED_METADATA[key], **savefig)
     plt.close(fig)
     write_text(out["caption"], caption.strip() + "\n")
