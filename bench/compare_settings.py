@@ -11,9 +11,9 @@ Prints each block's ms/step, then per setting the median and its ratio to
 the first setting (the base alone). Choose ``--steps`` as a multiple of every
 far_every compared, so each block holds whole multirate cycles.
 
-Two settings of the CPU backend that are not config keys can be set the same
-way: ``skin=0.3`` (the Verlet skin [a], simcore.cpu.backend.SKIN, read when
-the run's backend is made) and ``chunksize=1`` (numba's parallel chunk size,
+Any config key can be set (``skin=0.3``, the Verlet skin [a], among them);
+one setting of the CPU backend that is not a config key can be set the same
+way: ``chunksize=1`` (numba's parallel chunk size,
 set before each of the run's blocks: 0 splits the blocks of a pass evenly
 between the threads in advance, 1 hands them out one at a time).
 The column ``rebuilds`` counts the run's neighbour-list builds so far.
@@ -27,7 +27,7 @@ from simcore.bench import StepTimer, bench_config, machine_name
 from simcore.params import parse_assignment
 
 
-BACKEND_KEYS = ("skin", "chunksize")
+BACKEND_KEYS = ("chunksize",)
 
 
 def settings(text):
@@ -41,15 +41,8 @@ def split(cfg):
 
 
 def make_timer(N, precision, cfg):
-    from simcore.cpu import backend
-
     config, tune = split(cfg)
-    skin = backend.SKIN
-    backend.SKIN = float(tune.get("skin", skin))
-    try:
-        timer = StepTimer(bench_config(N, "cpu", precision, **config))
-    finally:
-        backend.SKIN = skin
+    timer = StepTimer(bench_config(N, "cpu", precision, **config))
     return timer, int(tune.get("chunksize", 0))
 
 

@@ -117,10 +117,10 @@ def _timed(p, pos, sizes):
 
 def _bytes_per_particle(p, precision):
     """Device bytes per particle of a CUDA run of ``p`` (row capacity as the backend starts it)."""
-    from simcore.cuda.backend import SKIN, bytes_per_particle
+    from simcore.cuda.backend import bytes_per_particle
     from simcore.cuda.cells import DeviceNeighbourList
 
-    cap = DeviceNeighbourList.default_capacity(p.N, p.cutoff, p.h / p.a, SKIN)
+    cap = DeviceNeighbourList.default_capacity(p.N, p.cutoff, p.h / p.a, p.skin)
     return bytes_per_particle(precision, cap)
 
 

@@ -66,6 +66,20 @@ def not_positive_definite(step):
     )
 
 
+def solve_not_reached(step, what, tol, iterations, residual):
+    """The error for an iterative solve (:mod:`simcore.solvers`) still at relative ``residual``."""
+    return SimulationError(
+        step, None,
+        f"the {what} did not reach its tolerance {tol:g} in {iterations} iterations (relative residual "
+        f"{residual:.3g}); raise implicit_iterations or implicit_tolerance, or use a smaller dt",
+    )
+
+
+def solve_not_positive_definite(step, what):
+    """The error for conjugate gradients meeting d.A d <= 0 in the ``what`` solve."""
+    return SimulationError(step, None, f"the matrix of the {what} is not positive definite (non-finite state?)")
+
+
 def non_finite(step, particle, what="force"):
     """The error for a non-finite force or position of ``particle``."""
     hint = " (time step too large?)" if what == "force" else ""

@@ -13,7 +13,24 @@ run's float64 :class:`simcore.units.Consts`, whatever the precision of the force
     x_{n+1} = wrap(x_n + dt (v1 + v2) / 2), then free particles with
               y <= a are set to y = a and pinned to the bottom (-1), those with
               y >= h - a to y = h - a and pinned to the top (+1), for good.
+
+``time_scheme: rosenbrock`` replaces the two Heun stages by the two stages of
+the Rosenbrock-W method ROS2 (Verwer, Spee, Blom and Hundsdorfer, SIAM J.
+Sci. Comput. 20, 1999), with W the contact repulsion's Jacobian along each
+pair axis (:func:`contact_coupling`), at x_n and the step's first moments:
+
+    (I - g dt W) k1 = v1 = V(x_n)
+    x~      = wrap(x_n + dt k1)
+    (I - g dt W) k2 = V(x~) - 2 k1
+    x_{n+1} = wrap(x_n + (dt / 2) (3 k1 + k2)), then the same pinning,
+
+g = :data:`ROS2_GAMMA` = 1 + 1/sqrt(2). With W = 0 this is Heun's step; it is
+second order for any W (a W-method) and L-stable in the modes W holds, so
+the stiff contact modes no longer bound dt. The stages reuse :func:`predict`
+(with k1) and :func:`correct` (with 3 k1 and k2).
 """
+
+import math
 
 import numpy as np
 
@@ -33,6 +50,20 @@ def velocity(pinned, y, fx, fy, fz, c):
     if pinned > 0:
         return c.gamma * c.h, c.zero, c.zero
     return c.zero, c.zero, c.zero
+
+
+ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # the L-stable choice of ROS2's gamma
+
+
+@shared
+def contact_coupling(ux, uy, uz, kappa, dx, dy, dz):
+    """kappa (u . d) u: one pair's term of -W d, W the contact stiffness along u [F_u / a].
+
+    ``u`` the pair's unit vector, ``kappa`` its :func:`simcore.pairs.contact_stiffness`,
+    ``d`` = d_i - d_j the difference of the two particles' entries of the vector W acts on.
+    """
+    t = kappa * (ux * dx + uy * dy + uz * dz)
+    return t * ux, t * uy, t * uz
 
 
 @shared

@@ -146,3 +146,17 @@ def pair_energy(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, r, inv_r, c):
     return (mi_mj - c.three * mi_u * mj_u) * inv_r3 / c.three + c.two / c.k * c.q * mi_mj * math.exp(
         c.k - c.k_half * r
     )
+
+
+@shared
+def contact_stiffness(mi_mj, r, c):
+    """The contact repulsion's stiffness along the pair axis, kappa = -dF_r/dr [F_u / a], at r [a].
+
+    ``kappa = (k/2) q (m_i.m_j) exp(k - k r / 2)``, the derivative of the radial
+    repulsion q (m_i.m_j) exp(k - k r / 2) of :func:`pair_force`, with the moments
+    held; 0 where m_i.m_j <= 0, so that the implicit stage's matrix
+    I + gamma dt sum kappa u u^T stays symmetric positive definite
+    (:mod:`simcore.motion`, time_scheme rosenbrock).
+    """
+    kappa = c.k_half * c.q * mi_mj * math.exp(c.k - c.k_half * r)
+    return kappa if kappa > c.zero else c.zero

@@ -111,6 +111,21 @@ _PARAMS = (
     Param("r_split", 4.0, "float", "a", "numerics",
           "radius in radii beyond which a pair is far (used when far_every > 1), in (2, cutoff): touching "
           "pairs stay near", ((2.0, False, INF, False),)),
+    Param("time_scheme", "heun", ("heun", "rosenbrock"), "–", "numerics",
+          "time step: heun (explicit trapezoidal, the paper's) or rosenbrock (the two-stage Rosenbrock-W "
+          "method ROS2, second order, with the contact repulsion's stiffness of the pairs closer than "
+          "implicit_range treated linearly implicitly; docs/MODEL.md)"),
+    Param("implicit_range", 2.7, "float", "a", "numerics",
+          "pairs closer than this (in radii) enter the implicit contact stiffness of time_scheme rosenbrock, "
+          "in (2, cutoff]; at most r_split when far_every > 1", ((2.0, False, INF, False),)),
+    Param("implicit_tolerance", 1.0e-4, "float", "1", "numerics",
+          "relative residual to which conjugate gradients solve each stage of time_scheme rosenbrock, in (0, 1)",
+          ((0.0, False, 1.0, False),)),
+    Param("implicit_iterations", 200, "int", "1", "numerics",
+          "most conjugate-gradient iterations of one stage of time_scheme rosenbrock, >= 1", _at_least(1)),
+    Param("skin", 0.5, "float", "a", "numerics",
+          "Verlet-list skin in radii, >= 0 (shrunk so that cutoff + skin <= h/2); changes a run's bits, not "
+          "its physics", _at_least(0.0)),
     Param("metrics_every", 100, "int", "steps", "recording", "steps between measurement samples, >= 1",
           _at_least(1)),
     Param("snapshot_every", 0, "int", "steps", "recording", "steps between snapshots, 0 = none", _at_least(0)),
@@ -294,6 +309,13 @@ def make_params(config: dict | None = None, **overrides) -> Params:
         raise ConfigError("force_convention", "paper with repulsion_Q: paper_eq15 would "
                           "apply the factor 4 pi twice to the contact repulsion (the printed Eq. 15 is "
                           "the contact value times 4 pi); use repulsion_Q: contact")
+    if p.time_scheme == "rosenbrock":
+        if p.implicit_range > p.cutoff:
+            raise ConfigError("implicit_range", f"implicit_range={p.implicit_range} must not exceed "
+                              f"cutoff={p.cutoff}")
+        if p.far_every > 1 and p.implicit_range > p.r_split:
+            raise ConfigError("implicit_range", f"implicit_range={p.implicit_range} must not exceed "
+                              f"r_split={p.r_split} when far_every > 1 (the implicit pairs come from the near list)")
     if p.contact > p.cutoff:
         raise ConfigError("contact", f"contact={p.contact} must not exceed cutoff={p.cutoff}")
     rc = p.cutoff * p.a

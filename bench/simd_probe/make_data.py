@@ -33,7 +33,6 @@ import numpy as np
 from numba import njit
 
 from simcore.cpu import kernels
-from simcore.cpu.backend import SKIN
 from simcore.cpu.neighbors import VerletList
 from simcore.initial import random_state
 from simcore.params import make_params
@@ -115,7 +114,7 @@ def main():
     c64 = make_consts(p, np.float64)
     c32 = make_consts(p, np.float32)
     pos = random_state(p, c64)
-    nl = VerletList(p.cutoff, float(c64.h), SKIN, n_chunks=kernels.N_CHUNKS)
+    nl = VerletList(p.cutoff, float(c64.h), p.skin, n_chunks=kernels.N_CHUNKS)
     if args.order == "subcell":
         pos = np.ascontiguousarray(pos[subcell_order(pos, float(c64.h), nl.r_list)])
     order = nl.update(pos, c64)

@@ -33,11 +33,11 @@ from ..backend import Backend
 from ..errors import SimulationError
 from ..geometry import minimum_image
 from ..measure import force_sums, host_chain_counts
+from ..motion import ROS2_GAMMA
 from ..units import make_consts, repulsion_inv_range
-from . import dipoles, integrate, kernels
+from . import dipoles, implicit, integrate, kernels
 from .neighbors import VerletList, count_within, max_displacement2, scatter_windows
 
-SKIN = 0.5  # Verlet skin [a]; shrunk to fit small boxes
 
 
 class CPUBackend(Backend):
@@ -59,7 +59,7 @@ class CPUBackend(Backend):
         self.pinned = np.ascontiguousarray(pinned, dtype=np.int8)
         self.perm = np.arange(n, dtype=np.int64)
         self._m = None if moments is None else np.ascontiguousarray(moments, self.dtype)
-        self.nl = VerletList(p.cutoff, float(self.c64.h), SKIN, n_chunks=kernels.N_CHUNKS)
+        self.nl = VerletList(p.cutoff, float(self.c64.h), p.skin, n_chunks=kernels.N_CHUNKS)
         self.cold = np.zeros((n, 3), self.dtype)
         self.cold[:, 1] = 1
         self.buf = [np.empty((n, 3), self.dtype), np.empty((n, 3), self.dtype)]
@@ -78,6 +78,8 @@ class CPUBackend(Backend):
         self.step_index = 0
         self.sweeps = 0  # dipole sweeps done, for benchmarks
         self._contacts = None  # contact_pairs() of the current x_n (a sample and a frame both ask)
+        self.implicit = implicit.ContactSolver(n) if p.time_scheme == "rosenbrock" else None
+        self.k1 = np.empty((n, 3)) if self.implicit is not None else None
 
     @classmethod
     def supports(cls, p):
@@ -302,22 +304,46 @@ class CPUBackend(Backend):
             self._near_evaluation(self.pos, 0)
 
     def finish_step(self):
-        """Predictor, second evaluation, corrector and pinning: x_n -> x_{n+1}."""
+        """Predictor, second evaluation, corrector and pinning: x_n -> x_{n+1}.
+
+        Heun, or with ``time_scheme: rosenbrock`` the ROS2 stages of :mod:`simcore.motion`:
+        each stage's velocity is replaced by the solution k of (I - g dt W) k = b, W the
+        contact stiffness at x_n (:mod:`simcore.cpu.implicit`).
+        """
         c = self.c64
         self._contacts = None
         v1, v2 = self.vel
         kernels.velocities(self.pos, self.force[0], self.pinned, c, v1)
-        integrate.predict(self.pos, v1, c, self.x_pred)
+        stage1 = v1 if self.implicit is None else self._implicit_stage(v1, v1, first=True)
+        integrate.predict(self.pos, stage1, c, self.x_pred)
         if self.p.far_every == 1:
             self._update_list(at_step_start=False)
             _, f2 = self._evaluate_full(self.x_pred, 1)
         else:
             _, f2 = self._near_evaluation(self.x_pred, 1)
         kernels.velocities(self.x_pred, f2, self.pinned, c, v2)
+        if self.implicit is not None:  # k2 from V(x~) - 2 k1; x_{n+1} = x_n + dt/2 (3 k1 + k2)
+            v2 -= 2.0 * self.k1
+            v2[...] = self._implicit_stage(v2, v2, first=False)
+            v1[...] = 3.0 * self.k1
         if integrate.correct_and_pin(self.pos, v1, v2, self.pinned, c):
             bad = ~np.isfinite(self.pos).all(axis=1)
             raise guard.non_finite(self.step_index, int(self.perm[int(np.argmax(bad))]), "position")
         self.step_index += 1
+
+    def _implicit_stage(self, b, x0, first):
+        """k (N, 3) [a / t_u] of one ROS2 stage, (I - g dt W) k = b from ``x0``; the first stage
+        builds W at x_n from the step's pair list and moments and keeps k1 in ``self.k1``."""
+        p, solver = self.p, self.implicit
+        if first:
+            start, index = (self.nl.start, self.nl.index) if p.far_every == 1 else (self.far["start"], self.far["index"])
+            solver.assemble(self.pos, start, index, self._m, self.pinned, self.c64, p.implicit_range,
+                            ROS2_GAMMA * float(self.c64.dt))
+        k = solver.solve(b, x0, p.implicit_tolerance, p.implicit_iterations, self.step_index)
+        if first:
+            self.k1[...] = k
+            return self.k1
+        return k
 
     # ---- the interface (original order) ------------------------------------------
     def _original(self, a):

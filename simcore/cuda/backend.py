@@ -42,7 +42,6 @@ from .device import BLOCK, REDUCE_BLOCK, grid
 from .kernels import (BAD_FORCE, BAD_POS, CLOSE, FAR_DUE, REBUILD, SWEEP, bulk_sums, contact_count,
                       contact_write, for_precision, plate_sums, report_size, reset_report)
 
-SKIN = 0.5  # Verlet skin [a], as on the CPU; any skin gives the same sums (sorted rows)
 
 
 class CUDABackend(Backend):
@@ -60,7 +59,7 @@ class CUDABackend(Backend):
         """Every config: the options of docs/MODEL.md all run on the GPU."""
         return []
 
-    def __init__(self, p, dtype, pos, pinned, moments=None, *, capacity=None, skin=SKIN):
+    def __init__(self, p, dtype, pos, pinned, moments=None, *, capacity=None, skin=None):
         reasons = self.supports(p)
         if reasons:
             raise ConfigError("backend", "the cuda backend cannot run this config: " + "; ".join(reasons))
@@ -90,7 +89,7 @@ class CUDABackend(Backend):
         self.sweeps_per_eval = p.dipole_iterations if self.mutual else 0
         self.report = cuda.device_array(report_size(self.sweeps_per_eval), np.float64)
         self.sweep_report = cuda.device_array(report_size(1), np.float64)  # for sweep() and CG
-        self.nl = DeviceNeighbourList(n, p.cutoff, float(self.cg.h), skin, capacity)
+        self.nl = DeviceNeighbourList(n, p.cutoff, float(self.cg.h), p.skin if skin is None else skin, capacity)
         self.contact_counts = cuda.device_array(n, np.int32)
         self.contact_offsets = cuda.device_array(n + 1, np.int32)
         self.contact_out = cuda.device_array((max(n, 1), 2), np.int32)
