@@ -50,10 +50,10 @@ def host_bytes(p: Params) -> float:
 
 def device_bytes(p: Params, precision: str) -> float:
     """Estimated device memory [bytes] of a CUDA run of ``p`` in ``precision``."""
-    from .cuda.backend import SKIN, bytes_per_particle, default_near_capacity
+    from .cuda.backend import bytes_per_particle, default_near_capacity
     from .cuda.cells import DeviceNeighbourList
 
-    cap = DeviceNeighbourList.default_capacity(p.N, p.cutoff, p.h / p.a, SKIN)
+    cap = DeviceNeighbourList.default_capacity(p.N, p.cutoff, p.h / p.a, p.skin)
     near = default_near_capacity(p.N, p.r_split, p.h / p.a) if p.far_every > 1 else 0
     cg = p.dipole_model == "mutual" and p.dipole_iterations > 0 and p.dipole_solver == "cg"
     return float(bytes_per_particle(precision, cap, near, cg)) * p.N

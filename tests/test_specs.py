@@ -94,7 +94,8 @@ def test_a_main_study_may_not_take_a_side_studys_name():
 def test_the_sensitivity_runs_are_those_of_its_datasets(families):
     spec = families["sensitivity"]
     rows = simcore.read_csv(str(REPO / "results/sensitivity/table.csv"))
-    later = {"force_convention", "topology", "backend"}  # parameters newer than the datasets; the profile's backend
+    later = {"force_convention", "topology", "backend", "time_scheme", "implicit_range", "implicit_tolerance",
+             "implicit_iterations", "skin"}  # parameters newer than the datasets; the profile's backend
     for name, part in spec.parts.items():
         if name == "stability":
             assert sorted(part.points) == ["repulsion_Q~contact", "repulsion_Q~paper_eq15"]

@@ -55,6 +55,11 @@ properties:
       backend: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/backend"}}
       far_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/far_every"}}
       r_split: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/r_split"}}
+      time_scheme: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/time_scheme"}}
+      implicit_range: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/implicit_range"}}
+      implicit_tolerance: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/implicit_tolerance"}}
+      implicit_iterations: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/implicit_iterations"}}
+      skin: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/skin"}}
       metrics_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/metrics_every"}}
       topology: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/topology"}}
       checkpoint_every: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "params.schema.yaml#/$defs/checkpoint_every"}}
@@ -90,6 +95,11 @@ properties:
       backend: {$ref: "params.schema.yaml#/$defs/backend"}
       far_every: {$ref: "params.schema.yaml#/$defs/far_every"}
       r_split: {$ref: "params.schema.yaml#/$defs/r_split"}
+      time_scheme: {$ref: "params.schema.yaml#/$defs/time_scheme"}
+      implicit_range: {$ref: "params.schema.yaml#/$defs/implicit_range"}
+      implicit_tolerance: {$ref: "params.schema.yaml#/$defs/implicit_tolerance"}
+      implicit_iterations: {$ref: "params.schema.yaml#/$defs/implicit_iterations"}
+      skin: {$ref: "params.schema.yaml#/$defs/skin"}
       metrics_every: {$ref: "params.schema.yaml#/$defs/metrics_every"}
       topology: {$ref: "params.schema.yaml#/$defs/topology"}
       checkpoint_every: {$ref: "params.schema.yaml#/$defs/checkpoint_every"}

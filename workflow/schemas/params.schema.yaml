@@ -151,6 +151,39 @@ $defs:
     type: number
     default: 4.0
     exclusiveMinimum: 2.0
+  time_scheme:
+    description: 'time step: heun (explicit trapezoidal, the paper''s) or rosenbrock (the two-stage Rosenbrock-W
+      method ROS2, second order, with the contact repulsion''s stiffness of the pairs closer than implicit_range
+      treated linearly implicitly; docs/MODEL.md) (numerics; units –)'
+    enum:
+    - heun
+    - rosenbrock
+    default: heun
+  implicit_range:
+    description: pairs closer than this (in radii) enter the implicit contact stiffness of time_scheme rosenbrock,
+      in (2, cutoff]; at most r_split when far_every > 1 (numerics; units a)
+    type: number
+    default: 2.7
+    exclusiveMinimum: 2.0
+  implicit_tolerance:
+    description: relative residual to which conjugate gradients solve each stage of time_scheme rosenbrock, in (0,
+      1) (numerics; units 1)
+    type: number
+    default: 0.0001
+    exclusiveMinimum: 0.0
+    exclusiveMaximum: 1.0
+  implicit_iterations:
+    description: most conjugate-gradient iterations of one stage of time_scheme rosenbrock, >= 1 (numerics; units
+      1)
+    type: integer
+    default: 200
+    minimum: 1
+  skin:
+    description: Verlet-list skin in radii, >= 0 (shrunk so that cutoff + skin <= h/2); changes a run's bits, not
+      its physics (numerics; units a)
+    type: number
+    default: 0.5
+    minimum: 0.0
   metrics_every:
     description: steps between measurement samples, >= 1 (recording; units steps)
     type: integer
