@@ -50,6 +50,27 @@ stability:
     min_gap: 0.9              # smallest allowed min r_ij / 2a
     frames: 400               # most snapshots checked per trial
 
+  # The time schemes (issue 28): Heun's explicit step against the Rosenbrock-W step with
+  # implicit contacts, under both force conventions, at the quick study's settings
+  # (config/config.yaml `fixed`); dt in multiples of the quick study's step, aligned to the
+  # convention (4e-7 s under si, 4e-7 s / 13 under paper), up to 32x.
+  schemes:
+    fixed: {precision: float64, k_rep: 20.0, dipole_model: mutual, dipole_iterations: 1, moment_init: warm,
+            far_every: 8, r_split: 4.0}
+    settings:
+      time_scheme: [heun, rosenbrock]
+      force_convention: [si, paper]
+      shear_rate: [0, 500, 2000]      # [1/s]
+    search:
+      t_end: 2.0e-4
+      dt_unit: 4.0e-7         # [s] the quick study's time step under si
+      dt_start: 1.0           # [units]
+      dt_min: 0.125
+      dt_max: 32.0
+      bisections: 3           # 2^(1/8): 9%
+      min_gap: 0.9
+      frames: 400
+
   spectral:
     # short chain-forming runs, the paper's physics (mutual, 3 sweeps, k = 20,
     # float64) at dt = 4e-7 s, below every stable dt of the map

@@ -169,6 +169,43 @@ def test_quick_study_float32_matches_cpu():
     _quick_study_matches_cpu("float32")
 
 
+def _rosenbrock_matches_cpu(precision, steps):
+    """time_scheme rosenbrock at 8x the quick study's dt under the paper's convention (stiff
+    contacts, many in the implicit rows), the stages solved tightly so that both backends
+    solve the same system to rounding: positions, pinning and forces against the CPU."""
+    p = quick_study_params(time_scheme="rosenbrock", force_convention="paper", dt=8 * 4e-7 / 13,
+                           implicit_tolerance=1e-12, implicit_iterations=500)
+    tol = TOL[precision]
+    h = p.h / p.a
+    x0 = random_state(p, make_consts(p, np.float64))
+    pin = np.zeros(p.N, np.int8)
+    cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
+    gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
+    for step in range(steps):
+        cpu.begin_step()
+        gpu.begin_step()
+        assert rel_err(gpu.forces(), cpu.forces()) <= tol["forces"], step
+        cpu.finish_step()
+        gpu.finish_step()
+        assert gpu.implicit.row_j.shape[0] >= 1 and cpu.implicit.pairs() > 100, "the test should see contacts"
+        xc, pc = cpu.state()
+        xg, pg = gpu.state()
+        np.testing.assert_array_equal(pg, pc)
+        err = np.abs(folded(xg - xc, h)).max() / np.abs(folded(xc - x0, h)).max()
+        assert err <= tol["heun_step"], (step, err)
+    assert cpu.implicit.iterations > 0 and gpu.implicit.iterations > 0
+
+
+def test_rosenbrock_float64_matches_cpu():
+    """The Rosenbrock-W step over 9 steps (a far-field refresh inside), float64."""
+    _rosenbrock_matches_cpu("float64", 9)
+
+
+def test_rosenbrock_float32_matches_cpu():
+    """The same over 3 steps in float32."""
+    _rosenbrock_matches_cpu("float32", 3)
+
+
 # ---- a dilute lattice with wall layers: cheap cases ------------------------------
 
 def lattice(seed=0):

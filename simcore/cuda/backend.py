@@ -108,6 +108,11 @@ class CUDABackend(Backend):
         self.ir_split = self.dtype.type(1.0 / p.r_split) if self.multirate else self.dtype.type(0)
         self.near_row_max = cuda.device_array(1, np.int32)
         self.cg_work = None
+        self.implicit = None
+        if p.time_scheme == "rosenbrock":
+            from .implicit import ContactSolver
+
+            self.implicit = ContactSolver(n)
         self.step_index = 0
         self.sweeps = 0
         self._stale = True  # x_n left the skin of the current list (or there is none)
@@ -355,7 +360,11 @@ class CUDABackend(Backend):
         self._m = m1
 
     def finish_step(self):
-        """Second evaluation at x~, corrector and pinning: x_n -> x_{n+1}."""
+        """Second evaluation at x~, corrector and pinning: x_n -> x_{n+1}; with
+        ``time_scheme: rosenbrock`` the ROS2 stages of :mod:`simcore.motion` instead
+        (:meth:`_rosenbrock_finish`)."""
+        if self.implicit is not None:
+            return self._rosenbrock_finish()
         if self.multirate:
             rows = self._near_rows()  # the full list is not needed until the next far evaluation
         else:
@@ -376,6 +385,51 @@ class CUDABackend(Backend):
         m2 = self._evaluate(self.x_pred, rows, launch)
         stale, early = self._read_report(self.x_pred, final=True)
         if self.multirate:  # the list was not rebuilt at x~: x_{n+1} is measured from the same reference
+            self._stale = self._stale or stale
+            self.far["early"] = early
+        else:
+            self._stale = stale
+        self._m = m2
+        self.pos, self.pos_new = self.pos_new, self.pos
+        self.pinned, self.pinned_new = self.pinned_new, self.pinned
+        self._version += 1
+        self.step_index += 1
+
+    def _rosenbrock_finish(self):
+        """The two ROS2 stages: (I - g dt W) k1 = v1 at x_n, x~ = x_n + dt k1, (I - g dt W) k2 =
+        V(x~) - 2 k1, x_{n+1} = x_n + dt/2 (3 k1 + k2) and pinning (:mod:`simcore.cuda.implicit`)."""
+        from . import implicit
+        from ..motion import ROS2_GAMMA
+
+        p, ct, n, nl = self.p, self.implicit, self.n, self.nl
+        blocks = grid(n)
+        rows = self._near_rows() if self.multirate else self._full_rows()
+        nbr, n_nbr, _ = rows
+        ct.assemble(self.pos, nbr, n_nbr, self._m, self.pinned, self.cg, p.implicit_range,
+                    ROS2_GAMMA * float(self.cg.dt))
+        w = ct.work
+        implicit.velocity_rows[blocks, BLOCK](self.vel, w["b"])
+        k1 = w["k1"]
+        k1.copy_to_device(ct.solve(w["b"], w["b"], p.implicit_tolerance, p.implicit_iterations, self.step_index))
+        fill[1, 1](ct.flag, 0)
+        implicit.stage_predict[blocks, BLOCK](self.pos, k1, self.cg, self.x_pred, nl.ref, nl.lim2, ct.flag)
+        if not self.multirate:
+            if int(ct.flag.copy_to_host()[0]):
+                nl.build(self.x_pred, self.cg)
+            rows = self._full_rows()
+            nbr, n_nbr, _ = rows
+        _, f_held, held = self._held(rows)
+
+        def launch(m):
+            self.k.forces_rhs[blocks, BLOCK](self.x_pred, m, nbr, n_nbr, self.rep_inv_r, self.pinned, self.cg,
+                                             self.c, k1, self.report, f_held, held, w["b"])
+
+        m2 = self._evaluate(self.x_pred, rows, launch)
+        k2 = ct.solve(w["b"], w["b"], p.implicit_tolerance, p.implicit_iterations, self.step_index)
+        implicit.stage_correct[blocks, BLOCK](self.pos, k1, k2, self.pinned, self.cg, self.pos_new,
+                                              self.pinned_new, nl.ref, nl.lim2, self.report, held, self.far_lim2)
+        stale, early = self._read_report(self.x_pred, final=True)
+        if self.multirate:
             self._stale = self._stale or stale
             self.far["early"] = early
         else:

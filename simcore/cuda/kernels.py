@@ -335,6 +335,22 @@ def for_precision(name):
                     report[FAR_DUE] = 1.0
 
     @kernel
+    def forces_rhs(x_pred, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, k1, report, f_held, held, rhs):
+        """The second evaluation of a Rosenbrock step at x~ (+ the held far force): the right-hand
+        side of its second stage, rhs = V(x~) - 2 k1 ((N, 3) float64, :mod:`simcore.motion`)."""
+        i = cuda.grid(1)
+        if i < x_pred.shape[0]:
+            xi = x_pred[i, 0]
+            yi = x_pred[i, 1]
+            zi = x_pred[i, 2]
+            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
+            check_force(i, fx, fy, fz, best, c, report)
+            vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
+            rhs[i, 0] = vx - 2.0 * k1[i, 0]
+            rhs[i, 1] = vy - 2.0 * k1[i, 1]
+            rhs[i, 2] = vz - 2.0 * k1[i, 2]
+
+    @kernel
     def far_split(pos, m, nbr, n_nbr, rep_inv_r, ir_split, cg, c, h_far, f_far, near, n_near, row_max):
         """The multirate split at a far evaluation, over the full rows at ``pos``.
 
@@ -502,7 +518,7 @@ def for_precision(name):
             cuda.atomic.add(total, 0, cnt)
 
     return type("Kernels", (), dict(
-        dipole_sweep=dipole_sweep, forces_predict=forces_predict, forces_correct=forces_correct,
+        dipole_sweep=dipole_sweep, forces_predict=forces_predict, forces_correct=forces_correct, forces_rhs=forces_rhs,
         far_split=far_split, cg_rhs=cg_rhs, cg_start=cg_start, cg_product=cg_product, cg_update=cg_update,
         cg_direction=cg_direction, cutoff_count=cutoff_count, nearest=nearest,
     ))

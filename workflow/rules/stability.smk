@@ -20,6 +20,8 @@ rule stability:
         "results/stability/spectral.csv",
         "results/stability/spectral.md",
         [f"results/stability/figures/{fig}.{ext}" for fig in ("map", "spectral") for ext in ("png", "pdf", "txt")],
+        "results/stability/table_schemes.md",
+        [f"results/stability/figures/map_schemes.{ext}" for ext in ("png", "pdf", "txt")],
 
 
 if not FROM_DATASETS:
@@ -59,6 +61,21 @@ if not FROM_DATASETS:
         script:
             "../scripts/stability_trials.py"
 
+    rule stability_scheme_trials:
+        input:
+            trials=lambda wildcards: [f"results/stability/schemes/{s}/trials.csv"
+                                      for s in study("stability/schemes").points],
+        output:
+            "results/stability/schemes/trials.csv",
+        log:
+            "results/stability/logs/scheme_trials.log",
+        benchmark:
+            "results/stability/benchmarks/scheme_trials.tsv"
+        conda:
+            "../envs/simcore.yaml"
+        script:
+            "../scripts/stability_trials.py"
+
     rule stability_spectral:
         input:
             chains=lambda wildcards: study("stability/chains").run_files(),
@@ -79,6 +96,7 @@ if not FROM_DATASETS:
 
 localrules:
     stability_map,
+    stability_scheme_map,
     stability_spectral_report,
 
 
@@ -97,6 +115,27 @@ rule stability_map:
         "results/stability/logs/map.log",
     benchmark:
         "results/stability/benchmarks/map.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/stability_map.py"
+
+
+rule stability_scheme_map:
+    input:
+        trials="results/stability/schemes/trials.csv",
+    output:
+        table="results/stability/table_schemes.csv",
+        md="results/stability/table_schemes.md",
+        png="results/stability/figures/map_schemes.png",
+        pdf="results/stability/figures/map_schemes.pdf",
+        caption="results/stability/figures/map_schemes.txt",
+    params:
+        spec=lambda wildcards: study("stability/schemes"),
+    log:
+        "results/stability/logs/map_schemes.log",
+    benchmark:
+        "results/stability/benchmarks/map_schemes.tsv"
     conda:
         "../envs/simcore.yaml"
     script:

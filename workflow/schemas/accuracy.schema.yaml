@@ -57,6 +57,17 @@ properties:
         N: {type: integer, minimum: 2, description: "number of particles"}
         shear_rate: {type: number, minimum: 0, description: "[1/s] imposed shear rate"}
         span: {enum: [long, short], description: "span of the reference run of this case"}
+        set:
+          type: object
+          additionalProperties: {type: [number, string]}
+          description: simcore parameter -> value for every run of this case (e.g. force_convention)
+        time_scale:
+          type: number
+          minimum: 1
+          default: 1
+          description: >
+            every time of the design (each variant's dt, sample_every, the spans, trajectory_time)
+            divided by this in the case's runs; the datasets' time axis is the run's time times it
   reference_variant: {type: string, description: the variant every error is measured against}
   cutoff_reference: {type: string, description: the variant the cutoff group is also compared with (the largest cutoff)}
   seed_variants:

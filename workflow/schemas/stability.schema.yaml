@@ -50,6 +50,26 @@ properties:
       bisections: {type: integer, minimum: 0, description: geometric bisections of the bracket}
       min_gap: {type: number, exclusiveMinimum: 0, maximum: 1, description: "[1] smallest allowed min r_ij / 2a"}
       frames: {type: integer, minimum: 2, description: most snapshots checked per trial}
+      dt_unit:
+        type: number
+        exclusiveMinimum: 0
+        description: >
+          [s] when given, dt_start, dt_min and dt_max are multiples of this time step aligned to
+          the setting (simcore.timescales.aligned_dt: divided by 13 under force_convention paper)
+  schemes:
+    type: object
+    additionalProperties: false
+    required: [fixed, settings, search]
+    description: >
+      The map of the time schemes: a dt search per setting (the Cartesian product of its
+      `settings`, `base` and `fixed` otherwise), in multiples of the quick study's step
+    properties:
+      fixed:
+        type: object
+        additionalProperties: {type: [number, string]}
+        description: simcore parameter -> value for every setting of this map, on top of `base`
+      settings: {$ref: "#/properties/settings"}
+      search: {$ref: "#/properties/search"}
   spectral:
     type: object
     additionalProperties: false

@@ -1,7 +1,8 @@
-"""Rule stability_map: trials.csv -> table.csv, table.md, the map (studies.stability.stability_map)."""
+"""Rules stability_map and stability_scheme_map: trials.csv -> table, md, the map (studies.stability)."""
 
 from studies.common import rule_log
-from studies.stability import stability_map
+from studies.stability import scheme_map, stability_map
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
-stability_map(sm.params.spec, sm.input.trials, sm.output, rule_log(sm))
+draw = scheme_map if sm.params.spec.name == "stability/schemes" else stability_map
+draw(sm.params.spec, sm.input.trials, sm.output, rule_log(sm))

@@ -16,6 +16,7 @@ from simcore.analysis import distances, spectral_radius
 from simcore.bench import StepTimer, machine_name, time_evaluations
 
 from .common import atomic_output, failure_error, read_csv, write_csv, write_text
+from .accuracy_spec import time_scale
 from .spec import point_name
 
 
@@ -113,35 +114,36 @@ def collect(spec, run_paths, out_path, log):
     separation = np.full((len(cases), n_frame), np.nan)
     paths = dict(zip([(r["case"], r["variant"]) for r in runs], run_paths))
 
-    def early_frames(ds):
-        idx = grid_index(ds["frame_time"].values, every)
+    def early_frames(ds, scale):
+        idx = grid_index(ds["frame_time"].values * scale, every)
         ok = idx < n_frame
         return idx[ok], ds["position"].values[ok], ds["moment"].values[ok]
 
     for ci, case in enumerate(cases):
+        scale = time_scale(cases_cfg[case])  # this case's times x scale are the study's grid
         ref = xr.open_dataset(paths[(case, ref_name)]).load()
-        ref_idx, ref_pos, ref_mom = early_frames(ref)
+        ref_idx, ref_pos, ref_mom = early_frames(ref, scale)
         cut = xr.open_dataset(paths[(case, cutref)]).load() if (case, cutref) in paths else None
         if cut is not None and cut.attrs["failed"]:
             cut = None
-        cut_frames = early_frames(cut) if cut is not None else None
+        cut_frames = early_frames(cut, scale) if cut is not None else None
         h, a, m0 = ref.attrs["h"], ref.attrs["a"], physical_params(ref).m0
         frames = {}
         for r in (r for r in runs if r["case"] == case):
             vi = variants.index(r["variant"])
             ds = ref if r["variant"] == ref_name else xr.open_dataset(paths[(case, r["variant"])]).load()
             scalars["dt"][ci, vi] = r["params"]["dt"]
-            scalars["span"][ci, vi] = r["params"]["t_end"]
+            scalars["span"][ci, vi] = r["params"]["t_end"] * scale
             scalars["failed"][ci, vi] = ds.attrs["failed"]
             if ds.attrs["failed"]:
                 errors[ci, vi] = str(failure_error(ds.attrs))
                 log.info("%s/%s failed: %s", case, r["variant"], ds.attrs["error"])
                 continue
             scalars["run_seconds_per_step"][ci, vi] = ds.attrs["seconds_per_step"]
-            k = grid_index(ds["time"].values, every)
+            k = grid_index(ds["time"].values * scale, every)
             for m in SERIES:
                 series[m][ci, vi, k] = ds[m].values
-            idx, pos, mom = early_frames(ds)
+            idx, pos, mom = early_frames(ds, scale)
             frames[r["variant"]] = (idx, pos)
             for against, out in (((ref_idx, ref_pos, ref_mom), traj), (cut_frames, traj_cut)):
                 if against is None:

@@ -27,6 +27,8 @@ def _multiple(big, small, tol=1e-9):
 def check(cfg):
     """The checks beyond the schema: parameter names, references between the sections."""
     check_names(SOURCE, "paper", cfg["paper"], STUDY_SET)
+    for name, c in cfg["cases"].items():
+        check_names(SOURCE, f"cases.{name}.set", c.get("set", {}), STUDY_SET)
     for name, v in cfg["variants"].items():
         check_names(SOURCE, f"variants.{name}.set", v["set"], STUDY_SET)
         for case in v["runs"]:
@@ -57,21 +59,31 @@ def check(cfg):
         fail(SOURCE, "trajectory_time", f"{cfg['trajectory_time']} s is beyond spans.short = {cfg['spans']['short']} s")
 
 
+def time_scale(case_cfg):
+    """A case's ``time_scale`` s (default 1): its runs take every time of the study's design
+    divided by s (each variant's dt, the sample grid, the spans, the trajectory time), so that
+    a case under force_convention paper (forces 4 pi larger, s = 13 as the quick study aligns
+    its dt) runs the same number of steps over the same magnetic time as its si case."""
+    return float(case_cfg.get("time_scale", 1.0))
+
+
 def run_parameters(cfg, case, variant):
     """The complete simcore configuration of one run (simcore-validated): samples and
     snapshots every ``sample_every`` (or every step, for a longer dt)."""
     v = cfg["variants"][variant]
     c = cfg["cases"][case]
+    scale = time_scale(c)
     merged = dict(cfg["paper"])
     merged.update(v["set"])
-    merged.update(N=c["N"], shear_rate=c["shear_rate"], t_end=cfg["spans"][v["runs"][case]],
-                  checkpoint_every=cfg.get("checkpoint_every", 0))
+    merged.update(c.get("set", {}))
+    merged.update(N=c["N"], shear_rate=c["shear_rate"], t_end=cfg["spans"][v["runs"][case]] / scale,
+                  dt=merged["dt"] / scale, checkpoint_every=cfg.get("checkpoint_every", 0))
     where = f"variants.{variant} (case {case})"
     try:
         p = make_params(merged)
     except ConfigError as e:
         fail(SOURCE, where, str(e))
-    every = cfg["sample_every"]
+    every = cfg["sample_every"] / scale
     if p.dt <= every * (1 + 1e-12):
         if not _multiple(every, p.dt):
             fail(SOURCE, f"{where}: dt", f"dt={p.dt} s does not divide sample_every={every} s")
@@ -116,7 +128,8 @@ def build(cfg, backend=None):
             name = point(case, variant)
             points[name] = run_parameters(cfg, case, variant)
             coords[name] = {"case": case, "variant": variant}
-            options[name] = {"perturb": float(v.get("perturb", 0.0)), "keep_frames_until": cfg["trajectory_time"]}
+            options[name] = {"perturb": float(v.get("perturb", 0.0)),
+                             "keep_frames_until": cfg["trajectory_time"] / time_scale(cfg["cases"][case])}
             if variant == cfg["reference_variant"]:
                 priorities[name] = REFERENCE_PRIORITY
     settings = dict(cfg, solver_parameters=solver_parameters(cfg))

@@ -136,7 +136,9 @@ def table(spec, collected_path, timing_path, out, log):
     # per-variant verdicts over the long runs at N = 1380
     for variant in {r["variant"] for r in rows}:
         mine = [r for r in rows if r["variant"] == variant]
-        stats_cases = [c for c, cc in prm.cases.items() if cc["span"] == "long"]
+        # the long cases this variant runs in (a variant of one convention is judged on its cases)
+        stats_cases = [c for c, cc in prm.cases.items() if cc["span"] == "long"
+                       and prm.variants[variant]["runs"].get(c) == "long"]
         judged = [r for r in mine if r["case"] in stats_cases and np.isfinite(r["err_c"])]
         errs = [(abs(r[f"err_{SHORT[m]}"]), r[f"spread_{SHORT[m]}"]) for r in judged
                 for m in metrics_of(r["shear_rate"])]

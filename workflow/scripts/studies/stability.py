@@ -30,6 +30,7 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
 import simcore  # noqa: E402
+from simcore.timescales import aligned_dt  # noqa: E402
 
 from .common import failure_error, read_csv, run_point, write_csv, write_text  # noqa: E402
 from .plotkit import save_figure  # noqa: E402
@@ -119,21 +120,34 @@ def search_dt(is_stable, search):
     return tried
 
 
+def dt_unit(base, search_cfg):
+    """The unit [s] of the search's dt values: 1 s, or with ``dt_unit`` the quick study's time step
+    aligned to the setting (:func:`simcore.timescales.aligned_dt`: ``dt_unit`` under force_convention
+    si, dt_unit / 13 under paper), so that a value is a multiple of the quick study's step."""
+    if not search_cfg.get("dt_unit"):
+        return 1.0
+    reference = dict(base, dt=search_cfg["dt_unit"], force_convention="si")
+    return aligned_dt(dict(base, dt=search_cfg["dt_unit"]), reference)
+
+
 def search(run, search_cfg, threads, out_path, log):
     """The trials of one setting (``run``: its :class:`.spec.RunSpec`, the parameters of the
     first trial and the setting's values as ``coords``) -> ``out_path`` (trials.csv: the
-    setting's axes, then TRIAL_COLUMNS)."""
+    setting's axes, then TRIAL_COLUMNS). With ``dt_unit`` the search runs over multiples of
+    :func:`dt_unit`, recorded as ``dt_multiple``."""
     base, point = dict(run.params), run.coords
     rows = []
+    unit = dt_unit(base, search_cfg)
 
-    def is_stable(dt):
-        rows.append(trial(base, dt, search_cfg, threads, log))
+    def is_stable(value):
+        rows.append(trial(base, value * unit, search_cfg, threads, log))
+        rows[-1]["dt_multiple"] = value
         return rows[-1]["stable"]
 
     search_dt(is_stable, search_cfg)
     setting = dict(point)
     setting.update({k: base[k] for k in ("dipole_model", "dipole_iterations", "moment_init", "N") if k not in setting})
-    write_csv(out_path, [{**setting, **r} for r in rows], list(setting) + list(TRIAL_COLUMNS))
+    write_csv(out_path, [{**setting, **r} for r in rows], list(setting) + list(TRIAL_COLUMNS) + ["dt_multiple"])
 
 
 # ---- all settings: the map ---------------------------------------------------------
@@ -143,10 +157,11 @@ def read_trials(path):
     for r in rows:
         r["dt"] = float(r["dt"])
         r["stable"] = r["stable"] == "True"
+        r["dt_multiple"] = float(r.get("dt_multiple") or r["dt"])
     return rows
 
 
-def summarise(rows, keys, paper_dt):
+def summarise(rows, keys, paper_dt, multiples=False):
     stable = [r for r in rows if r["stable"]]
     unstable = [r for r in rows if not r["stable"]]
     hi = min(unstable, key=lambda r: r["dt"]) if unstable else None
@@ -157,6 +172,8 @@ def summarise(rows, keys, paper_dt):
         dt_stable=lo["dt"] if lo else math.nan,
         dt_unstable=hi["dt"] if hi else math.nan,
         dt_stable_over_paper=(lo["dt"] / paper_dt) if lo else math.nan,
+        **({"multiple_stable": lo["dt_multiple"] if lo else math.nan,
+            "multiple_unstable": hi["dt_multiple"] if hi else math.nan} if multiples else {}),
         min_gap_at_dt_stable=float(lo["min_gap"]) if lo else math.nan,
         c_over_c0_end_at_dt_stable=float(lo["c_over_c0_end"]) if lo else math.nan,
         failure_at_dt_unstable=hi["reason"] if hi else "none up to dt_max",
@@ -263,3 +280,78 @@ def stability_map(spec, trials_path, out, log):
     write_csv(out["table"], table)
     write_text(out["md"], render(table, keys, search_cfg))
     figure(table, keys, out, PAPER_DT, search_cfg)
+
+
+# ---- the time schemes: multiples of the quick study's time step ---------------------------
+
+def render_schemes(table, keys, search):
+    lines = [
+        "# Stability map of the time schemes: multiples of the quick study's time step",
+        "",
+        f"N = {table[0].get('N', 1380)}; the quick study's settings otherwise (one warm-started Jacobi sweep, "
+        "the far field beyond 4a held 8 steps, float64, k_rep = 20). The unit is the quick study's time step "
+        f"aligned to the convention: {search['dt_unit']:g} s under `si`, {search['dt_unit']:g} s / 13 under "
+        f"`paper`. Each trial runs {search['t_end']:g} s from the random initial state (seed 0). Stable: as in "
+        f"table.md (no SimulationError, all values finite, min r_ij / 2a >= {search['min_gap']}). The search "
+        f"stops at {search['dt_max']:g} units: a setting stable there has its limit above it.",
+        "",
+        "| " + " | ".join(keys) + " | largest stable [units] | smallest unstable [units] | dt_stable [s] "
+        "| min r/2a at dt_stable | c/c0 at t_end | why the smallest unstable failed |",
+        "| " + " | ".join("---" for _ in keys) + " | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for r in table:
+        lines.append("| " + " | ".join(str(r[k]) for k in keys)
+                     + f" | {r['multiple_stable']:.3g} | {r['multiple_unstable']:.3g} | {r['dt_stable']:.3g} "
+                     f"| {r['min_gap_at_dt_stable']:.3f} | {r['c_over_c0_end_at_dt_stable']:.3f} "
+                     f"| {r['failure_at_dt_unstable'][:140]} |")
+    return "\n".join(lines) + "\n"
+
+
+def figure_schemes(table, keys, out, search):
+    rows_keys = [k for k in keys if k != "shear_rate"]
+    row_vals = list(dict.fromkeys(tuple(r[k] for k in rows_keys) for r in table))
+    rates = list(dict.fromkeys(r["shear_rate"] for r in table))
+    grid = np.full((len(row_vals), len(rates)), np.nan)
+    capped = np.zeros_like(grid, bool)
+    for r in table:
+        i, j = row_vals.index(tuple(r[k] for k in rows_keys)), rates.index(r["shear_rate"])
+        grid[i, j] = r["multiple_stable"]
+        capped[i, j] = not np.isfinite(r["multiple_unstable"])
+    fig, ax = plt.subplots(figsize=(1.6 * len(rates) + 3, 0.8 * len(row_vals) + 1.8))
+    im = ax.imshow(grid, cmap="viridis", norm=LogNorm(vmin=max(np.nanmin(grid), 0.1), vmax=np.nanmax(grid)),
+                   aspect="auto")
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            if np.isfinite(grid[i, j]):
+                ax.text(j, i, f"{'>= ' if capped[i, j] else ''}{grid[i, j]:.3g}x", ha="center", va="center",
+                        fontsize=8, color="w" if grid[i, j] < np.sqrt(np.nanmin(grid) * np.nanmax(grid)) else "k")
+    ax.set_xticks(range(len(rates)))
+    ax.set_xticklabels([f"{g} 1/s" for g in rates], fontsize=8)
+    ax.set_yticks(range(len(row_vals)))
+    ax.set_yticklabels([", ".join(str(v) for v in r) for r in row_vals], fontsize=8)
+    fig.colorbar(im, ax=ax, label="largest stable dt / the quick study's dt")
+    ax.set_title("largest stable time step of each scheme, N = 1380", fontsize=10)
+    save_figure(fig, out, f"""Stability map of the time schemes: the largest stable time step, as a
+multiple of the quick study's (4e-7 s under si, 4e-7 s / 13 under paper), of
+Heun's explicit step and of the Rosenbrock-W step with implicit contacts
+(rows, with the force convention) at 0, 500 and 2000 1/s (columns); N = 1380,
+the quick study's settings otherwise; trials of {search['t_end']:g} s from
+the random initial state; bisection to 2^(1/{2 ** search['bisections']}). ">=":
+stable up to the search's ceiling of {search['dt_max']:g}x. Table:
+table_schemes.md; every trial: schemes/trials.csv.
+""", bbox_inches="tight")
+
+
+def scheme_map(spec, trials_path, out, log):
+    """The schemes' trials -> ``out`` table, md and figure (as :func:`stability_map`, in multiples)."""
+    keys = list(spec.settings["settings"])
+    search_cfg = spec.settings["search"]
+    settings = {}
+    for r in read_trials(trials_path):
+        settings.setdefault(tuple(r[k] for k in keys), []).append(r)
+    table = [summarise(rows, keys + ["N"], PAPER_DT, multiples=True) for rows in settings.values()]
+    for row in table:
+        log.info("%s: stable up to %.3g units", "/".join(str(row[k]) for k in keys), row["multiple_stable"])
+    write_csv(out["table"], table)
+    write_text(out["md"], render_schemes(table, keys, search_cfg))
+    figure_schemes(table, keys, out, search_cfg)

@@ -40,24 +40,34 @@ def check(cfg):
         fail(SOURCE, "search.dt_start", "must lie in [dt_min, dt_max]")
 
 
-def search_part(cfg):
+def search_part(cfg, name="stability/search", base=None):
     """A point per setting; its parameters: the base with the setting's values at the
     first trial's dt and t_end (the search sets dt per trial)."""
     axes = cfg["settings"]
+    base = cfg["base"] if base is None else base
+    unit = cfg["search"].get("dt_unit") or 1.0
     points, coords = {}, {}
     for combo in itertools.product(*(list(v) for v in axes.values())):
         c = dict(zip(axes, combo))
-        name = point_name(c)
-        prm = dict(cfg["base"], dt=cfg["search"]["dt_start"], t_end=cfg["search"]["t_end"])
+        point = point_name(c)
+        prm = dict(base, dt=cfg["search"]["dt_start"] * unit, t_end=cfg["search"]["t_end"])
         for axis, value in c.items():
             prm.update(axes[axis][value] if isinstance(axes[axis], dict) else {axis: value})
         try:
-            points[name] = make_params(prm).as_dict()
+            points[point] = make_params(prm).as_dict()
         except ConfigError as e:
-            fail(SOURCE, f"settings ({name})", str(e))
-        coords[name] = c
-    return StudySpec("stability/search", SOURCE, points=points, coords=coords,
-                     sweep={k: list(v) for k, v in axes.items()}, settings={"search": cfg["search"]})
+            fail(SOURCE, f"settings ({point})", str(e))
+        coords[point] = c
+    return StudySpec(name, SOURCE, points=points, coords=coords,
+                     sweep={k: list(v) for k, v in axes.items()}, settings={"search": cfg["search"], "settings": axes})
+
+
+def schemes_part(cfg):
+    """The map of the time schemes (``schemes:``): a search per setting, over multiples of the
+    quick study's time step (``search.dt_unit``)."""
+    sc = cfg["schemes"]
+    return search_part({"settings": sc["settings"], "search": sc["search"]}, "stability/schemes",
+                       dict(cfg["base"], **sc["fixed"]))
 
 
 def chains_part(cfg):
@@ -81,4 +91,7 @@ def chains_part(cfg):
 def build(cfg, backend=None):
     """The study's spec; ``backend`` is unused: the study names its own (cpu)."""
     check(cfg)
-    return StudySpec("stability", SOURCE, settings=cfg, parts={"search": search_part(cfg), "chains": chains_part(cfg)})
+    parts = {"search": search_part(cfg), "chains": chains_part(cfg)}
+    if "schemes" in cfg:
+        parts["schemes"] = schemes_part(cfg)
+    return StudySpec("stability", SOURCE, settings=cfg, parts=parts)

@@ -1,0 +1,252 @@
+"""The implicit contact stage of time_scheme rosenbrock on the GPU [kernel units].
+
+The same system as :mod:`simcore.cpu.implicit`, (I + s K) k = b over the free
+particles (a pinned particle's k is b), solved by the same algorithm
+(:func:`simcore.solvers.conjugate_gradients`) over these kernels. The contact
+rows are per particle i the entries of i's neighbour row (ascending j) closer
+than ``implicit_range``: ``row_j`` (cap, N) int32, ``row_w`` (4, cap, N)
+float64 (u_x, u_y, u_z, kappa), ``n_row`` (N,); a row longer than the capacity
+only counts, and ``row_max`` gets the longest, so that the host reallocates.
+Vectors are (N, 3) float64; each kernel that reduces writes one float64 partial
+sum per block, which the host adds in a fixed order (deterministic, no atomics).
+"""
+
+import math
+
+import numpy as np
+from numba import cuda, float64
+
+from .device import BLOCK, device, formulas, grid, kernel
+from .kernels import block_partial, displacement2, BAD_POS, FAR_DUE, REBUILD
+
+separation = formulas.separation
+contact_stiffness = formulas.contact_stiffness
+contact_coupling = formulas.contact_coupling
+predict = formulas.predict
+correct = formulas.correct
+pin = formulas.pin
+
+
+@kernel
+def contact_rows(pos, nbr, n_nbr, m, cg, range2, row_j, row_w, n_row, row_max):
+    """The contact rows at ``pos`` (N, 3) [a] with the moments ``m`` (N, 3) [m0]."""
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        cap = row_j.shape[0]
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        cnt = 0
+        for k in range(n_nbr[i]):
+            j = nbr[k, i]
+            dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], cg)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 < range2:
+                if cnt < cap:
+                    r = math.sqrt(r2)
+                    mi_mj = (np.float64(m[i, 0]) * m[j, 0] + np.float64(m[i, 1]) * m[j, 1]
+                             + np.float64(m[i, 2]) * m[j, 2])
+                    row_j[cnt, i] = j
+                    row_w[0, cnt, i] = dx / r
+                    row_w[1, cnt, i] = dy / r
+                    row_w[2, cnt, i] = dz / r
+                    row_w[3, cnt, i] = contact_stiffness(mi_mj, r, cg)
+                cnt += 1
+        n_row[i] = cnt
+        cuda.atomic.max(row_max, 0, cnt)
+
+
+@device
+def row_product(x, i, row_j, row_w, n_row, s):
+    """((I + s K) x)_i for a free particle i."""
+    ax = x[i, 0]
+    ay = x[i, 1]
+    az = x[i, 2]
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    for e in range(n_row[i]):
+        j = row_j[e, i]
+        cx, cy, cz = contact_coupling(row_w[0, e, i], row_w[1, e, i], row_w[2, e, i], row_w[3, e, i],
+                                      ax - x[j, 0], ay - x[j, 1], az - x[j, 2])
+        tx += cx
+        ty += cy
+        tz += cz
+    return ax + s * tx, ay + s * ty, az + s * tz
+
+
+@kernel
+def start_x(x0, b, pinned, x):
+    """x = x0 on the free particles, b on the pinned ones."""
+    i = cuda.grid(1)
+    if i < x.shape[0]:
+        for a in range(3):
+            x[i, a] = x0[i, a] if pinned[i] == 0 else b[i, a]
+
+
+@kernel
+def cg_start(b, x, row_j, row_w, n_row, pinned, s, r, d, q, partial_rr, partial_bb):
+    """r = b - (I + s K) x on the free particles (0 on the pinned ones), d = q = 0; per block the
+    partial sums of r.r and b.b over the free particles."""
+    sa = cuda.shared.array(BLOCK, float64)
+    i = cuda.grid(1)
+    rr = 0.0
+    bb = 0.0
+    if i < x.shape[0]:
+        if pinned[i] == 0:
+            px, py, pz = row_product(x, i, row_j, row_w, n_row, s)
+            r[i, 0] = b[i, 0] - px
+            r[i, 1] = b[i, 1] - py
+            r[i, 2] = b[i, 2] - pz
+            for a in range(3):
+                rr += r[i, a] * r[i, a]
+                bb += b[i, a] * b[i, a]
+        else:
+            for a in range(3):
+                r[i, a] = 0.0
+        for a in range(3):
+            d[i, a] = 0.0
+            q[i, a] = 0.0
+    block_partial(sa, rr, partial_rr)
+    cuda.syncthreads()
+    block_partial(sa, bb, partial_bb)
+
+
+@kernel
+def cg_product(r, d, q, beta, row_j, row_w, n_row, pinned, s, partial):
+    """d = r + beta d and q = (I + s K) d, as (I + s K) r + beta q, on the free particles;
+    per block the partial sum of d.q."""
+    sa = cuda.shared.array(BLOCK, float64)
+    i = cuda.grid(1)
+    acc = 0.0
+    if i < r.shape[0] and pinned[i] == 0:
+        px, py, pz = row_product(r, i, row_j, row_w, n_row, s)
+        d[i, 0] = r[i, 0] + beta * d[i, 0]
+        d[i, 1] = r[i, 1] + beta * d[i, 1]
+        d[i, 2] = r[i, 2] + beta * d[i, 2]
+        q[i, 0] = px + beta * q[i, 0]
+        q[i, 1] = py + beta * q[i, 1]
+        q[i, 2] = pz + beta * q[i, 2]
+        acc = d[i, 0] * q[i, 0] + d[i, 1] * q[i, 1] + d[i, 2] * q[i, 2]
+    block_partial(sa, acc, partial)
+
+
+@kernel
+def cg_update(x, r, d, q, alpha, partial):
+    """x += alpha d, r -= alpha q; per block the partial sum of r.r."""
+    sa = cuda.shared.array(BLOCK, float64)
+    i = cuda.grid(1)
+    acc = 0.0
+    if i < x.shape[0]:
+        for a in range(3):
+            x[i, a] += alpha * d[i, a]
+            r[i, a] -= alpha * q[i, a]
+            acc += r[i, a] * r[i, a]
+    block_partial(sa, acc, partial)
+
+
+@kernel
+def velocity_rows(vel, out):
+    """out (N, 3) = vel (3, N)."""
+    i = cuda.grid(1)
+    if i < out.shape[0]:
+        for a in range(3):
+            out[i, a] = vel[a, i]
+
+
+@kernel
+def stage_predict(pos, k1, cg, x_pred, ref, lim2, flag):
+    """x~ = wrap(x_n + dt k1); flag[0] = 1 when x~ left the list's skin."""
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        px, py, pz = predict(pos[i, 0], pos[i, 1], pos[i, 2], k1[i, 0], k1[i, 1], k1[i, 2], cg)
+        x_pred[i, 0] = px
+        x_pred[i, 1] = py
+        x_pred[i, 2] = pz
+        if displacement2(px, py, pz, ref, i, cg) > lim2:
+            flag[0] = 1
+
+
+@kernel
+def stage_correct(pos, k1, k2, pinned, cg, pos_new, pinned_new, ref, lim2, report, held, far_lim2):
+    """x_{n+1} = wrap(x_n + (dt / 2) (3 k1 + k2)) and wall pinning; the flags of the Heun corrector."""
+    i = cuda.grid(1)
+    if i < pos.shape[0]:
+        x, y, z = correct(pos[i, 0], pos[i, 1], pos[i, 2], 3.0 * k1[i, 0], 3.0 * k1[i, 1], 3.0 * k1[i, 2],
+                          k2[i, 0], k2[i, 1], k2[i, 2], cg)
+        y, p = pin(y, pinned[i], cg)
+        pinned_new[i] = p
+        pos_new[i, 0] = x
+        pos_new[i, 1] = y
+        pos_new[i, 2] = z
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            cuda.atomic.min(report, BAD_POS, np.float64(i))
+        else:
+            d2 = displacement2(x, y, z, ref, i, cg)
+            if d2 > lim2:
+                report[REBUILD] = 1.0
+            if held and d2 > far_lim2:
+                report[FAR_DUE] = 1.0
+
+
+class ContactSolver:
+    """The contact rows of one step on the device and the CG primitives of its stages."""
+
+    def __init__(self, n, capacity=16):
+        self.n = n
+        self._rows(capacity)
+        self.work = {name: cuda.device_array((n, 3), np.float64) for name in ("x", "r", "d", "q", "k1", "b")}
+        self.partial = cuda.device_array(grid(n), np.float64)
+        self.partial2 = cuda.device_array(grid(n), np.float64)
+        self.row_max = cuda.device_array(1, np.int32)
+        self.flag = cuda.device_array(1, np.int32)
+        self.iterations = 0
+
+    def _rows(self, capacity):
+        self.row_j = cuda.device_array((capacity, self.n), np.int32)
+        self.row_w = cuda.device_array((4, capacity, self.n), np.float64)
+        self.n_row = cuda.device_array(self.n, np.int32)
+
+    def assemble(self, pos, nbr, n_nbr, m, pinned, cg, implicit_range, s):
+        """The rows of the neighbour rows (nbr, n_nbr) closer than ``implicit_range`` [a] at ``pos``."""
+        from .cells import REALLOC_SLACK, _round_up, fill
+
+        n = self.n
+        while True:
+            fill[1, 1](self.row_max, 0)
+            contact_rows[grid(n), BLOCK](pos, nbr, n_nbr, m, cg, implicit_range * implicit_range, self.row_j,
+                                         self.row_w, self.n_row, self.row_max)
+            longest = int(self.row_max.copy_to_host()[0])
+            if longest <= self.row_j.shape[0]:
+                break
+            self._rows(_round_up(REALLOC_SLACK * longest + 4))
+        self.pinned, self.s = pinned, float(s)
+
+    def solve(self, b, x0, tol, max_iter, step):
+        """k with (I + s K) k = b to relative residual ``tol`` from ``x0`` (device (N, 3) arrays);
+        returns the device array that holds k."""
+        from ..solvers import conjugate_gradients
+
+        w, n = self.work, self.n
+        x, r, d, q = w["x"], w["r"], w["d"], w["q"]
+        rows = (self.row_j, self.row_w, self.n_row, self.pinned, self.s)
+        blocks = grid(n)
+        start_x[blocks, BLOCK](x0, b, self.pinned, x)
+
+        def total(partial):
+            return float(np.sum(partial.copy_to_host()))
+
+        def start():
+            cg_start[blocks, BLOCK](b, x, *rows, r, d, q, self.partial, self.partial2)
+            return total(self.partial), total(self.partial2)
+
+        def product(beta):
+            cg_product[blocks, BLOCK](r, d, q, beta, *rows, self.partial)
+            return total(self.partial)
+
+        def update(alpha):
+            cg_update[blocks, BLOCK](x, r, d, q, alpha, self.partial)
+            return total(self.partial)
+
+        self.iterations += conjugate_gradients(start, product, update, tol, max_iter, step)
+        return x
