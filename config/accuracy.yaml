@@ -48,6 +48,11 @@ accuracy:
     # Cut: at N = 10480 only 500 1/s, the short window (chains barely start),
     # and the paper's settings, dt_x16 and three candidates.
     n10480_g500: {N: 10480, shear_rate: 500, span: short}
+    # The paper's convention (forces x 4 pi, issue 28): the design of the si cases with every
+    # time divided by 13 (dt, samples, spans), as the quick study aligns its dt under paper:
+    # the same steps over the same magnetic time. The datasets' time axis is 13 x the run's.
+    p1380_g0: {N: 1380, shear_rate: 0, span: long, set: {force_convention: paper}, time_scale: 13}
+    p1380_g500: {N: 1380, shear_rate: 500, span: long, set: {force_convention: paper}, time_scale: 13}
 
   reference_variant: reference
   cutoff_reference: cut10     # cutoff variants are also compared with this run
@@ -65,7 +70,7 @@ accuracy:
       # float64, dt = paper / 4, CG to a relative residual of 1e-10 (warm start:
       # the same converged moments with fewer products).
       set: {dt: 1.25e-8, dipole_solver: cg, dipole_tolerance: 1.0e-10, dipole_iterations: 1000, moment_init: warm}
-      runs: {n1380_g0: long, n1380_g500: long, n10480_g500: short}
+      runs: {n1380_g0: long, n1380_g500: long, n10480_g500: short, p1380_g0: long, p1380_g500: long}
     ref_dt2:                  # the reference at twice its time step: is dt/4 converged?
       group: reference
       set: {dt: 2.5e-8, dipole_solver: cg, dipole_tolerance: 1.0e-10, dipole_iterations: 1000, moment_init: warm}
@@ -73,20 +78,20 @@ accuracy:
     paper:
       group: paper
       set: {}
-      runs: {n1380_g0: long, n1380_g500: long, n10480_g500: short}
+      runs: {n1380_g0: long, n1380_g500: long, n10480_g500: short, p1380_g0: long, p1380_g500: long}
     seed1:
       group: seed
       set: {seed: 1}
-      runs: {n1380_g0: long, n1380_g500: long}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
     seed2:
       group: seed
       set: {seed: 2}
-      runs: {n1380_g0: long, n1380_g500: long}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
     perturbed:
       group: chaos
       set: {}
       perturb: 1.0e-6
-      runs: {n1380_g0: long, n1380_g500: long}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
 
     # ---- the time step: 5e-8 s times 2 ... 128, the paper's dipoles
     dt_x2: {group: time step, set: {dt: 1.0e-7}, runs: {n1380_g0: long, n1380_g500: long}}
@@ -182,7 +187,7 @@ accuracy:
     x8_warm1_f8_r4:       # the quick study's settings with the far field (r > 4a) held 8 steps
       group: multirate
       set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0}
-      runs: {n1380_g0: long, n1380_g500: long}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
     x16_warm1:
       group: combined
       set: {dt: 8.0e-7, dipole_iterations: 1, moment_init: warm}
@@ -211,6 +216,42 @@ accuracy:
       group: combined
       set: {dt: 8.0e-7, dipole_iterations: 2, moment_init: warm, precision: float32}
       runs: {n1380_g0: long, n1380_g500: long}
+
+    # ---- the Rosenbrock-W step with implicit contacts (time_scheme rosenbrock, issue 28): the
+    # quick study's settings (1 warm sweep, far field beyond 4a held 8 steps) at 1-16x its dt
+    # (4e-7 s; / 13 in the paper-convention cases), and its knobs at 8x
+    ros_x1: {group: rosenbrock, set: {dt: 4.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}}
+    ros_x2: {group: rosenbrock, set: {dt: 8.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}}
+    ros_x4: {group: rosenbrock, set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long, n10480_g500: short}}
+    ros_x8: {group: rosenbrock, set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long, n10480_g500: short}}
+    ros_x12: {group: rosenbrock, set: {dt: 4.8e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}}
+    ros_x16: {group: rosenbrock, set: {dt: 6.4e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}}
+    ros_x8_warm2: {group: rosenbrock, set: {dt: 3.2e-6, dipole_iterations: 2, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long, n10480_g500: short}}
+    ros_x16_warm2: {group: rosenbrock, set: {dt: 6.4e-6, dipole_iterations: 2, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock}, runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}}
+    ros_x8_f4:
+      group: rosenbrock
+      set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 4, r_split: 4.0, time_scheme: rosenbrock}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x8_f1:
+      group: rosenbrock
+      set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, time_scheme: rosenbrock}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x8_tol1e-3:
+      group: rosenbrock
+      set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, implicit_tolerance: 1.0e-3}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x8_tol1e-6:
+      group: rosenbrock
+      set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, implicit_tolerance: 1.0e-6}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x8_f32:
+      group: rosenbrock
+      set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, precision: float32}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x4_f32:
+      group: rosenbrock
+      set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, precision: float32}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
 
   # Seconds per step: every variant timed on one thread, on a chained state
   # (the final frame of the paper's run of the case named here), the repeats of
