@@ -8,7 +8,10 @@ One run (the paper's physics at 500 1/s from the random initial state, plus
 ``--base``) per setting; the runs take turns, one block of ``--steps`` steps
 each per round, so that a change in the machine's load falls on all alike.
 Prints each block's ms/step, then per setting the median and its ratio to
-the first setting (the base alone). Choose ``--steps`` as a multiple of every
+the first setting (the base alone), and the wall time per simulated
+millisecond with its ratio (settings with different dt compared at equal
+simulated time). ``--initial RUN.nc`` starts every setting from the last
+frame of a run (a chained state) instead of the random initial state. Choose ``--steps`` as a multiple of every
 far_every compared, so each block holds whole multirate cycles.
 
 Any config key can be set (``skin=0.3``, the Verlet skin [a], among them);
@@ -40,10 +43,18 @@ def split(cfg):
             {k: v for k, v in cfg.items() if k in BACKEND_KEYS})
 
 
-def make_timer(N, precision, cfg):
+def make_timer(N, precision, cfg, initial=None):
     config, tune = split(cfg)
-    timer = StepTimer(bench_config(N, "cpu", precision, **config))
+    timer = StepTimer(bench_config(N, "cpu", precision, **config), initial)
     return timer, int(tune.get("chunksize", 0))
+
+
+def final_frame(path):
+    """(positions (N, 3) [m], pinned (N,)) of the last frame of a run file: a chained state."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        return ds["position"].isel(frame=-1).values.copy(), ds["pinned"].isel(frame=-1).values.copy()
 
 
 def main(argv=None):
@@ -54,10 +65,15 @@ def main(argv=None):
     ap.add_argument("--precision", default=None, choices=("float32", "float64"))
     ap.add_argument("--base", default="", help="KEY=VALUE settings for every run")
     ap.add_argument("--variant", action="append", default=[], help="KEY=VALUE settings of one more run")
+    ap.add_argument("--initial", default=None,
+                    help="a run file whose last frame every setting starts from (N from it), e.g. a chained state")
     args = ap.parse_args(argv)
     base = settings(args.base)
     labels = ["base"] + args.variant
-    timers = [make_timer(args.N, args.precision, {**base, **settings(v)}) for v in [""] + args.variant]
+    initial = final_frame(args.initial) if args.initial else None
+    if initial is not None:
+        args.N = initial[0].shape[0]
+    timers = [make_timer(args.N, args.precision, {**base, **settings(v)}, initial) for v in [""] + args.variant]
     import numba
 
     with open("/proc/loadavg") as fh:
@@ -73,11 +89,14 @@ def main(argv=None):
     med0 = statistics.median(times[0])
     with open("/proc/loadavg") as fh:
         load = " ".join(fh.read().split()[:3])
-    print(f"{'setting':>32} {'ms/step (median)':>17} {'range':>17} {'speed-up':>9} {'rebuilds':>8}  (load average {load})")
+    per_us0 = med0 / (timers[0][0].p.dt * 1e6)
+    print(f"{'setting':>32} {'ms/step (median)':>17} {'range':>17} {'speed-up':>9} {'s per sim. ms':>13} "
+          f"{'per sim. time':>13} {'rebuilds':>8}  (load average {load})")
     for label, ts, (t, _) in zip(labels, times, timers):
         med = statistics.median(ts)
+        per_us = med / (t.p.dt * 1e6)  # wall seconds per simulated microsecond
         print(f"{label:>32} {med * 1e3:17.2f} {min(ts) * 1e3:8.2f}-{max(ts) * 1e3:<8.2f} {med0 / med:9.2f} "
-              f"{t.backend.neighbour_list_rebuilds():8d}")
+              f"{per_us * 1e3:13.2f} {per_us0 / per_us:13.2f} {t.backend.neighbour_list_rebuilds():8d}")
     return 0
 
 

@@ -94,6 +94,21 @@ SIZES = {
 }
 
 
+# The step schemes the agreement compares: the paper's Heun step, and the Rosenbrock-W step with
+# implicit contacts under the paper's convention at 8x the quick study's aligned dt, its stages
+# solved tightly so that CPU and GPU solve the same system to rounding.
+SCHEMES = {
+    "heun": {},
+    "rosenbrock": {"time_scheme": "rosenbrock", "force_convention": "paper", "dt": 8 * 4e-7 / 13,
+                   "implicit_tolerance": 1e-12, "implicit_iterations": 500},
+}
+# The timed comparison of the schemes: the quick study's settings under the paper's convention,
+# Heun at its dt (4e-7 s / 13) against the Rosenbrock-W step at ROSENBROCK_MULTIPLE times it.
+QUICK_PAPER = {"force_convention": "paper", "dt": 4e-7 / 13, "moment_init": "warm", "dipole_iterations": 1,
+               "far_every": 8, "r_split": 4.0}
+ROSENBROCK_MULTIPLE = 8
+
+
 # ---- timings and device memory ----------------------------------------------------
 
 def _timed(p, pos, sizes):
@@ -266,10 +281,11 @@ def agreement(rep, sizes, deadline, cpu_warmup=None):
             print(f"gpu-check: CPU kernels compiled (child exit status {rc})", file=sys.stderr, flush=True)
         except subprocess.TimeoutExpired:
             pass
-    for n in sizes.agree_n:
-        p = make_params(bench_config(n, "cuda", **sizes.extra))
+    for n, (scheme, extra) in ((n, s) for n in sizes.agree_n for s in SCHEMES.items()):
+        p = make_params(bench_config(n, "cuda", **sizes.extra, **extra))
         h = p.h / p.a
-        for state, make in (("random", random_pinned), ("chained", chained)):
+        states = (("random", random_pinned), ("chained", chained)) if scheme == "heun" else (("chained", chained),)
+        for state, make in states:
             if _late(deadline):
                 return "stopped"
             pos, pinned = make(p, seed=0)
@@ -278,7 +294,7 @@ def agreement(rep, sizes, deadline, cpu_warmup=None):
                 if _late(deadline):
                     return "stopped"
                 t0 = time.monotonic()
-                label = f"N={n} {state} {precision}"
+                label = f"N={n} {state} {precision}" + ("" if scheme == "heun" else f" {scheme}")
                 try:
                     got = evaluate_and_step("cuda", p, precision, pos, pinned)
                     cases = compare(ref, got, pos, pinned, h, precision)
@@ -462,6 +478,35 @@ def timings(rep, sizes, deadline):
                 print(f"gpu-check: N={n} {precision}: {row['seconds_per_step'] * 1e3:.3f} ms/step "
                       f"({time.monotonic() - t0:.1f} s)", file=sys.stderr, flush=True)
         del pos
+    return scheme_timings(rep, sizes, deadline)
+
+
+def scheme_timings(rep, sizes, deadline):
+    """Seconds per step and per simulated microsecond of the quick study's settings under the paper's
+    convention: Heun at its dt against the Rosenbrock-W step at ROSENBROCK_MULTIPLE times it (float32,
+    from the random initial state), at the agreement's sizes."""
+    from simcore.bench import bench_config
+    from simcore.initial import random_state
+    from simcore.params import make_params
+    from simcore.units import make_consts
+
+    rep.data.setdefault("scheme_timings", [])
+    for n in sizes.agree_n:
+        for scheme, extra in (("heun", {}), ("rosenbrock", {"time_scheme": "rosenbrock",
+                                                            "dt": ROSENBROCK_MULTIPLE * QUICK_PAPER["dt"]})):
+            if _late(deadline):
+                return "stopped"
+            p = make_params(bench_config(n, "cuda", "float32", **sizes.extra, **dict(QUICK_PAPER, **extra)))
+            pos = random_state(p, make_consts(p, np.float64))
+            row = {"N": n, "scheme": scheme, "dt": p.dt, "precision": "float32"}
+            try:
+                row.update(_timed(p, pos, sizes))
+                row["seconds_per_simulated_us"] = row["seconds_per_step"] / (p.dt * 1e6)
+            except Exception as e:  # noqa: BLE001 - recorded
+                traceback.print_exc()
+                row["error"] = f"{type(e).__name__}: {' '.join(str(e).split())[:200]}"
+            rep.data["scheme_timings"].append(row)
+            rep.save()
     return "done"
 
 

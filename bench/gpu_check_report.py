@@ -97,6 +97,16 @@ def markdown(d):
         meets = "meets" if r["seconds_per_step"] <= PAPER_TARGET_1E6 else "misses"
         out.append(f"\nN = 10^6, {r['precision']}: {r['seconds_per_step'] * 1e3:.2f} ms/step {meets} the "
                    f"{PAPER_TARGET_1E6 * 1e3:.0f} ms target.")
+    if d.get("scheme_timings"):
+        out += ["", "## Timings: the quick study's settings under the paper's convention, Heun against the "
+                "Rosenbrock-W step (float32)", "",
+                "| N | scheme | dt [s] | s/step (median) | s per simulated us |", "| ---: | --- | ---: | ---: | ---: |"]
+        for r in d["scheme_timings"]:
+            if r.get("error"):
+                out.append(f"| {r['N']} | {r['scheme']} | {_num(r['dt'])} | error: {r['error']} | |")
+                continue
+            out.append(f"| {r['N']} | {r['scheme']} | {_num(r['dt'])} | {_num(r['seconds_per_step'], '.4g')} | "
+                       f"{_num(r['seconds_per_simulated_us'], '.4g')} |")
     ph = d["physics"]
     out += ["", "## Physics: the quick study's point against the committed CPU result", ""]
     if ph.get("point"):

@@ -10,4 +10,4 @@ hash the id stands for.
 """
 
 __version__ = "0.2.0"
-NUMERICS_ID = "n2"
+NUMERICS_ID = "n3"

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 import simcore
-from golden_trajectory import CONFIG, cpu_name, golden_hash
+from golden_trajectory import CONFIG, ROSENBROCK_CONFIG, cpu_name, golden_hash
 
 HERE = Path(__file__).resolve().parent
 TABLE = json.loads((HERE / "golden" / "numerics.json").read_text())
@@ -43,23 +43,29 @@ GOLDEN_IN_A_NEW_PROCESS = ("import simcore; from golden_trajectory import CONFIG
                            "print(golden_hash(simcore.run(CONFIG)))")
 
 
+def recorded_hashes(entry):
+    """{scheme: hash} of a table entry (n1, n2 recorded the Heun trajectory alone)."""
+    return entry if isinstance(entry, dict) else {"heun": entry}
+
+
 def test_the_golden_trajectory_matches_this_numerics_id(golden):
-    """On a CPU with a recorded hash: that hash. On another CPU (whose bits may differ from every
-    recorded one) what still holds there: the run names a recorded numerics id, and a second run,
-    in a new process, gives the same bits; the hash to record is printed."""
+    """On a CPU with a recorded hash: that hash (the Heun trajectory, and from n3 on the
+    Rosenbrock-W one). On another CPU (whose bits may differ from every recorded one) what still
+    holds there: the run names a recorded numerics id, and a second run, in a new process, gives the
+    same bits; the hash to record is printed."""
     assert golden.attrs["numerics_id"] in TABLE
     recorded = TABLE[simcore.NUMERICS_ID]
     cpu = cpu_name()
-    got = golden_hash(golden)
+    got = {"heun": golden_hash(golden), "rosenbrock": golden_hash(simcore.run(ROSENBROCK_CONFIG))}
     if cpu in recorded:
-        assert got == recorded[cpu]
+        assert got == recorded_hashes(recorded[cpu])
         return
     res = subprocess.run([sys.executable, "-c", GOLDEN_IN_A_NEW_PROCESS], cwd=HERE, capture_output=True, text=True,
                          timeout=900)
     assert res.returncode == 0, res.stderr
-    assert res.stdout.strip() == got
+    assert res.stdout.strip() == got["heun"]
     print(f"no golden hash of numerics {simcore.NUMERICS_ID} recorded for CPU {cpu}: record "
-          f'"{cpu}": "{got}" in tests/golden/numerics.json')
+          f'"{cpu}": {got} in tests/golden/numerics.json')
 
 
 @pytest.mark.slow
