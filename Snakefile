@@ -43,6 +43,7 @@ rule all:
     input:
         figure_files(),
         table_files(),
+        main_verdict_files(),
         f"{RESULTS}/config.yaml",
         [] if FROM_DATASETS else trajectory_files(),
 

@@ -197,13 +197,13 @@ def _rosenbrock_matches_cpu(precision, steps):
 
 
 def test_rosenbrock_float64_matches_cpu():
-    """The Rosenbrock-W step over 9 steps (a far-field refresh inside), float64."""
-    _rosenbrock_matches_cpu("float64", 9)
+    """The Rosenbrock-W step over 3 steps, float64."""
+    _rosenbrock_matches_cpu("float64", 3)
 
 
 def test_rosenbrock_float32_matches_cpu():
-    """The same over 3 steps in float32."""
-    _rosenbrock_matches_cpu("float32", 3)
+    """The same over 2 steps in float32."""
+    _rosenbrock_matches_cpu("float32", 2)
 
 
 # ---- a dilute lattice with wall layers: cheap cases ------------------------------

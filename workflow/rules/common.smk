@@ -70,6 +70,11 @@ def study(name):
         return _LOADED[name]
     if name == STUDY:
         spec = family(name)
+    elif name.startswith(STUDY + "/"):  # a grid of the main study
+        try:
+            spec = family(STUDY).part(name[len(STUDY) + 1:])
+        except StudyConfigError as e:
+            raise WorkflowError(str(e)) from None
     elif catalog.family_of(name) is None:
         raise WorkflowError(f"no study {name!r}: the main study is {STUDY!r} (config), the side "
                             f"studies {', '.join(catalog.FAMILIES)}")
@@ -86,14 +91,24 @@ def study(name):
 
 
 def trajectory_files():
-    """One AMBER trajectory per run (every run keeps snapshots: `snapshots` is never 0)."""
-    return [f"{RESULTS}/runs/{point}/trajectory.nc" for point in MAIN.points]
+    """One AMBER trajectory per run the main study makes (every run keeps snapshots:
+    `snapshots` is never 0), over its grids when it has them."""
+    return [f"{part.results}/runs/{point}/trajectory.nc" for part in catalog.main_parts(MAIN)
+            for point in part.own_points()]
 
 
 def figure_files(spec=None, figures=None):
-    """Every file of the paper's figures a study draws (the main study's by default)."""
-    spec = spec or MAIN
+    """Every file of the paper's figures a study draws (the main study's, every grid of it, by default)."""
+    if spec is None:
+        return [f for part in catalog.main_parts(MAIN) for f in figure_files(part, figures)]
     return [f"{spec.results}/figures/{fig}.{ext}" for fig in (figures or spec.figures) for ext in ("png", "pdf", "txt")]
+
+
+def main_verdict_files():
+    """The main study's REPRODUCTION.md and verdict.csv, when its grids sweep both force conventions."""
+    grids = MAIN.settings.get("grids") or {}
+    conventions = {c for g in grids.values() for c in g["sweep"].get("force_convention", [])}
+    return [f"{RESULTS}/REPRODUCTION.md", f"{RESULTS}/verdict.csv"] if {"si", "paper"} <= conventions else []
 
 
 def table_files():

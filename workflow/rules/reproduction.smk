@@ -21,6 +21,29 @@ rule reproduction:
 
 localrules:
     reproduction_report,
+    main_reproduction_report,
+
+
+# The main study's verdict, when its grids sweep both conventions (config/config.yaml).
+rule main_reproduction_report:
+    input:
+        summaries=lambda wildcards: [f"{p.results}/summary.nc" for p in MAIN.parts.values()],
+        timeseries=lambda wildcards: [f"{p.results}/timeseries.nc" for p in MAIN.parts.values()],
+    output:
+        md=f"{RESULTS}/REPRODUCTION.md",
+        csv=f"{RESULTS}/verdict.csv",
+    params:
+        grids=lambda wildcards: list(MAIN.parts),
+        extensions=[],
+        command="snakemake --cores 2",
+    log:
+        f"{RESULTS}/logs/report.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report.tsv"
+    conda:
+        "../envs/simcore.yaml"
+    script:
+        "../scripts/reproduction_report.py"
 
 
 rule reproduction_report:
@@ -33,6 +56,7 @@ rule reproduction_report:
     params:
         grids=lambda wildcards: reproduction_grids(),
         extensions=lambda wildcards: reproduction_extensions(),
+        command="snakemake reproduction",
     log:
         "results/reproduction/logs/report.log",
     benchmark:

@@ -103,6 +103,44 @@ properties:
       metrics_every: {$ref: "params.schema.yaml#/$defs/metrics_every"}
       topology: {$ref: "params.schema.yaml#/$defs/topology"}
       checkpoint_every: {$ref: "params.schema.yaml#/$defs/checkpoint_every"}
+  grids:
+    type: object
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [sweep]
+      properties:
+        sweep:
+          type: object
+          minProperties: 1
+          additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {type: [number, string]}}
+          description: model parameter -> values, as `sweep`
+        priority:
+          type: integer
+          default: 0
+          description: Snakemake's priority of the grid's runs (higher first)
+    description: >
+      several sweeps over `fixed` in place of one `sweep`: each grid is a
+      sub-study results/<study>/<grid>/ with its runs, datasets and figures
+      (N = 1380 at five rates with three seeds beside N = 10480 at one rate,
+      which one Cartesian product cannot hold). When the grids sweep
+      force_convention over si and paper, results/<study>/REPRODUCTION.md
+      judges the paper's claims as the reproduction study does
+  scale_dt:
+    type: boolean
+    default: false
+    description: >
+      with grids: each run's dt is simcore.timescales.aligned_dt(run, fixed)
+      (dt / 13 under force_convention paper) and its metrics_every keeps the
+      sample interval of `fixed`, as the reproduction study scales them
+  figures:
+    type: array
+    uniqueItems: true
+    items: {enum: [fig3, fig4, fig5, fig6, fig7, fig8, fig9, profile, topology, chain_sizes]}
+    default: []
+    description: with grids, the figures every grid draws; empty = all of them
   backend:
     enum: [auto, cpu, cuda]
     default: auto

@@ -25,7 +25,7 @@ import yaml
 from simcore import ConfigError, make_params
 
 from . import validate
-from .spec import PAPER_FIGURES, read_only, snapshot_every, sweep_study
+from .spec import PAPER_FIGURES, StudySpec, read_only, snapshot_every, sweep_study
 from .validate import fail
 
 FAMILIES = ("accuracy", "stability", "sensitivity", "reproduction")
@@ -80,6 +80,8 @@ def main_spec(cfg):
     the top-level ``backend`` (the profile's; auto without one).
     """
     source = "config"
+    if cfg.get("grids"):
+        return grids_spec(cfg, source)
 
     def make(point, coords):
         merged = {"backend": cfg["backend"], **cfg["fixed"], **coords}
@@ -89,6 +91,29 @@ def main_spec(cfg):
                        snapshots=cfg["snapshots"], figures=PAPER_FIGURES)
     bench = dict(cfg["bench"], N=cfg["bench"]["N"] or sorted({p["N"] for p in spec.points.values()}))
     return dataclasses.replace(spec, settings={"bench": bench})
+
+
+def grids_spec(cfg, source):
+    """The main study as grids (``grids``: several sweeps over ``fixed``, each the sub-study
+    ``<study>/<grid>``), built as the reproduction study builds its grids: with
+    ``scale_dt`` each run's dt is aligned to its force convention from ``fixed``."""
+    from .reproduction_spec import grids_parts
+
+    if cfg["sweep"]:
+        fail(source, "sweep", "give either a sweep or grids, not both")
+    grid_cfg = {"base": cfg["fixed"], "grids": cfg["grids"], "scale_dt": cfg["scale_dt"],
+                "snapshots": cfg["snapshots"], "steady_fraction": cfg["steady_fraction"],
+                "figures": cfg["figures"] or list(PAPER_FIGURES)}
+    parts = grids_parts(cfg["study"], source, grid_cfg, cfg["backend"])
+    n_values = sorted({p["N"] for part in parts.values() for p in part.points.values()})
+    bench = dict(cfg["bench"], N=cfg["bench"]["N"] or n_values)
+    return StudySpec(cfg["study"], source, settings={"bench": bench, "grids": dict(cfg["grids"])}, parts=parts,
+                     figures=())
+
+
+def main_parts(spec):
+    """The studies whose runs, datasets and figures the main study makes: its grids, or itself."""
+    return list(spec.parts.values()) or [spec]
 
 
 # ---- the side studies ---------------------------------------------------------------

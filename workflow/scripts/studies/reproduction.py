@@ -327,12 +327,12 @@ def grid_lines(data, absent=None):
     return out
 
 
-def markdown(rows, extension, large, data, absent=None):
+def markdown(rows, extension, large, data, absent=None, command="snakemake reproduction"):
     counts = tally(rows)
     lines = [
         "# Reproducing Sherman, Paley & Wereley (SMASIS 2011), Figs. 4-9: the verdict",
         "",
-        "Made by `snakemake reproduction` (workflow/scripts/studies/reproduction.py) from the study's",
+        f"Made by `{command}` (workflow/scripts/studies/reproduction.py) from the study's",
         "datasets; every number below is measured there. The hypothesis under test: the paper's",
         "forces carry no 1/(4π) (`force_convention: paper`, every magnetic and contact force × 4π;",
         "docs/MODEL.md). Each claim is judged under both conventions against the tolerance stated.",
@@ -364,7 +364,7 @@ def markdown(rows, extension, large, data, absent=None):
     return "\n".join(lines) + "\n"
 
 
-def report(grids, out, log=None, extensions=(), absent=None):
+def report(grids, out, log=None, extensions=(), absent=None, command="snakemake reproduction"):
     """Judge every claim from the grids' datasets; write ``out["csv"]`` and ``out["md"]``.
 
     ``grids``: {grid: {"summary": path, "timeseries": path}}; ``extensions``: the
@@ -375,7 +375,7 @@ def report(grids, out, log=None, extensions=(), absent=None):
     rows = verdict_rows(data)
     write_csv(out["csv"], rows, fieldnames=list(rows[0]) if rows else list(row("", "", "", "", "", "", "", True)))
     extension, large = extension_rows(data), large_rows(data)
-    write_text(out["md"], markdown(rows, extension, large, data, absent))
+    write_text(out["md"], markdown(rows, extension, large, data, absent, command))
     if log:
         for c, (p, n) in tally(rows).items():
             log.info("force_convention %s: %d of %d claims pass", c, p, n)

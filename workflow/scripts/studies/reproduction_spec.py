@@ -31,7 +31,10 @@ STUDY_SET = {"snapshot_every": "set by the study (snapshots)"}
 CONTINUED = ("t_end", "checkpoint_every")
 
 
-def grid_part(name, grid, cfg, base, backend):
+def grid_part(name, grid, cfg, base, backend, family="reproduction", source=SOURCE):
+    """Grid ``name`` of ``cfg`` (its ``base``, ``scale_dt``, ``snapshots``, ``steady_fraction``,
+    ``figures``) as the study ``<family>/<name>``; ``base``: the Params the dt is scaled from."""
+    SOURCE = source  # noqa: N806 - the failures name the config they come from
     where = f"grids.{name}"
     check_names(SOURCE, f"{where}.sweep", grid["sweep"], STUDY_SET)
     fixed = {k: v for k, v in cfg["base"].items() if k not in grid["sweep"]}
@@ -51,9 +54,20 @@ def grid_part(name, grid, cfg, base, backend):
             fail(SOURCE, f"{where} ({e.key})", f"{e} (run {point})")
         return dict(p.as_dict(), snapshot_every=snapshot_every(p, cfg["snapshots"]))
 
-    return sweep_study(f"reproduction/{name}", SOURCE, check["sweep"], make, steady_fraction=cfg["steady_fraction"],
+    return sweep_study(f"{family}/{name}", SOURCE, check["sweep"], make, steady_fraction=cfg["steady_fraction"],
                        snapshots=cfg["snapshots"], figures=tuple(cfg["figures"]),
                        priority=int(grid.get("priority", 0)))
+
+
+def grids_parts(family, source, cfg, backend):
+    """{grid: spec} of a config with ``base`` and ``grids`` (the reproduction study's, or the main
+    study's with ``grids``), runs shared between grids where their parameters are equal."""
+    try:
+        base = make_params(cfg["base"])
+    except ConfigError as e:
+        fail(source, f"base.{e.key}", str(e))
+    parts = {name: grid_part(name, grid, cfg, base, backend, family, source) for name, grid in cfg["grids"].items()}
+    return share_runs(parts)
 
 
 def continued(name, part, other, other_name):

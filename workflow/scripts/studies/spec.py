@@ -90,9 +90,10 @@ POINT_PATTERN = rf"[^/{SEP}]+{SEP}[^/]+(?:/[^/{SEP}]+{SEP}[^/]+)*"
 
 
 def study_pattern(main, families):
-    """The names of the studies: the main study's, and ``<family>`` or ``<family>/<part>...``
-    for each side study (a name holds no ``~``, so that a path splits one way)."""
-    return "|".join([re.escape(main)] + [rf"{re.escape(f)}(?:/[^/{SEP}]+)*" for f in families])
+    """The names of the studies: the main study's and its grids' (``<main>/<grid>``), and
+    ``<family>`` or ``<family>/<part>...`` for each side study (a name holds no ``~``, so that a
+    path splits one way)."""
+    return "|".join([rf"{re.escape(main)}(?:/[^/{SEP}]+)*"] + [rf"{re.escape(f)}(?:/[^/{SEP}]+)*" for f in families])
 
 
 def format_value(value):
