@@ -64,7 +64,7 @@ def cmd_run(args) -> int:
         if args.initial and args.continue_from:
             raise ConfigError("--continue", "a continued run starts from the run it continues: give no --initial")
         if args.initial:
-            from .io import read_initial
+            from .initial_file import read_initial
 
             initial = read_initial(args.initial, p)
         if args.continue_from and not os.path.exists(args.continue_from):

@@ -6,7 +6,6 @@ The run file (netCDF4, SI units) has dims ``time`` (samples), ``frame``
 
 from __future__ import annotations
 
-import os
 
 import numpy as np
 import xarray as xr
@@ -14,7 +13,6 @@ import xarray as xr
 from ._version import NUMERICS_ID, __version__
 from .files import atomic_output
 from .measure import METRIC_INFO
-from .params import ConfigError
 from .topology import size_bin_lower
 
 # units and long names of the sampled metrics, from the metric registry (simcore.measure)
@@ -178,71 +176,3 @@ def write_atomic(ds: xr.Dataset, path: str) -> None:
     :func:`atomic_output`."""
     with atomic_output(path) as tmp:
         cf_ready(ds).to_netcdf(tmp, engine="netcdf4")
-
-
-def read_initial(path: str, p) -> tuple[np.ndarray, np.ndarray]:
-    """Read an initial state: ``position`` (particle, axis) [m], optional ``pinned``.
-
-    Returns (positions (N, 3) [m] with x, z wrapped into [0, h), pinned (N,) int8).
-    Raises ConfigError naming ``initial`` when the file does not fit run ``p``.
-    """
-    key = "initial"
-    if not os.path.exists(path):
-        raise ConfigError(key, f"no such file: {path}")
-    from .export import is_trajectory
-
-    if is_trajectory(path):  # an AMBER trajectory (simcore export): its last frame
-        return _initial_from_trajectory(path, p)
-    try:
-        ds = xr.open_dataset(path, engine="netcdf4")
-    except Exception as e:  # noqa: BLE001 - any unreadable file is bad input
-        raise ConfigError(key, f"cannot read {path} as netCDF: {e}") from None
-    with ds:
-        if "position" not in ds.variables:
-            raise ConfigError(key, f"{path} has no variable 'position' (particle, axis) [m]")
-        pos = np.asarray(ds["position"].values, np.float64)
-        if pos.shape != (p.N, 3):
-            raise ConfigError(key, f"'position' has shape {pos.shape}, expected (N, 3) = ({p.N}, 3)")
-        pinned = np.zeros(p.N, np.int8)
-        if "pinned" in ds.variables:
-            raw = np.asarray(ds["pinned"].values)
-            if raw.shape != (p.N,):
-                raise ConfigError(key, f"'pinned' has shape {raw.shape}, expected (N,) = ({p.N},)")
-            if not np.isin(raw, (-1, 0, 1)).all():
-                raise ConfigError(key, "'pinned' may hold only -1, 0 and +1")
-            pinned = raw.astype(np.int8)
-    return _checked_initial(pos, pinned, p)
-
-
-def _initial_from_trajectory(path: str, p) -> tuple[np.ndarray, np.ndarray]:
-    """The last frame of an AMBER trajectory, in SI, checked as any initial state."""
-    from .export import read_trajectory_frame
-
-    key = "initial"
-    pos, raw, h = read_trajectory_frame(path, -1)
-    if pos.shape != (p.N, 3):
-        raise ConfigError(key, f"'coordinates' has {pos.shape[0]} atoms, expected N = {p.N}")
-    if h is not None and not np.isclose(h, p.h, rtol=1e-6, atol=0):
-        raise ConfigError(key, f"{path}: cell length {h:.7g} m differs from this run's h = {p.h:.7g} m")
-    pinned = np.zeros(p.N, np.int8)
-    if raw is not None:
-        if not np.isin(raw, (-1, 0, 1)).all():
-            raise ConfigError(key, "'pinned' may hold only -1, 0 and +1")
-        pinned = raw.astype(np.int8)
-    # float32 angstroms move a particle by up to ~1e-7 h: one just outside a wall goes onto it
-    y, tol = pos[:, 1], 1e-6 * p.h
-    y[(y < 0) & (y > -tol)] = 0.0
-    y[(y > p.h) & (y < p.h + tol)] = p.h
-    return _checked_initial(pos, pinned, p)
-
-
-def _checked_initial(pos, pinned, p):
-    key = "initial"
-    if not np.isfinite(pos).all():
-        raise ConfigError(key, "'position' holds non-finite values")
-    h = p.h
-    if (pos[:, 1] < 0).any() or (pos[:, 1] > h).any():
-        raise ConfigError(key, f"'position' y must lie in [0, h] = [0, {h:.6g}] m")
-    pos[:, 0] = np.mod(pos[:, 0], h)
-    pos[:, 2] = np.mod(pos[:, 2], h)
-    return pos, pinned

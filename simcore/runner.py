@@ -42,7 +42,8 @@ from .checkpoint import load as load_checkpoint
 from .checkpoint import save as save_checkpoint
 from .errors import Interrupted
 from .initial import random_state
-from .io import make_dataset, read_initial, run_attrs
+from .initial_file import read_initial
+from .io import make_dataset, run_attrs
 from .measure import frame_sizes, gap_profile, sample
 from .params import ConfigError, Params, make_params
 from .resources import check_memory

@@ -108,6 +108,11 @@ def test_no_import_cycle_at_import_time():
     assert cycles(import_graph(top_level_only=True)) == []
 
 
+def test_no_import_cycle_with_every_import():
+    # imports inside functions too: a cycle behind a function-level import still ties modules together
+    assert cycles(import_graph(top_level_only=False)) == []
+
+
 def test_the_interface_and_the_registry_are_in_no_cycle():
     graph = import_graph(top_level_only=False)
     assert not any(m.startswith(("simcore.cpu", "simcore.cuda")) for m in graph["simcore.backend"])

@@ -53,6 +53,13 @@ properties:
           minProperties: 1
           additionalProperties: {type: array, minItems: 1, uniqueItems: true, items: {type: [number, string]}}
           description: simcore parameter -> values, a study's sweep (results/reproduction/<grid>/runs/<point>/)
+        set:
+          type: object
+          additionalProperties: {type: [number, string]}
+          description: simcore parameter -> value for this grid's runs, on top of `base` (e.g. the paper's own method)
+        scale_dt:
+          type: boolean
+          description: this grid's own `scale_dt` (default the study's)
         min_strain:
           type: number
           exclusiveMinimum: 0

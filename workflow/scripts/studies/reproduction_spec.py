@@ -4,8 +4,9 @@ carry no 1/(4 pi)? A part per grid, each an ordinary study of the main pipeline
 force_convention a sweep dimension (si, docs/MODEL.md, against paper: every
 magnetic and contact force x 4 pi).
 
-Every run is ``base`` with its grid's point, the time step scaled with the
-force scale as the sensitivity study scales it with H0
+Every run is ``base``, changed by its grid's ``set``, with its grid's point, the
+time step scaled (unless the grid's ``scale_dt`` is false) with the force scale as
+the sensitivity study scales it with H0
 (:func:`.sensitivity_spec.scaled_parameters`: aligned_dt, n = 13 under the
 paper convention, metrics_every x n). A grid with ``min_strain`` runs every
 shear rate to at least that strain (t_end = max(base t_end, min_strain /
@@ -37,7 +38,12 @@ def grid_part(name, grid, cfg, base, backend, family="reproduction", source=SOUR
     SOURCE = source  # noqa: N806 - the failures name the config they come from
     where = f"grids.{name}"
     check_names(SOURCE, f"{where}.sweep", grid["sweep"], STUDY_SET)
-    fixed = {k: v for k, v in cfg["base"].items() if k not in grid["sweep"]}
+    check_names(SOURCE, f"{where}.set", grid.get("set", {}), STUDY_SET)
+    clash = sorted(set(grid.get("set", {})) & set(grid["sweep"]))
+    if clash:
+        fail(SOURCE, f"{where}.set.{clash[0]}", "is also in the grid's sweep; give it in one of them")
+    fixed = {k: v for k, v in dict(cfg["base"], **grid.get("set", {})).items() if k not in grid["sweep"]}
+    scale_dt = grid.get("scale_dt", cfg["scale_dt"])
     check = {"sweep": {k: list(v) for k, v in grid["sweep"].items()}, "fixed": fixed,
              "snapshots": cfg["snapshots"], "steady_fraction": cfg["steady_fraction"]}
     check_schema(f"{SOURCE}: {where}", check, "config.schema.yaml")  # the sweep's values typed, as a study's
@@ -45,7 +51,7 @@ def grid_part(name, grid, cfg, base, backend, family="reproduction", source=SOUR
     def make(point, coords):
         prm = {"backend": backend, **fixed, **coords}  # the profile's backend unless the study names one
         try:
-            p = scaled_parameters(prm, base, cfg["scale_dt"])
+            p = scaled_parameters(prm, make_params(dict(base.as_dict(), **grid.get("set", {}))), scale_dt)
             if grid.get("min_strain"):
                 if not p.shear_rate > 0:
                     fail(SOURCE, f"{where}.min_strain", f"needs a shear rate > 0 (run {point})")
