@@ -1,7 +1,6 @@
 """The command line: a tiny run end to end, the run-file schema, bad input,
 atomic output and resume after a kill."""
 
-import os
 import signal
 import subprocess
 import sys

@@ -7,7 +7,7 @@ from helpers import backend_for, first_evaluation, random_positions
 from simcore.cpu import kernels
 from simcore.params import make_params
 from simcore.testing import rel_err
-from simcore.units import Scales, make_consts
+from simcore.units import Scales
 
 DILUTE = {"N": 2, "phi": 0.001}  # a 2-particle box wider than 2 R_c
 

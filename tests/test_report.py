@@ -6,11 +6,10 @@ import base64
 import csv
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import snakemake as run_snakemake
 
 REPO = Path(__file__).resolve().parents[1]
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "profile", "topology", "chain_sizes")
@@ -19,10 +18,7 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def snakemake(cwd, *args):
-    proc = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, f"snakemake {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}"
-    return proc
+    return run_snakemake(cwd, *args, check=True)
 
 
 @pytest.fixture(scope="module")

@@ -8,13 +8,12 @@ written out here with the constants of MODEL.md, not with simcore's Params.
 """
 
 import math
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import snakemake as run_snakemake
+from conftest import workdir
 import xarray as xr
 import yaml
 
@@ -83,16 +82,8 @@ def test_scaled_dt_takes_params():
 
 # ---- the study's config and rules ------------------------------------------------
 
-def workdir(path):
-    shutil.copy(REPO / "Snakefile", path / "Snakefile")
-    for name in ("workflow", "config"):
-        shutil.copytree(REPO / name, path / name, ignore=shutil.ignore_patterns("__pycache__"))
-    return path
-
-
 def snakemake(cwd, *args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout)
+    return run_snakemake(cwd, *args, timeout=timeout)
 
 
 def edit_config(wd, edit):

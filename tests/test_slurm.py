@@ -7,13 +7,13 @@ slurmctld, slurmd, slurm-client and munge with apt-get when they are absent.
 Run it with ``python -m pytest -m slurm -n 0``; .ci/run does.
 """
 
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from conftest import snakemake as run_snakemake
+from conftest import workdir as shared_workdir
 import xarray as xr
 import yaml
 
@@ -34,19 +34,11 @@ WALL_TIME = ["seconds_per_step"]
 
 
 def workdir(path: Path) -> Path:
-    path.mkdir(parents=True)
-    shutil.copy(REPO / "Snakefile", path / "Snakefile")
-    for name in ("workflow", "config"):
-        shutil.copytree(REPO / name, path / name, ignore=shutil.ignore_patterns("__pycache__", "site"))
-    (path / "study.yaml").write_text(yaml.safe_dump(TINY, sort_keys=False))
-    return path
+    return shared_workdir(path, TINY)
 
 
 def snakemake(cwd, *args, env=None):
-    proc = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, f"snakemake {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}"
-    return proc
+    return run_snakemake(cwd, *args, env=env, check=True)
 
 
 @pytest.fixture(scope="module")

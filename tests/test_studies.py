@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import snakemake as run_snakemake
+from conftest import workdir
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -183,16 +185,8 @@ def test_python_api_names_the_step():
 
 # ---- the studies' Snakemake targets ---------------------------------------------
 
-def workdir(path):
-    shutil.copy(REPO / "Snakefile", path / "Snakefile")
-    for name in ("workflow", "config"):
-        shutil.copytree(REPO / name, path / name, ignore=shutil.ignore_patterns("__pycache__"))
-    return path
-
-
 def snakemake(cwd, *args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout)
+    return run_snakemake(cwd, *args, timeout=timeout)
 
 
 @pytest.mark.slow  # every dry run parses both studies already (test_workflow.py)

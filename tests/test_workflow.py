@@ -9,11 +9,12 @@ directory and runs Snakemake there (a few dozen steps of N = 300).
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import snakemake as run_snakemake
+from conftest import workdir
 import xarray as xr
 import yaml
 
@@ -30,22 +31,8 @@ TINY = {
 }
 
 
-def workdir(path: Path, config: dict | None = None) -> Path:
-    path.mkdir(parents=True, exist_ok=True)
-    shutil.copy(REPO / "Snakefile", path / "Snakefile")
-    for name in ("workflow", "config"):
-        shutil.copytree(REPO / name, path / name, ignore=shutil.ignore_patterns("__pycache__"))
-    if config is not None:
-        (path / "study.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-    return path
-
-
 def snakemake(cwd: Path, *args, check=True) -> subprocess.CompletedProcess:
-    proc = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=900)
-    if check and proc.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}")
-    return proc
+    return run_snakemake(cwd, *args, check=check)
 
 
 def job_counts(output: str) -> dict:

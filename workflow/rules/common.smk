@@ -70,7 +70,7 @@ def study(name):
         return _LOADED[name]
     if name == STUDY:
         spec = family(name)
-    elif name.startswith(STUDY + "/"):  # a grid of the main study
+    elif name.startswith(f"{STUDY}/"):  # a grid of the main study
         try:
             spec = family(STUDY).part(name[len(STUDY) + 1:])
         except StudyConfigError as e:
