@@ -56,14 +56,28 @@ ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # the L-stable choice of ROS2's gamma
 
 
 @shared
-def contact_coupling(ux, uy, uz, kappa, dx, dy, dz):
-    """kappa (u . d) u: one pair's term of -W d, W the contact stiffness along u [F_u / a].
+def contact_coupling(gx, gy, gz, dx, dy, dz):
+    """g (g . d) = kappa (u . d) u: one pair's term of -W d, W the contact stiffness along u [F_u / a].
 
-    ``u`` the pair's unit vector, ``kappa`` its :func:`simcore.pairs.contact_stiffness`,
-    ``d`` = d_i - d_j the difference of the two particles' entries of the vector W acts on.
+    ``g`` = sqrt(kappa) u, u the pair's unit vector and kappa its
+    :func:`simcore.pairs.contact_stiffness`; ``d`` = d_i - d_j the difference of the two
+    particles' entries of the vector W acts on.
     """
-    t = kappa * (ux * dx + uy * dy + uz * dz)
-    return t * ux, t * uy, t * uz
+    t = gx * dx + gy * dy + gz * dz
+    return t * gx, t * gy, t * gz
+
+
+@shared
+def sym3_inverse(a00, a01, a02, a11, a12, a22):
+    """The inverse of the symmetric 3x3 matrix [[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]]
+    as its six entries (b00, b01, b02, b11, b12, b22), by the adjugate (the block-Jacobi
+    preconditioner of the implicit stage: each particle's I + g dt sum kappa u u^T, SPD)."""
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    inv_det = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
+    return (c00 * inv_det, c01 * inv_det, c02 * inv_det, (a00 * a22 - a02 * a02) * inv_det,
+            (a01 * a02 - a00 * a12) * inv_det, (a00 * a11 - a01 * a01) * inv_det)
 
 
 @shared

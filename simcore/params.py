@@ -115,7 +115,7 @@ _PARAMS = (
           "time step: heun (explicit trapezoidal, the paper's) or rosenbrock (the two-stage Rosenbrock-W "
           "method ROS2, second order, with the contact repulsion's stiffness of the pairs closer than "
           "implicit_range treated linearly implicitly; docs/MODEL.md)"),
-    Param("implicit_range", 2.7, "float", "a", "numerics",
+    Param("implicit_range", 2.5, "float", "a", "numerics",
           "pairs closer than this (in radii) enter the implicit contact stiffness of time_scheme rosenbrock, "
           "in (2, cutoff]; at most r_split when far_every > 1", ((2.0, False, INF, False),)),
     Param("implicit_tolerance", 1.0e-4, "float", "1", "numerics",

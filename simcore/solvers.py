@@ -13,19 +13,21 @@ from . import guard
 
 
 def conjugate_gradients(start, product, update, tol, max_iter, step, what="implicit contact stage"):
-    """Conjugate gradients for A x = b to a relative residual ``tol``; returns the iterations.
+    """Preconditioned conjugate gradients for A x = b to a relative residual ``tol``; returns the
+    iterations.
 
-    Primitives, each on the backend's arrays x, r, d, q (a fixed row keeps x = b, r = d = q = 0):
+    Primitives, each on the backend's arrays x, r, z, d, q, with z = M r, M the backend's
+    preconditioner (a fixed row keeps x = b, r = z = d = q = 0):
 
-    * ``start()``: r = b - A x0; returns (r.r, b.b) over the free rows;
-    * ``product(beta)``: d = r + beta d and q = A d (computed as A r + beta q, one pass);
+    * ``start()``: r = b - A x0, z = M r; returns (r.z, r.r, b.b) over the free rows;
+    * ``product(beta)``: d = z + beta d and q = A d (computed as A z + beta q, one pass);
       returns d.q;
-    * ``update(alpha)``: x += alpha d, r -= alpha q; returns r.r.
+    * ``update(alpha)``: x += alpha d, r -= alpha q, z = M r; returns (r.z, r.r).
 
     Stops when ||r|| <= tol ||b||. Raises :class:`simcore.SimulationError` when d.q <= 0 (A is
     not positive definite) or after ``max_iter`` iterations.
     """
-    rr, bb = start()
+    rz, rr, bb = start()
     limit = tol * tol * bb
     beta = 0.0
     done = 0
@@ -35,9 +37,8 @@ def conjugate_gradients(start, product, update, tol, max_iter, step, what="impli
         dq = product(beta)
         if not dq > 0.0:
             raise guard.solve_not_positive_definite(step, what)
-        alpha = rr / dq
-        rr_new = update(alpha)
-        beta = rr_new / rr
-        rr = rr_new
+        rz_new, rr = update(rz / dq)
+        beta = rz_new / rz
+        rz = rz_new
         done += 1
     return done

@@ -74,7 +74,7 @@ def _rebind(fn, table):
 SHARED = (
     (pairs, ("periodic_fold", "wrap", "separation", "in_contact", "unit_separation", "dipole_field",
              "contact_exp", "pair_force_e", "pair_force", "contact_stiffness")),
-    (motion, ("velocity", "predict", "correct", "pin", "contact_coupling")),
+    (motion, ("velocity", "predict", "correct", "pin", "contact_coupling", "sym3_inverse")),
 )
 
 

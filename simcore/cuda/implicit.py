@@ -4,11 +4,13 @@ The same system as :mod:`simcore.cpu.implicit`, (I + s K) k = b over the free
 particles (a pinned particle's k is b), solved by the same algorithm
 (:func:`simcore.solvers.conjugate_gradients`) over these kernels. The contact
 rows are per particle i the entries of i's neighbour row (ascending j) closer
-than ``implicit_range``: ``row_j`` (cap, N) int32, ``row_w`` (4, cap, N)
-float64 (u_x, u_y, u_z, kappa), ``n_row`` (N,); a row longer than the capacity
+than ``implicit_range``: ``row_j`` (cap, N) int32, ``row_w`` (3, cap, N)
+float64 (g = sqrt(kappa) u), ``n_row`` (N,); a row longer than the capacity
 only counts, and ``row_max`` gets the longest, so that the host reallocates.
 Vectors are (N, 3) float64; each kernel that reduces writes one float64 partial
 sum per block, which the host adds in a fixed order (deterministic, no atomics).
+The preconditioner is block Jacobi, each particle's 3x3 diagonal block inverted
+once per step, as on the CPU.
 """
 
 import math
@@ -22,6 +24,7 @@ from .kernels import block_partial, displacement2, BAD_POS, FAR_DUE, REBUILD
 separation = formulas.separation
 contact_stiffness = formulas.contact_stiffness
 contact_coupling = formulas.contact_coupling
+sym3_inverse = formulas.sym3_inverse
 predict = formulas.predict
 correct = formulas.correct
 pin = formulas.pin
@@ -46,11 +49,11 @@ def contact_rows(pos, nbr, n_nbr, m, cg, range2, row_j, row_w, n_row, row_max):
                     r = math.sqrt(r2)
                     mi_mj = (np.float64(m[i, 0]) * m[j, 0] + np.float64(m[i, 1]) * m[j, 1]
                              + np.float64(m[i, 2]) * m[j, 2])
+                    w = math.sqrt(contact_stiffness(mi_mj, r, cg)) / r
                     row_j[cnt, i] = j
-                    row_w[0, cnt, i] = dx / r
-                    row_w[1, cnt, i] = dy / r
-                    row_w[2, cnt, i] = dz / r
-                    row_w[3, cnt, i] = contact_stiffness(mi_mj, r, cg)
+                    row_w[0, cnt, i] = w * dx
+                    row_w[1, cnt, i] = w * dy
+                    row_w[2, cnt, i] = w * dz
                 cnt += 1
         n_row[i] = cnt
         cuda.atomic.max(row_max, 0, cnt)
@@ -67,12 +70,50 @@ def row_product(x, i, row_j, row_w, n_row, s):
     tz = 0.0
     for e in range(n_row[i]):
         j = row_j[e, i]
-        cx, cy, cz = contact_coupling(row_w[0, e, i], row_w[1, e, i], row_w[2, e, i], row_w[3, e, i],
+        cx, cy, cz = contact_coupling(row_w[0, e, i], row_w[1, e, i], row_w[2, e, i],
                                       ax - x[j, 0], ay - x[j, 1], az - x[j, 2])
         tx += cx
         ty += cy
         tz += cz
     return ax + s * tx, ay + s * ty, az + s * tz
+
+
+@device
+def precondition(m, i, rx, ry, rz):
+    """z_i = M_i r_i, M_i (six entries of ``m[i]``) the inverse of particle i's diagonal block."""
+    return (m[i, 0] * rx + m[i, 1] * ry + m[i, 2] * rz,
+            m[i, 1] * rx + m[i, 3] * ry + m[i, 4] * rz,
+            m[i, 2] * rx + m[i, 4] * ry + m[i, 5] * rz)
+
+
+@kernel
+def block_inverses(row_w, n_row, s, out):
+    """out[i] = the six entries of (I + s sum_e g_e g_e^T)^-1 over row i (the preconditioner)."""
+    i = cuda.grid(1)
+    if i < out.shape[0]:
+        a00 = 1.0
+        a01 = 0.0
+        a02 = 0.0
+        a11 = 1.0
+        a12 = 0.0
+        a22 = 1.0
+        for e in range(n_row[i]):
+            gx = row_w[0, e, i]
+            gy = row_w[1, e, i]
+            gz = row_w[2, e, i]
+            a00 += s * gx * gx
+            a01 += s * gx * gy
+            a02 += s * gx * gz
+            a11 += s * gy * gy
+            a12 += s * gy * gz
+            a22 += s * gz * gz
+        b0, b1, b2, b3, b4, b5 = sym3_inverse(a00, a01, a02, a11, a12, a22)
+        out[i, 0] = b0
+        out[i, 1] = b1
+        out[i, 2] = b2
+        out[i, 3] = b3
+        out[i, 4] = b4
+        out[i, 5] = b5
 
 
 @kernel
@@ -85,45 +126,56 @@ def start_x(x0, b, pinned, x):
 
 
 @kernel
-def cg_start(b, x, row_j, row_w, n_row, pinned, s, r, d, q, partial_rr, partial_bb):
-    """r = b - (I + s K) x on the free particles (0 on the pinned ones), d = q = 0; per block the
-    partial sums of r.r and b.b over the free particles."""
+def cg_start(b, x, row_j, row_w, n_row, pinned, s, minv, r, z, d, q, partial_rz, partial_rr, partial_bb):
+    """r = b - (I + s K) x and z = M r on the free particles (0 on the pinned ones), d = q = 0;
+    per block the partial sums of r.z, r.r and b.b over the free particles."""
     sa = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
+    rz = 0.0
     rr = 0.0
     bb = 0.0
     if i < x.shape[0]:
         if pinned[i] == 0:
             px, py, pz = row_product(x, i, row_j, row_w, n_row, s)
-            r[i, 0] = b[i, 0] - px
-            r[i, 1] = b[i, 1] - py
-            r[i, 2] = b[i, 2] - pz
-            for a in range(3):
-                rr += r[i, a] * r[i, a]
-                bb += b[i, a] * b[i, a]
+            rx = b[i, 0] - px
+            ry = b[i, 1] - py
+            rw = b[i, 2] - pz
+            zx, zy, zw = precondition(minv, i, rx, ry, rw)
+            r[i, 0] = rx
+            r[i, 1] = ry
+            r[i, 2] = rw
+            z[i, 0] = zx
+            z[i, 1] = zy
+            z[i, 2] = zw
+            rz = rx * zx + ry * zy + rw * zw
+            rr = rx * rx + ry * ry + rw * rw
+            bb = b[i, 0] * b[i, 0] + b[i, 1] * b[i, 1] + b[i, 2] * b[i, 2]
         else:
             for a in range(3):
                 r[i, a] = 0.0
+                z[i, a] = 0.0
         for a in range(3):
             d[i, a] = 0.0
             q[i, a] = 0.0
+    block_partial(sa, rz, partial_rz)
+    cuda.syncthreads()
     block_partial(sa, rr, partial_rr)
     cuda.syncthreads()
     block_partial(sa, bb, partial_bb)
 
 
 @kernel
-def cg_product(r, d, q, beta, row_j, row_w, n_row, pinned, s, partial):
-    """d = r + beta d and q = (I + s K) d, as (I + s K) r + beta q, on the free particles;
+def cg_product(z, d, q, beta, row_j, row_w, n_row, pinned, s, partial):
+    """d = z + beta d and q = (I + s K) d, as (I + s K) z + beta q, on the free particles;
     per block the partial sum of d.q."""
     sa = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
     acc = 0.0
-    if i < r.shape[0] and pinned[i] == 0:
-        px, py, pz = row_product(r, i, row_j, row_w, n_row, s)
-        d[i, 0] = r[i, 0] + beta * d[i, 0]
-        d[i, 1] = r[i, 1] + beta * d[i, 1]
-        d[i, 2] = r[i, 2] + beta * d[i, 2]
+    if i < z.shape[0] and pinned[i] == 0:
+        px, py, pz = row_product(z, i, row_j, row_w, n_row, s)
+        d[i, 0] = z[i, 0] + beta * d[i, 0]
+        d[i, 1] = z[i, 1] + beta * d[i, 1]
+        d[i, 2] = z[i, 2] + beta * d[i, 2]
         q[i, 0] = px + beta * q[i, 0]
         q[i, 1] = py + beta * q[i, 1]
         q[i, 2] = pz + beta * q[i, 2]
@@ -132,17 +184,25 @@ def cg_product(r, d, q, beta, row_j, row_w, n_row, pinned, s, partial):
 
 
 @kernel
-def cg_update(x, r, d, q, alpha, partial):
-    """x += alpha d, r -= alpha q; per block the partial sum of r.r."""
+def cg_update(x, r, z, d, q, alpha, minv, pinned, partial_rz, partial_rr):
+    """x += alpha d, r -= alpha q, z = M r; per block the partial sums of r.z and r.r."""
     sa = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
-    acc = 0.0
-    if i < x.shape[0]:
+    rz = 0.0
+    rr = 0.0
+    if i < x.shape[0] and pinned[i] == 0:
         for a in range(3):
             x[i, a] += alpha * d[i, a]
             r[i, a] -= alpha * q[i, a]
-            acc += r[i, a] * r[i, a]
-    block_partial(sa, acc, partial)
+        zx, zy, zw = precondition(minv, i, r[i, 0], r[i, 1], r[i, 2])
+        z[i, 0] = zx
+        z[i, 1] = zy
+        z[i, 2] = zw
+        rz = r[i, 0] * zx + r[i, 1] * zy + r[i, 2] * zw
+        rr = r[i, 0] * r[i, 0] + r[i, 1] * r[i, 1] + r[i, 2] * r[i, 2]
+    block_partial(sa, rz, partial_rz)
+    cuda.syncthreads()
+    block_partial(sa, rr, partial_rr)
 
 
 @kernel
@@ -195,16 +255,16 @@ class ContactSolver:
     def __init__(self, n, capacity=16):
         self.n = n
         self._rows(capacity)
-        self.work = {name: cuda.device_array((n, 3), np.float64) for name in ("x", "r", "d", "q", "k1", "b")}
-        self.partial = cuda.device_array(grid(n), np.float64)
-        self.partial2 = cuda.device_array(grid(n), np.float64)
+        self.work = {name: cuda.device_array((n, 3), np.float64) for name in ("x", "r", "z", "d", "q", "k1", "b")}
+        self.minv = cuda.device_array((n, 6), np.float64)  # the block-Jacobi preconditioner
+        self.partial = [cuda.device_array(grid(n), np.float64) for _ in range(3)]
         self.row_max = cuda.device_array(1, np.int32)
         self.flag = cuda.device_array(1, np.int32)
         self.iterations = 0
 
     def _rows(self, capacity):
         self.row_j = cuda.device_array((capacity, self.n), np.int32)
-        self.row_w = cuda.device_array((4, capacity, self.n), np.float64)
+        self.row_w = cuda.device_array((3, capacity, self.n), np.float64)
         self.n_row = cuda.device_array(self.n, np.int32)
 
     def assemble(self, pos, nbr, n_nbr, m, pinned, cg, implicit_range, s):
@@ -221,15 +281,17 @@ class ContactSolver:
                 break
             self._rows(_round_up(REALLOC_SLACK * longest + 4))
         self.pinned, self.s = pinned, float(s)
+        block_inverses[grid(n), BLOCK](self.row_w, self.n_row, self.s, self.minv)
 
     def solve(self, b, x0, tol, max_iter, step):
-        """k with (I + s K) k = b to relative residual ``tol`` from ``x0`` (device (N, 3) arrays);
-        returns the device array that holds k."""
+        """k with (I + s K) k = b to relative residual ``tol`` from ``x0`` (device (N, 3) arrays),
+        preconditioned by each particle's diagonal block; returns the device array that holds k."""
         from ..solvers import conjugate_gradients
 
         w, n = self.work, self.n
-        x, r, d, q = w["x"], w["r"], w["d"], w["q"]
+        x, r, z, d, q = w["x"], w["r"], w["z"], w["d"], w["q"]
         rows = (self.row_j, self.row_w, self.n_row, self.pinned, self.s)
+        p1, p2, p3 = self.partial
         blocks = grid(n)
         start_x[blocks, BLOCK](x0, b, self.pinned, x)
 
@@ -237,16 +299,16 @@ class ContactSolver:
             return float(np.sum(partial.copy_to_host()))
 
         def start():
-            cg_start[blocks, BLOCK](b, x, *rows, r, d, q, self.partial, self.partial2)
-            return total(self.partial), total(self.partial2)
+            cg_start[blocks, BLOCK](b, x, *rows, self.minv, r, z, d, q, p1, p2, p3)
+            return total(p1), total(p2), total(p3)
 
         def product(beta):
-            cg_product[blocks, BLOCK](r, d, q, beta, *rows, self.partial)
-            return total(self.partial)
+            cg_product[blocks, BLOCK](z, d, q, beta, *rows, p1)
+            return total(p1)
 
         def update(alpha):
-            cg_update[blocks, BLOCK](x, r, d, q, alpha, self.partial)
-            return total(self.partial)
+            cg_update[blocks, BLOCK](x, r, z, d, q, alpha, self.minv, self.pinned, p1, p2)
+            return total(p1), total(p2)
 
         self.iterations += conjugate_gradients(start, product, update, tol, max_iter, step)
         return x
