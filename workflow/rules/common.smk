@@ -211,9 +211,16 @@ def reproduction_grids():
     return list(study("reproduction").parts)
 
 
+def reproduction_roles():
+    """{grid: role} of the reproduction grids (config `role`; extension for a grid with
+    `min_strain`, else claims): how the verdict reads each."""
+    return {g: grid.get("role") or ("extension" if grid.get("min_strain") else "claims")
+            for g, grid in study("reproduction").settings["grids"].items()}
+
+
 def reproduction_extensions():
-    """The grids that run every rate to a strain (their `min_strain`): reported beside the verdict."""
-    return [g for g, grid in study("reproduction").settings["grids"].items() if grid.get("min_strain")]
+    """The grids reported beside the verdict's claims (every role but claims)."""
+    return [g for g, role in reproduction_roles().items() if role != "claims"]
 
 
 def reproduction_targets(wildcards):

@@ -35,6 +35,7 @@ rule main_reproduction_report:
     params:
         grids=lambda wildcards: list(MAIN.parts),
         extensions=[],
+        roles={},
         command="snakemake --cores 2",
     log:
         f"{RESULTS}/logs/report.log",
@@ -56,6 +57,7 @@ rule reproduction_report:
     params:
         grids=lambda wildcards: reproduction_grids(),
         extensions=lambda wildcards: reproduction_extensions(),
+        roles=lambda wildcards: reproduction_roles(),
         command="snakemake reproduction",
     log:
         "results/reproduction/logs/report.log",

@@ -60,6 +60,13 @@ properties:
         scale_dt:
           type: boolean
           description: this grid's own `scale_dt` (default the study's)
+        role:
+          enum: [claims, extension, method, formation, large]
+          description: >
+            how the verdict reads the grid: claims (judged claim by claim; the default),
+            extension (every rate to a strain; default with min_strain), method (the paper's
+            own method beside the claims' runs), formation (the formation time at 0 and
+            500 1/s), large (the metrics against N)
         min_strain:
           type: number
           exclusiveMinimum: 0

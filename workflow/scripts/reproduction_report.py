@@ -8,4 +8,4 @@ sm = snakemake  # noqa: F821 - provided by Snakemake
 grids = {g: {"summary": s, "timeseries": t}
          for g, s, t in zip(sm.params.grids, sm.input.summaries, sm.input.timeseries)}
 report(grids, {"md": sm.output.md, "csv": sm.output.csv}, rule_log(sm), extensions=sm.params.extensions,
-       command=sm.params.command)
+       command=sm.params.command, roles=sm.params.roles)

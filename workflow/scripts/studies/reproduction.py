@@ -37,6 +37,7 @@ STRESS_PEAK, STRESS_TOL, STRESS_N_TOL = 6.0e3, 0.40, 0.20  # Fig. 8: 6 kPa +- 40
 FORMATION, FORMATION_TOL = 0.2e-3, 0.5  # chain formation at 100 kA/m: 0.2 ms +- 50 %
 FIG5_RATE, FIG5_AFTER = 200.0, 0.5e-3  # Fig. 5: L/L0 against time at 200 1/s, judged after 0.5 ms
 FIG7_RATE = 500.0  # Figs. 7, 9
+STRAIN_JUDGED = 0.4  # Fig. 8 is judged at the rates whose run reaches this strain (the lattice yields at 0.39)
 READINGS = (("L_over_L0", "clusters of >= 2 particles"),
             ("L_all_over_L0", "every connected component (isolated particles as graphs of size 1)"))
 
@@ -44,15 +45,21 @@ READINGS = (("L_over_L0", "clusters of >= 2 particles"),
 # ---- reading the grids ------------------------------------------------------------------------
 
 class Grids(dict):
-    """{grid: (summary, timeseries)}, and which grids are extensions (``extensions``)."""
+    """{grid: (summary, timeseries)}, the grids reported apart from the claims (``extensions``:
+    every grid whose role is not ``claims``) and every grid's role (``roles``)."""
 
     extensions = ()
+    roles = {}
 
 
-def load(grids, extensions=()):
-    """{grid: (summary Dataset, timeseries Dataset)} of the grids' files, loaded."""
+def load(grids, extensions=(), roles=None):
+    """{grid: (summary Dataset, timeseries Dataset)} of the grids' files, loaded; ``roles``
+    {grid: role} (:mod:`.reproduction_readings`), ``extensions`` the grids of role extension."""
     out = Grids()
-    out.extensions = tuple(extensions)
+    out.roles = dict(roles or {})
+    for g in extensions:
+        out.roles.setdefault(g, "extension")
+    out.extensions = tuple(g for g in grids if out.roles.get(g, "claims") != "claims")
     for name, paths in grids.items():
         with xr.open_dataset(paths["summary"], engine="netcdf4") as s, \
                 xr.open_dataset(paths["timeseries"], engine="netcdf4") as t:
@@ -190,25 +197,34 @@ def stress_rows(data):
     out = []
     for conv in CONVENTIONS:
         peaks = {}
-        for var, what in (("stress", "plate"), ("stress_bulk", "bulk")):
+        for var, what, kind in (("stress", "plate", "windowed"), ("stress", "plate", "largest"),
+                                ("stress_bulk", "bulk", "windowed")):
             for grid, n in systems(data, data_ext(data)):
                 s, _ = data[grid]
-                name = f"{var}_peak_windowed" if f"{var}_peak_windowed" in s else f"{var}_peak"
-                vals = [scalar(pick(s, name, conv, n, shear_rate=r)) for r in s["shear_rate"].values]
-                if var == "stress":
-                    peaks[n] = {float(r): m for r, (m, _, _) in zip(s["shear_rate"].values, vals)}
-                text = ", ".join(f"{r:g}: {fmt(m / 1e3, sd / 1e3)}" for r, (m, sd, _) in
-                                 zip(s["shear_rate"].values, vals))
-                out.append(row(f"peak {what} stress [kPa] at every shear rate", "8", "≈ 6 kPa",
-                               f"[{lo / 1e3:g}, {hi / 1e3:g}] kPa", conv, n, text,
-                               all(lo <= m <= hi for m, _, _ in vals)))
+                name = f"{var}_peak_windowed" if kind == "windowed" and f"{var}_peak_windowed" in s else f"{var}_peak"
+                rates = s["shear_rate"].values
+                vals = [scalar(pick(s, name, conv, n, shear_rate=r)) for r in rates]
+                strain = [float(np.nanmean(pick(s, "strain_end", conv, n, shear_rate=r).values))
+                          if "strain_end" in s else math.inf for r in rates]
+                judged = [(r, v) for r, v, e in zip(rates, vals, strain) if e >= STRAIN_JUDGED]
+                if var == "stress" and kind == "windowed":
+                    peaks[n] = (grid, {float(r): m for r, (m, _, _) in zip(rates, vals)})
+                text = ", ".join(f"{r:g}: {fmt(m / 1e3, sd / 1e3)}" + ("" if e >= STRAIN_JUDGED else
+                                                                        f" (strain {e:.2g}, not judged)")
+                                 for r, (m, sd, _), e in zip(rates, vals, strain))
+                label = "windowed peak (largest mean over a strain window of 0.05)" if kind == "windowed" \
+                    else "largest sample"
+                out.append(row(f"{what} stress [kPa], {label}, at every rate whose run reaches a strain of "
+                               f"{STRAIN_JUDGED:g}", "8", "≈ 6 kPa", f"[{lo / 1e3:g}, {hi / 1e3:g}] kPa", conv, n,
+                               text, bool(judged) and all(lo <= m <= hi for _, (m, _, _) in judged)))
         ns = sorted(peaks)
         if len(ns) >= 2:
-            small, large = peaks[ns[0]], peaks[ns[-1]]
+            (g_small, _), (g_large, _) = peaks[ns[0]], peaks[ns[-1]]
+            small, large = seed0_peaks(data, g_small, conv, ns[0]), seed0_peaks(data, g_large, conv, ns[-1])
             common = sorted(set(small) & set(large))
             dev = [abs(large[r] / small[r] - 1) for r in common if small[r] > 0]
-            out.append(row(f"peak plate stress, N = {ns[-1]} against N = {ns[0]}", "8", "the same",
-                           f"within {100 * STRESS_N_TOL:g} % at every rate", conv, "both",
+            out.append(row(f"windowed peak of the plate stress, N = {ns[-1]} against N = {ns[0]}, the same seed (0)",
+                           "8", "the same", f"within {100 * STRESS_N_TOL:g} % at every rate", conv, "both",
                            "largest difference " + (f"{100 * max(dev):.0f} %" if dev else "–"),
                            bool(dev) and max(dev) <= STRESS_N_TOL))
         rel = {}
@@ -222,6 +238,18 @@ def stress_rows(data):
             out.append(row("relative stress fluctuation (std / mean over the steady window), 500 1/s",
                            "9", "falls with N", "smaller at the larger N", conv, "both",
                            ", ".join(f"N = {n}: {rel[n]:.3g}" for n in ns), rel[ns[-1]] < rel[ns[0]]))
+    return out
+
+
+def seed0_peaks(data, grid, conv, n):
+    """{shear rate: windowed peak of the plate stress [Pa]} of seed 0 (equal seeds across N)."""
+    s, _ = data[grid]
+    out = {}
+    for r in s["shear_rate"].values:
+        da = pick(s, "stress_peak_windowed", conv, n, shear_rate=r)
+        if "seed" in da.dims:
+            da = da.sel(seed=0)
+        out[float(r)] = float(da)
     return out
 
 
@@ -327,7 +355,25 @@ def grid_lines(data, absent=None):
     return out
 
 
-def markdown(rows, extension, large, data, absent=None, command="snakemake reproduction"):
+def sections(data):
+    """{title: rows} of the evidence beside the claims (:mod:`.reproduction_readings`)."""
+    from . import reproduction_readings as rr
+
+    roles = getattr(data, "roles", {})
+    claims = systems(data, data_ext(data))
+    of = lambda role: [g for g in data if roles.get(g) == role]  # noqa: E731
+    return {
+        "What discriminates the conventions": rr.discrimination(claims, data),
+        "Fig. 7's shape at 500 1/s: a plateau, then a rise": rr.plateau_and_rise(claims, data),
+        "Every reading of the chain-formation time (500 1/s), and what it favours": rr.formation_readings(
+            claims, data, of("formation")),
+        "The paper's own method (dt = 5e-8 s, 3 cold sweeps, every pair every step)": rr.method_rows(
+            of("method"), data, claims),
+        "The metrics against N (500 1/s, seed 0)": rr.scale_rows(claims, data, of("large")),
+    }
+
+
+def markdown(rows, extension, large, data, absent=None, command="snakemake reproduction", evidence=None):
     counts = tally(rows)
     lines = [
         "# Reproducing Sherman, Paley & Wereley (SMASIS 2011), Figs. 4-9: the verdict",
@@ -337,22 +383,41 @@ def markdown(rows, extension, large, data, absent=None, command="snakemake repro
         "forces carry no 1/(4π) (`force_convention: paper`, every magnetic and contact force × 4π;",
         "docs/MODEL.md). Each claim is judged under both conventions against the tolerance stated.",
         "",
-        "Passed: " + "; ".join(f"**{c}** {p} of {n}" for c, (p, n) in counts.items()) + ".",
-        "",
-        "Definitions: steady = mean over the last whole units of strain, or the last half of a run",
-        "shorter than 2 units; peak = the largest mean over a strain window of 0.05; seed spread =",
-        "standard deviation over seeds (N = 1380: 3 seeds); L/L0 under both readings of the paper's",
-        "\"mean size of the graphs formed by particle connections\"; chain-formation time = the first",
-        "time after its early minimum that c/c0 recovers 90 % of its rise to its 0.4 ms value.",
-        "",
         "**Grids in this verdict:**",
         "",
         *grid_lines(data, absent),
+        "",
+    ]
+    evidence = evidence or {}
+    first = "What discriminates the conventions"
+    if evidence.get(first):
+        cols = list(dict.fromkeys(k for r in evidence[first] for k in r))
+        lines += [f"## {first}", "", *_table(evidence[first], cols), "",
+                  "The chain-formation time (below) depends on how it is read, and L/L0 on which graphs",
+                  "are counted: neither decides between the conventions.", ""]
+    lines += [
+        "## The tally",
+        "",
+        "Passed: " + "; ".join(f"**{c}** {p} of {n}" for c, (p, n) in counts.items()) + ".",
+        "",
+        "Definitions: steady = mean over the last whole units of strain, or the last half of a run",
+        "shorter than 2 units; windowed peak = the largest mean over a strain window of 0.05, beside",
+        "the largest single sample; Fig. 8 is judged only at the rates whose run reaches a strain of",
+        f"{STRAIN_JUDGED:g} (the ideal chain lattice yields at 0.39); seed spread = standard deviation",
+        "over seeds; N is compared at the same seed; L/L0 under both readings of the paper's \"mean",
+        "size of the graphs formed by particle connections\"; the verdict's chain-formation time =",
+        "the first time after its early minimum that c/c0 recovers 90 % of its rise to its 0.4 ms",
+        "value (the other readings are below).",
         "",
         "## The claims, point by point",
         "",
     ]
     lines += _table(rows, ("figure", "claim", "paper", "tolerance", "force_convention", "N", "ours", "verdict"))
+    for title, part in evidence.items():
+        if title == first or not part:
+            continue
+        cols = list(dict.fromkeys(k for r in part for k in r))
+        lines += ["", f"## {title}", "", *_table(part, cols)]
     if extension:
         cols = list(dict.fromkeys(k for r in extension for k in r))
         lines += ["", "## Beyond the paper's 2 ms: every rate to a strain (the extension grids, one seed)", ""]
@@ -364,18 +429,20 @@ def markdown(rows, extension, large, data, absent=None, command="snakemake repro
     return "\n".join(lines) + "\n"
 
 
-def report(grids, out, log=None, extensions=(), absent=None, command="snakemake reproduction"):
+def report(grids, out, log=None, extensions=(), absent=None, command="snakemake reproduction", roles=None):
     """Judge every claim from the grids' datasets; write ``out["csv"]`` and ``out["md"]``.
 
     ``grids``: {grid: {"summary": path, "timeseries": path}}; ``extensions``: the
-    grids that run every rate to a strain, reported apart; ``absent``: {grid: why} of
-    the study's grids left out of a partial verdict, named in its list of grids.
+    grids that run every rate to a strain, reported apart; ``roles``: {grid: role} of
+    the grids reported apart from the claims (:mod:`.reproduction_readings`); ``absent``:
+    {grid: why} of the study's grids left out of a partial verdict, named in its list of grids.
     """
-    data = load(grids, extensions)
+    data = load(grids, extensions, roles)
     rows = verdict_rows(data)
     write_csv(out["csv"], rows, fieldnames=list(rows[0]) if rows else list(row("", "", "", "", "", "", "", True)))
-    extension, large = extension_rows(data), large_rows(data)
-    write_text(out["md"], markdown(rows, extension, large, data, absent, command))
+    extension = extension_rows(data)
+    large = [r for r in large_rows(data)]
+    write_text(out["md"], markdown(rows, extension, large, data, absent, command, sections(data)))
     if log:
         for c, (p, n) in tally(rows).items():
             log.info("force_convention %s: %d of %d claims pass", c, p, n)
