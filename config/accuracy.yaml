@@ -256,6 +256,30 @@ accuracy:
       group: rosenbrock
       set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, implicit_tolerance: 1.0e-3}
       runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x4_f4:
+      group: rosenbrock
+      set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, far_every: 4, r_split: 4.0, time_scheme: rosenbrock}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x4_f2:
+      group: rosenbrock
+      set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, far_every: 2, r_split: 4.0, time_scheme: rosenbrock}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x4_f1:
+      group: rosenbrock
+      set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, time_scheme: rosenbrock}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x4_f4_tol1e-2:
+      group: rosenbrock
+      set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, far_every: 4, r_split: 4.0, time_scheme: rosenbrock, implicit_tolerance: 1.0e-2}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x2_tol1e-2:
+      group: rosenbrock
+      set: {dt: 8.0e-7, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, implicit_tolerance: 1.0e-2}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x8_f2:
+      group: rosenbrock
+      set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 2, r_split: 4.0, time_scheme: rosenbrock}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
     ros_x8_f32:
       group: rosenbrock
       set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, precision: float32}
