@@ -79,6 +79,7 @@ class CPUBackend(Backend):
         self.sweeps = 0  # dipole sweeps done, for benchmarks
         self._contacts = None  # contact_pairs() of the current x_n (a sample and a frame both ask)
         self.implicit = implicit.ContactSolver(n) if p.time_scheme == "rosenbrock" else None
+        self.perm_version = 0  # counts the re-sorts: rows built in another order are rebuilt
         self.k1 = np.empty((n, 3)) if self.implicit is not None else None
 
     @classmethod
@@ -118,6 +119,7 @@ class CPUBackend(Backend):
 
     def _reorder(self, order):
         """Apply the cell order ``order`` to every per-particle state array."""
+        self.perm_version += 1
         self.pos = np.ascontiguousarray(self.pos[order])
         self.pinned = np.ascontiguousarray(self.pinned[order])
         self.perm = self.perm[order]
@@ -336,9 +338,13 @@ class CPUBackend(Backend):
         builds W at x_n from the step's pair list and moments and keeps k1 in ``self.k1``."""
         p, solver = self.p, self.implicit
         if first:
-            start, index = (self.nl.start, self.nl.index) if p.far_every == 1 else (self.far["start"], self.far["index"])
+            if p.far_every == 1:
+                start, index, version = self.nl.start, self.nl.index, ("list", self.nl.builds, self.perm_version)
+            else:
+                start, index, version = self.far["start"], self.far["index"], ("far", int(self.far["step"]),
+                                                                                self.perm_version)
             solver.assemble(self.pos, start, index, self._m, self.pinned, self.c64, p.implicit_range,
-                            ROS2_GAMMA * float(self.c64.dt))
+                            ROS2_GAMMA * float(self.c64.dt), version)
         k = solver.solve(b, x0, p.implicit_tolerance, p.implicit_iterations, self.step_index)
         if first:
             self.k1[...] = k

@@ -29,8 +29,10 @@ from numba import prange
 from .. import motion
 from ..jit import cpu_func, cpu_kernel, shared
 from ..pairs import contact_stiffness, separation
+from .neighbors import max_displacement2
 
 CHUNK = 512  # particles per partial sum of a dot product (and per parallel task)
+MARGIN = 0.5  # [a] candidate pairs: within implicit_range + MARGIN when found
 
 
 @cpu_kernel
@@ -48,24 +50,43 @@ def count_own(pos, start, index, c64, range2, own):
 
 
 @cpu_kernel
-def fill_own(pos, start, index, m, c64, range2, own_start, half_j, half_g):
-    """The contact pairs of every half row, in row order: partner ``half_j`` and g = sqrt(kappa) u
-    (``half_g``, float64), kappa :func:`simcore.pairs.contact_stiffness` at x_n."""
+def weigh(pos, m, c64, range2, row_start, row_j, row_g):
+    """g = sqrt(kappa) u at ``pos`` (N, 3) [a] of every entry of the full rows, 0 for a pair at or
+    beyond sqrt(range2) [a]. Each row weighs its own entries: g of (j, i) is exactly -g of (i, j)
+    (the separation is antisymmetric, m_i.m_j symmetric), so g g^T and every product are those of
+    rows filled from the half pairs."""
+    n = pos.shape[0]
+    for i in prange(n):
+        for e in range(row_start[i], row_start[i + 1]):
+            j = row_j[e]
+            dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c64)
+            r2 = dx * dx + dy * dy + dz * dz
+            gx = 0.0
+            gy = 0.0
+            gz = 0.0
+            if r2 < range2:
+                r = np.sqrt(r2)
+                mi_mj = np.float64(m[i, 0]) * m[j, 0] + np.float64(m[i, 1]) * m[j, 1] + np.float64(m[i, 2]) * m[j, 2]
+                w = np.sqrt(contact_stiffness(mi_mj, r, c64)) / r
+                gx = w * dx
+                gy = w * dy
+                gz = w * dz
+            row_g[e, 0] = gx
+            row_g[e, 1] = gy
+            row_g[e, 2] = gz
+
+
+@cpu_kernel
+def candidate_pairs(pos, start, index, c64, range2, own_start, half_j):
+    """The partners j > i of every half row i closer than sqrt(range2) [a], in row order."""
     n = pos.shape[0]
     for i in prange(n):
         e = own_start[i]
         for k in range(start[i], start[i + 1]):
             j = index[k]
             dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c64)
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 < range2:
-                r = np.sqrt(r2)
-                mi_mj = np.float64(m[i, 0]) * m[j, 0] + np.float64(m[i, 1]) * m[j, 1] + np.float64(m[i, 2]) * m[j, 2]
-                w = np.sqrt(contact_stiffness(mi_mj, r, c64)) / r
+            if dx * dx + dy * dy + dz * dz < range2:
                 half_j[e] = j
-                half_g[e, 0] = w * dx
-                half_g[e, 1] = w * dy
-                half_g[e, 2] = w * dz
                 e += 1
 
 
@@ -259,12 +280,30 @@ class ContactSolver:
         self.partial = [np.zeros(n_chunks(n)) for _ in range(3)]
         self.pinned = None
         self.s = 0.0
+        self.ref = None  # positions at which the candidate pairs were found
+        self.version = None  # the pair list they came from
         self.iterations = 0  # CG iterations so far, for benchmarks
 
-    def assemble(self, pos, start, index, m, pinned, c64, implicit_range, s):
+    def assemble(self, pos, start, index, m, pinned, c64, implicit_range, s, version=None):
         """The rows of the pairs of the half list (start, index) closer than ``implicit_range`` [a] at
-        ``pos`` (N, 3) [a], with the moments ``m`` (N, 3) [m0]; ``s`` = gamma dt [t_u]."""
-        range2 = implicit_range * implicit_range
+        ``pos`` (N, 3) [a], with the moments ``m`` (N, 3) [m0]; ``s`` = gamma dt [t_u].
+
+        The rows' pairs are the candidates within ``implicit_range`` + :data:`MARGIN`, found when
+        the pair list changes (``version``: any value that changes with it) or a particle has
+        moved MARGIN / 2 since they were found; each step only weighs them (:func:`weigh`)."""
+        moved = self.ref is not None and float(max_displacement2(pos, self.ref, c64)) > (0.5 * MARGIN) ** 2
+        if version is None or version != self.version or moved:
+            self._candidates(pos, start, index, c64, implicit_range + MARGIN)
+            self.version = version
+        weigh(pos, m, c64, implicit_range * implicit_range, self.row_start, self.row_j, self.row_w)
+        self.pinned = pinned
+        self.s = float(s)
+        block_inverses(self.row_start, self.row_w, self.s, self.minv)
+
+    def _candidates(self, pos, start, index, c64, radius):
+        """The full rows of the half list's pairs closer than ``radius`` [a] at ``pos`` (the
+        reference of the displacement test)."""
+        range2 = radius * radius
         count_own(pos, start, index, c64, range2, self.own)
         self.own_start[0] = 0
         np.cumsum(self.own, out=self.own_start[1:])
@@ -273,15 +312,14 @@ class ContactSolver:
             cap = max(size, 16) * 5 // 4
             self.half_j, self.half_g = np.zeros(cap, np.int32), np.zeros((cap, 3))
             self.row_j, self.row_w = np.zeros(2 * cap, np.int32), np.zeros((2 * cap, 3))
-        fill_own(pos, start, index, m, c64, range2, self.own_start, self.half_j, self.half_g)
+        candidate_pairs(pos, start, index, c64, range2, self.own_start, self.half_j)
         full_rows(self.own_start, self.half_j, self.half_g, self.counts, self.row_start, self.row_j, self.row_w)
-        self.pinned = pinned
-        self.s = float(s)
-        block_inverses(self.row_start, self.row_w, self.s, self.minv)
+        self.ref = pos.copy()
 
     def pairs(self) -> int:
-        """Contact pairs in the current rows."""
-        return int(self.row_start[-1]) // 2
+        """Pairs in the current rows closer than the implicit range (a nonzero weight)."""
+        g = self.row_w[:int(self.row_start[-1])]
+        return int(np.count_nonzero(np.any(g != 0.0, axis=1))) // 2
 
     def solve(self, b, x0, tol, max_iter, step):
         """k with (I + s K) k = b to relative residual ``tol`` (:func:`simcore.solvers.conjugate_gradients`,
