@@ -106,14 +106,14 @@ def test_steps_match_cpu(paper300, precision):
 # ---- the quick study's settings (multirate far field), 245 particles --------------
 
 def quick_study_params(**extra):
-    """config/config.yaml's ``fixed`` settings (dt 4e-7 s, one warm sweep, far_every 8,
-    r_split 4a, ...) at N = 245 and its shear rate 500 1/s; run length, sampling and
-    device settings dropped."""
+    """The Heun step at config/config.yaml's earlier quick settings (dt 4e-7 s, one warm sweep,
+    far_every 8, r_split 4a) at N = 245 and 500 1/s, the physics of config/config.yaml's ``fixed``
+    otherwise (run length, sampling, device and the time scheme dropped)."""
     config = yaml.safe_load((Path(__file__).parents[1] / "config" / "config.yaml").read_text())
-    assert 500 in config["sweep"]["shear_rate"]
-    run_only = ("t_end", "metrics_every", "checkpoint_every", "snapshot_every", "backend", "precision")
+    run_only = ("t_end", "metrics_every", "checkpoint_every", "snapshot_every", "backend", "precision", "time_scheme",
+                "implicit_tolerance", "dt")
     cfg = {k: v for k, v in config["fixed"].items() if k not in run_only}
-    p = make_params({**cfg, "N": 245, "shear_rate": 500.0, **extra})
+    p = make_params({**cfg, "N": 245, "shear_rate": 500.0, "dt": 4e-7, **extra})
     assert p.far_every == 8 and p.moment_init == "warm" and p.dipole_iterations == 1, "the quick study changed"
     return p
 

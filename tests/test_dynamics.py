@@ -68,12 +68,15 @@ def test_fixed_dipole_energy_never_rises_without_shear():
 THREADS = """
 import hashlib, numba, simcore
 assert numba.config.NUMBA_NUM_THREADS == 2, numba.config.NUMBA_NUM_THREADS
-cfg = {"N": 300, "t_end": 20 * 5e-8, "shear_rate": 500.0, "metrics_every": 5, "snapshot_every": 10}
+heun = {"N": 300, "t_end": 20 * 5e-8, "shear_rate": 500.0, "metrics_every": 5, "snapshot_every": 10}
+ros = dict(heun, time_scheme="rosenbrock", force_convention="paper", dt=4 * 4e-7 / 13, t_end=20 * 4 * 4e-7 / 13,
+           moment_init="warm", dipole_iterations=1, far_every=4, r_split=4.0, implicit_tolerance=1e-2)
 for threads in (1, 2):
     numba.set_num_threads(threads)
-    ds = simcore.run(cfg)
-    assert ds.attrs["numba_threads"] == threads
-    print(threads, *(hashlib.sha256(ds[n].values.tobytes()).hexdigest() for n in ("position", "moment", "stress", "c", "L")))
+    runs = [simcore.run(cfg) for cfg in (heun, ros)]
+    assert all(ds.attrs["numba_threads"] == threads for ds in runs)
+    print(threads, *(hashlib.sha256(ds[n].values.tobytes()).hexdigest() for ds in runs
+                     for n in ("position", "moment", "stress", "c", "L")))
 """
 
 

@@ -21,8 +21,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 import gpu_check as check  # noqa: E402
 import gpu_check_report as check_report  # noqa: E402
 
-SUMMARY = ROOT / "results" / "quick" / "summary.nc"
-STUDY = ["--config", "config/config.yaml", "--summary", "results/quick/summary.nc"]
+SUMMARY = ROOT / "results" / "quick" / "n10480" / "summary.nc"
+STUDY = ["--config", "config/config.yaml", "--summary", "results/quick/n10480/summary.nc"]
 
 
 def test_largest_n_from_memory():
@@ -50,7 +50,8 @@ def test_both_summary_readers_agree():
     import xarray as xr
 
     with xr.open_dataset(SUMMARY) as ds:
-        assert b[0]["stress"][0] == float(ds["stress_steady"].sel(N=10480, shear_rate=500.0))
+        assert b[0]["stress"][0] == float(ds["stress_steady"].sel(N=10480, shear_rate=500.0, force_convention="si")
+                                          .isel(seed=0))
     with pytest.raises(ValueError, match="no point"):
         check.read_cpu_summary(str(SUMMARY), 999, 500.0, metrics, reader="h5py")
 
@@ -143,7 +144,7 @@ def test_rehearsal_under_the_simulator(tmp_path):
     assert [(r["metric"], r["run"]) for r in ph["rows"]] == [
         (m, "cuda float32") for m in ("c_over_c0", "L_over_L0", "stress")]
     with xr.open_dataset(SUMMARY) as cpu:  # the committed CPU result, read independently of the check
-        want = float(cpu["c_over_c0_steady"].sel(N=10480, shear_rate=500.0))
+        want = float(cpu["c_over_c0_steady"].sel(N=10480, shear_rate=500.0, force_convention="si").isel(seed=0))
     assert ph["rows"][0]["cpu_steady"] == pytest.approx(want, rel=1e-12)
     md = (tmp_path / "gpu_check.md").read_text()
     for title in ("## Device", "## Agreement", "## Timings", "## Physics", "## Sections"):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import simcore
+import simcore.checkpoint
 from helpers import random_positions
 from simcore.cpu.implicit import ContactSolver
 from simcore.motion import ROS2_GAMMA
@@ -97,7 +98,7 @@ def test_the_solve_matches_a_dense_solve(cluster):
     solver = ContactSolver(len(pos))
     solver.assemble(pos, *half_list(pos, float(c.h)), m, pinned, c, p.implicit_range, s)
     b = np.random.default_rng(1).normal(size=(len(pos), 3))
-    k = solver.solve(b, np.zeros_like(b), 1e-13, 500, 0).copy()
+    k = solver.solve(b, 0, 1e-13, 500, 0).copy()
     dense = dense_matrix(pos, m, pinned, c, p.implicit_range, s)
     want = np.linalg.solve(dense, b.reshape(-1)).reshape(-1, 3)
     np.testing.assert_allclose(k, want, rtol=0, atol=1e-11 * np.abs(want).max())
@@ -167,3 +168,21 @@ def test_a_solve_that_does_not_converge_stops_the_run():
 def test_the_gamma_is_the_l_stable_root():
     # ROS2's stability function tends to (gamma^2 - 2 gamma + 1/2) / gamma^2 at z -> -inf: 0 for this gamma
     assert abs(ROS2_GAMMA ** 2 - 2 * ROS2_GAMMA + 0.5) < 1e-15
+
+
+def test_a_rosenbrock_run_resumes_bit_for_bit(tmp_path):
+    # the stages' warm starts (each stage's correction of the last step) are state: a resumed run
+    # carries them, and equals the run made without a stop
+    cfg = {"N": 300, "force_convention": "paper", "dt": 4 * 4e-7 / 13, "t_end": 30 * 4 * 4e-7 / 13,
+           "shear_rate": 500.0, "moment_init": "warm", "dipole_iterations": 1, "far_every": 4, "r_split": 4.0,
+           "time_scheme": "rosenbrock", "implicit_tolerance": 1e-2, "metrics_every": 3, "snapshot_every": 10,
+           "checkpoint_every": 7}
+    whole = simcore.run(cfg)
+    ckpt = tmp_path / "run.ckpt"
+    simcore.run(dict(cfg, t_end=15 * 4 * 4e-7 / 13), checkpoint=str(ckpt))  # leaves its checkpoint at step 14
+    state, _ = simcore.checkpoint.load(str(ckpt))
+    assert state["step"] == 14 and state["backend"]["implicit_carry"]["stage1"].shape == (300, 3)
+    resumed = simcore.run(cfg, checkpoint=str(ckpt))
+    assert resumed.attrs["resumed_from_step"] == 14
+    for name in ("position", "moment", "stress", "c"):
+        np.testing.assert_array_equal(resumed[name].values, whole[name].values, err_msg=name)

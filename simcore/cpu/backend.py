@@ -95,7 +95,15 @@ class CPUBackend(Backend):
             "moments": None if self._m is None else self._m.copy(),
             "ref": None if self.nl.ref is None else self.nl.ref.copy(),
             "far": None if self.far is None else {k: np.copy(v) for k, v in self.far.items()},
+            "implicit_carry": self._carry_state(),
         }
+
+    def _carry_state(self):
+        """The implicit stages' starting corrections (each stage's k - b of the last step), or None."""
+        carry = None if self.implicit is None else self.implicit.carry
+        if carry is None or carry[0] is None:
+            return None
+        return {"stage1": carry[0].copy(), "stage2": carry[1].copy()}
 
     @classmethod
     def restore(cls, p, dtype, state):
@@ -107,6 +115,9 @@ class CPUBackend(Backend):
         if state.get("far") is not None:
             be.far = dict(state["far"])
             be._near_buffers()
+        if state.get("implicit_carry") is not None and be.implicit is not None:
+            c = state["implicit_carry"]
+            be.implicit.carry = [np.array(c["stage1"], np.float64), np.array(c["stage2"], np.float64)]
         return be
 
     # ---- neighbour list -----------------------------------------------------------
@@ -120,6 +131,8 @@ class CPUBackend(Backend):
     def _reorder(self, order):
         """Apply the cell order ``order`` to every per-particle state array."""
         self.perm_version += 1
+        if self.implicit is not None and self.implicit.carry[0] is not None:
+            self.implicit.carry = [np.ascontiguousarray(c[order]) for c in self.implicit.carry]
         self.pos = np.ascontiguousarray(self.pos[order])
         self.pinned = np.ascontiguousarray(self.pinned[order])
         self.perm = self.perm[order]
@@ -316,7 +329,7 @@ class CPUBackend(Backend):
         self._contacts = None
         v1, v2 = self.vel
         kernels.velocities(self.pos, self.force[0], self.pinned, c, v1)
-        stage1 = v1 if self.implicit is None else self._implicit_stage(v1, v1, first=True)
+        stage1 = v1 if self.implicit is None else self._implicit_stage(v1, first=True)
         integrate.predict(self.pos, stage1, c, self.x_pred)
         if self.p.far_every == 1:
             self._update_list(at_step_start=False)
@@ -326,15 +339,15 @@ class CPUBackend(Backend):
         kernels.velocities(self.x_pred, f2, self.pinned, c, v2)
         if self.implicit is not None:  # k2 from V(x~) - 2 k1; x_{n+1} = x_n + dt/2 (3 k1 + k2)
             v2 -= 2.0 * self.k1
-            v2[...] = self._implicit_stage(v2, v2, first=False)
+            v2[...] = self._implicit_stage(v2, first=False)
             v1[...] = 3.0 * self.k1
         if integrate.correct_and_pin(self.pos, v1, v2, self.pinned, c):
             bad = ~np.isfinite(self.pos).all(axis=1)
             raise guard.non_finite(self.step_index, int(self.perm[int(np.argmax(bad))]), "position")
         self.step_index += 1
 
-    def _implicit_stage(self, b, x0, first):
-        """k (N, 3) [a / t_u] of one ROS2 stage, (I - g dt W) k = b from ``x0``; the first stage
+    def _implicit_stage(self, b, first):
+        """k (N, 3) [a / t_u] of one ROS2 stage, (I - g dt W) k = b; the first stage
         builds W at x_n from the step's pair list and moments and keeps k1 in ``self.k1``."""
         p, solver = self.p, self.implicit
         if first:
@@ -345,7 +358,7 @@ class CPUBackend(Backend):
                                                                                 self.perm_version)
             solver.assemble(self.pos, start, index, self._m, self.pinned, self.c64, p.implicit_range,
                             ROS2_GAMMA * float(self.c64.dt), version)
-        k = solver.solve(b, x0, p.implicit_tolerance, p.implicit_iterations, self.step_index)
+        k = solver.solve(b, 0 if first else 1, p.implicit_tolerance, p.implicit_iterations, self.step_index)
         if first:
             self.k1[...] = k
             return self.k1

@@ -50,13 +50,20 @@ def count_own(pos, start, index, c64, range2, own):
 
 
 @cpu_kernel
-def weigh(pos, m, c64, range2, row_start, row_j, row_g):
-    """g = sqrt(kappa) u at ``pos`` (N, 3) [a] of every entry of the full rows, 0 for a pair at or
-    beyond sqrt(range2) [a]. Each row weighs its own entries: g of (j, i) is exactly -g of (i, j)
-    (the separation is antisymmetric, m_i.m_j symmetric), so g g^T and every product are those of
-    rows filled from the half pairs."""
+def weigh(pos, m, c64, range2, s, row_start, row_j, row_g, minv):
+    """g = sqrt(kappa) u at ``pos`` (N, 3) [a] of every entry of the full rows (0 for a pair at or
+    beyond sqrt(range2) [a]), and each particle's preconditioner ``minv``: the six entries of
+    (I + s sum_e g_e g_e^T)^-1 over its row. Each row weighs its own entries: g of (j, i) is exactly
+    -g of (i, j) (the separation is antisymmetric, m_i.m_j symmetric), so g g^T and every product
+    are those of rows filled from the half pairs."""
     n = pos.shape[0]
     for i in prange(n):
+        a00 = 1.0
+        a01 = 0.0
+        a02 = 0.0
+        a11 = 1.0
+        a12 = 0.0
+        a22 = 1.0
         for e in range(row_start[i], row_start[i + 1]):
             j = row_j[e]
             dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c64)
@@ -74,6 +81,15 @@ def weigh(pos, m, c64, range2, row_start, row_j, row_g):
             row_g[e, 0] = gx
             row_g[e, 1] = gy
             row_g[e, 2] = gz
+            a00 += s * gx * gx
+            a01 += s * gx * gy
+            a02 += s * gx * gz
+            a11 += s * gy * gy
+            a12 += s * gy * gz
+            a22 += s * gz * gz
+        b = motion.sym3_inverse(a00, a01, a02, a11, a12, a22)
+        for k in range(6):
+            minv[i, k] = b[k]
 
 
 @cpu_kernel
@@ -143,41 +159,26 @@ def _precondition(m, i, rx, ry, rz):
             m[i, 2] * rx + m[i, 4] * ry + m[i, 5] * rz)
 
 
-@cpu_kernel
-def block_inverses(row_start, row_w, s, out):
-    """out[i] = the six entries of (I + s sum_e g_e g_e^T)^-1 over row i (the preconditioner)."""
-    n = out.shape[0]
-    for i in prange(n):
-        a00 = 1.0
-        a01 = 0.0
-        a02 = 0.0
-        a11 = 1.0
-        a12 = 0.0
-        a22 = 1.0
-        for e in range(row_start[i], row_start[i + 1]):
-            gx = row_w[e, 0]
-            gy = row_w[e, 1]
-            gz = row_w[e, 2]
-            a00 += s * gx * gx
-            a01 += s * gx * gy
-            a02 += s * gx * gz
-            a11 += s * gy * gy
-            a12 += s * gy * gz
-            a22 += s * gz * gz
-        b = motion.sym3_inverse(a00, a01, a02, a11, a12, a22)
-        for k in range(6):
-            out[i, k] = b[k]
+@cpu_func
+def _total(partial):
+    """The sum of the chunks' partial sums, in chunk order."""
+    acc = 0.0
+    for k in range(partial.shape[0]):
+        acc += partial[k]
+    return acc
 
 
 @cpu_kernel
-def cg_start(b, x, row_start, row_j, row_w, pinned, s, minv, r, z, partial_rz, partial_rr, partial_bb):
-    """r = b - (I + s K) x and z = M r on the free particles (0 on the pinned ones, whose x is set
-    to b); per chunk of CHUNK particles the partial sums of r.z, r.r and b.b over the free ones."""
+def cg_start(b, x0, x, row_start, row_j, row_w, pinned, s, minv, r, z, d, q, partial_rz, partial_rr, partial_bb):
+    """x = x0 on the free particles and b on the pinned ones; r = b - (I + s K) x and z = M r on the
+    free particles (0 on the pinned ones), d = q = 0. Returns (r.z, r.r, b.b) over the free
+    particles: per chunk of CHUNK particles in order, then the chunks in order."""
     n = b.shape[0]
-    for i in range(n):
-        if pinned[i] != 0:
-            for a in range(3):
-                x[i, a] = b[i, a]
+    for i in prange(n):
+        for a in range(3):
+            x[i, a] = x0[i, a] if pinned[i] == 0 else b[i, a]
+            d[i, a] = 0.0
+            q[i, a] = 0.0
     for k in prange(partial_rr.shape[0]):
         rz = 0.0
         rr = 0.0
@@ -205,12 +206,13 @@ def cg_start(b, x, row_start, row_j, row_w, pinned, s, minv, r, z, partial_rz, p
         partial_rz[k] = rz
         partial_rr[k] = rr
         partial_bb[k] = bb
+    return _total(partial_rz), _total(partial_rr), _total(partial_bb)
 
 
 @cpu_kernel
 def cg_product(z, d, q, beta, row_start, row_j, row_w, pinned, s, partial):
     """d = z + beta d and q = (I + s K) d, as q = (I + s K) z + beta q, on the free particles
-    (d and q stay 0 on the pinned ones); per chunk the partial sum of d.q."""
+    (d and q stay 0 on the pinned ones); returns d.q (per chunk, then over the chunks in order)."""
     n = z.shape[0]
     for k in prange(partial.shape[0]):
         acc = 0.0
@@ -230,11 +232,12 @@ def cg_product(z, d, q, beta, row_start, row_j, row_w, pinned, s, partial):
                     d[i, a] = 0.0
                     q[i, a] = 0.0
         partial[k] = acc
+    return _total(partial)
 
 
 @cpu_kernel
 def cg_update(x, r, z, d, q, alpha, minv, pinned, partial_rz, partial_rr):
-    """x += alpha d, r -= alpha q, z = M r; per chunk the partial sums of r.z and r.r."""
+    """x += alpha d, r -= alpha q, z = M r; returns (r.z, r.r) (per chunk, then over the chunks in order)."""
     n = x.shape[0]
     for k in prange(partial_rr.shape[0]):
         rz = 0.0
@@ -252,6 +255,7 @@ def cg_update(x, r, z, d, q, alpha, minv, pinned, partial_rz, partial_rr):
                 rr += r[i, 0] * r[i, 0] + r[i, 1] * r[i, 1] + r[i, 2] * r[i, 2]
         partial_rz[k] = rz
         partial_rr[k] = rr
+    return _total(partial_rz), _total(partial_rr)
 
 
 def n_chunks(n):
@@ -281,6 +285,7 @@ class ContactSolver:
         self.pinned = None
         self.s = 0.0
         self.ref = None  # positions at which the candidate pairs were found
+        self.carry = [None, None]  # each stage's k - b of the last step: the next solve's start (state)
         self.version = None  # the pair list they came from
         self.iterations = 0  # CG iterations so far, for benchmarks
 
@@ -295,10 +300,9 @@ class ContactSolver:
         if version is None or version != self.version or moved:
             self._candidates(pos, start, index, c64, implicit_range + MARGIN)
             self.version = version
-        weigh(pos, m, c64, implicit_range * implicit_range, self.row_start, self.row_j, self.row_w)
         self.pinned = pinned
         self.s = float(s)
-        block_inverses(self.row_start, self.row_w, self.s, self.minv)
+        weigh(pos, m, c64, implicit_range * implicit_range, self.s, self.row_start, self.row_j, self.row_w, self.minv)
 
     def _candidates(self, pos, start, index, c64, radius):
         """The full rows of the half list's pairs closer than ``radius`` [a] at ``pos`` (the
@@ -321,31 +325,29 @@ class ContactSolver:
         g = self.row_w[:int(self.row_start[-1])]
         return int(np.count_nonzero(np.any(g != 0.0, axis=1))) // 2
 
-    def solve(self, b, x0, tol, max_iter, step):
+    def solve(self, b, stage, tol, max_iter, step):
         """k with (I + s K) k = b to relative residual ``tol`` (:func:`simcore.solvers.conjugate_gradients`,
-        preconditioned by each particle's diagonal block), from ``x0``; the pinned particles' k is b.
-        Returns the work array that holds k."""
+        preconditioned by each particle's diagonal block); the pinned particles' k is b. The solve
+        starts from b plus ``carry[stage]``, the correction k - b of the same stage one step before
+        (stage 0 or 1), or from b. Returns the work array that holds k."""
         from ..solvers import conjugate_gradients
 
         w = self.work
         x, r, z, d, q = w["x"], w["r"], w["z"], w["d"], w["q"]
         pinned, minv, (p1, p2, p3) = self.pinned, self.minv, self.partial
         rows = (self.row_start, self.row_j, self.row_w, pinned, self.s)
-        x[...] = x0
+        carry = self.carry[stage]
+        x0 = b if carry is None else b + carry
 
         def start():
-            cg_start(b, x, *rows, minv, r, z, p1, p2, p3)
-            d[...] = 0.0
-            q[...] = 0.0
-            return float(np.sum(p1)), float(np.sum(p2)), float(np.sum(p3))
+            return cg_start(b, x0, x, *rows, minv, r, z, d, q, p1, p2, p3)
 
         def product(beta):
-            cg_product(z, d, q, beta, *rows, p1)
-            return float(np.sum(p1))
+            return cg_product(z, d, q, beta, *rows, p1)
 
         def update(alpha):
-            cg_update(x, r, z, d, q, alpha, minv, pinned, p1, p2)
-            return float(np.sum(p1)), float(np.sum(p2))
+            return cg_update(x, r, z, d, q, alpha, minv, pinned, p1, p2)
 
         self.iterations += conjugate_gradients(start, product, update, tol, max_iter, step)
+        self.carry[stage] = x - b
         return x

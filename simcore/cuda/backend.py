@@ -410,7 +410,7 @@ class CUDABackend(Backend):
         w = ct.work
         implicit.velocity_rows[blocks, BLOCK](self.vel, w["b"])
         k1 = w["k1"]
-        k1.copy_to_device(ct.solve(w["b"], w["b"], p.implicit_tolerance, p.implicit_iterations, self.step_index))
+        k1.copy_to_device(ct.solve(w["b"], 0, p.implicit_tolerance, p.implicit_iterations, self.step_index))
         fill[1, 1](ct.flag, 0)
         implicit.stage_predict[blocks, BLOCK](self.pos, k1, self.cg, self.x_pred, nl.ref, nl.lim2, ct.flag)
         if not self.multirate:
@@ -425,7 +425,7 @@ class CUDABackend(Backend):
                                              self.c, k1, self.report, f_held, held, w["b"])
 
         m2 = self._evaluate(self.x_pred, rows, launch)
-        k2 = ct.solve(w["b"], w["b"], p.implicit_tolerance, p.implicit_iterations, self.step_index)
+        k2 = ct.solve(w["b"], 1, p.implicit_tolerance, p.implicit_iterations, self.step_index)
         implicit.stage_correct[blocks, BLOCK](self.pos, k1, k2, self.pinned, self.cg, self.pos_new,
                                               self.pinned_new, nl.ref, nl.lim2, self.report, held, self.far_lim2)
         stale, early = self._read_report(self.x_pred, final=True)
@@ -556,6 +556,9 @@ class CUDABackend(Backend):
                 "h_far": far["h_far"].copy_to_host(), "f_far": far["f_far"].copy_to_host(),
                 "step": np.int64(far["step"]), "early": np.bool_(far["early"]),
             }
+        if self.implicit is not None and self.implicit.carried:
+            state["implicit_carry"] = {"stage1": self.implicit.carry[0].copy_to_host(),
+                                       "stage2": self.implicit.carry[1].copy_to_host()}
         return state
 
     @classmethod
@@ -575,6 +578,11 @@ class CUDABackend(Backend):
                       "f_far": cuda.to_device(np.ascontiguousarray(far["f_far"], be.dtype)),
                       "near": cuda.to_device(rows), "n_near": cuda.to_device(cnt.astype(np.int32)),
                       "step": int(far["step"]), "early": bool(far["early"])}
+        carry = state.get("implicit_carry")
+        if carry is not None and be.implicit is not None:
+            be.implicit.carry = [cuda.to_device(np.ascontiguousarray(carry["stage1"], np.float64)),
+                                 cuda.to_device(np.ascontiguousarray(carry["stage2"], np.float64))]
+            be.implicit.carried = True
         return be
 
     def neighbour_list_rebuilds(self):

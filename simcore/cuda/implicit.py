@@ -117,12 +117,21 @@ def block_inverses(row_w, n_row, s, out):
 
 
 @kernel
-def start_x(x0, b, pinned, x):
-    """x = x0 on the free particles, b on the pinned ones."""
+def start_x(carry, b, pinned, use_carry, x):
+    """x = b + carry (``use_carry``) or b on the free particles, b on the pinned ones."""
     i = cuda.grid(1)
     if i < x.shape[0]:
         for a in range(3):
-            x[i, a] = x0[i, a] if pinned[i] == 0 else b[i, a]
+            x[i, a] = b[i, a] + carry[i, a] if (pinned[i] == 0 and use_carry) else b[i, a]
+
+
+@kernel
+def keep_carry(x, b, carry):
+    """carry = x - b: the correction the next step's solve of the same stage starts from."""
+    i = cuda.grid(1)
+    if i < x.shape[0]:
+        for a in range(3):
+            carry[i, a] = x[i, a] - b[i, a]
 
 
 @kernel
@@ -259,6 +268,8 @@ class ContactSolver:
         self.minv = cuda.device_array((n, 6), np.float64)  # the block-Jacobi preconditioner
         self.partial = [cuda.device_array(grid(n), np.float64) for _ in range(3)]
         self.row_max = cuda.device_array(1, np.int32)
+        self.carry = [cuda.device_array((n, 3), np.float64), cuda.device_array((n, 3), np.float64)]
+        self.carried = False  # whether carry holds the last step's corrections (state)
         self.flag = cuda.device_array(1, np.int32)
         self.iterations = 0
 
@@ -283,9 +294,10 @@ class ContactSolver:
         self.pinned, self.s = pinned, float(s)
         block_inverses[grid(n), BLOCK](self.row_w, self.n_row, self.s, self.minv)
 
-    def solve(self, b, x0, tol, max_iter, step):
-        """k with (I + s K) k = b to relative residual ``tol`` from ``x0`` (device (N, 3) arrays),
-        preconditioned by each particle's diagonal block; returns the device array that holds k."""
+    def solve(self, b, stage, tol, max_iter, step):
+        """k with (I + s K) k = b to relative residual ``tol`` (device (N, 3) arrays), preconditioned
+        by each particle's diagonal block, from b plus the last step's correction of the same stage
+        (0 or 1), as on the CPU; returns the device array that holds k."""
         from ..solvers import conjugate_gradients
 
         w, n = self.work, self.n
@@ -293,7 +305,7 @@ class ContactSolver:
         rows = (self.row_j, self.row_w, self.n_row, self.pinned, self.s)
         p1, p2, p3 = self.partial
         blocks = grid(n)
-        start_x[blocks, BLOCK](x0, b, self.pinned, x)
+        start_x[blocks, BLOCK](self.carry[stage], b, self.pinned, 1 if self.carried else 0, x)
 
         def total(partial):
             return float(np.sum(partial.copy_to_host()))
@@ -311,4 +323,7 @@ class ContactSolver:
             return total(p1), total(p2)
 
         self.iterations += conjugate_gradients(start, product, update, tol, max_iter, step)
+        keep_carry[blocks, BLOCK](x, b, self.carry[stage])
+        if stage == 1:
+            self.carried = True
         return x
