@@ -54,7 +54,10 @@ def final_frame(path):
     import xarray as xr
 
     with xr.open_dataset(path) as ds:
-        return ds["position"].isel(frame=-1).values.copy(), ds["pinned"].isel(frame=-1).values.copy()
+        pos, pin = ds["position"], ds["pinned"]
+        if "frame" in pos.dims:  # a run file; final_state.nc holds one frame
+            pos, pin = pos.isel(frame=-1), pin.isel(frame=-1)
+        return pos.values.copy(), pin.values.copy()
 
 
 def main(argv=None):

@@ -334,14 +334,24 @@ def read_cpu_summary(path, n, rate, metrics, reader=None):
             j = np.flatnonzero(np.isclose(f["shear_rate"][:], rate))
             if i.size != 1 or j.size != 1:
                 raise ValueError(f"{path}: no point N = {n}, shear_rate = {rate}")
-            i, j = int(i[0]), int(j[0])
-            vals = {m: (float(f[f"{m}_steady"][i, j]), float(f[f"{m}_steady_std"][i, j])) for m in metrics}
-            return vals, float(f["seconds_per_step"][i, j]), f"h5py {h5py.__version__}"
+            index = [int(i[0]), int(j[0])]
+            if "force_convention" in f:  # a grid of both conventions: the si point (the GPU runs si)
+                names = [v.decode() if isinstance(v, bytes) else str(v) for v in f["force_convention"][:]]
+                index.append(names.index("si"))
+            if "seed" in f:
+                index.append(0)
+            index = tuple(index)
+            vals = {m: (float(f[f"{m}_steady"][index]), float(f[f"{m}_steady_std"][index])) for m in metrics}
+            return vals, float(f["seconds_per_step"][index]), f"h5py {h5py.__version__}"
     import netCDF4
     import xarray as xr
 
     with xr.open_dataset(path, engine="netcdf4") as ds:
         pt = ds.sel(N=n, shear_rate=rate)
+        if "force_convention" in pt.dims:  # a grid of both conventions: the si point (the GPU runs si)
+            pt = pt.sel(force_convention="si")
+        if "seed" in pt.dims:
+            pt = pt.isel(seed=0)
         vals = {m: (float(pt[f"{m}_steady"]), float(pt[f"{m}_steady_std"])) for m in metrics}
         return vals, float(pt["seconds_per_step"]), f"xarray {xr.__version__} + netCDF4 {netCDF4.__version__}"
 
@@ -365,8 +375,9 @@ def physics(rep, sizes, deadline, config_path, summary_path):
     fixed.pop("backend", None)
     n, rate = sizes.physics_n, sizes.physics_rate
     cpu_n = 10480 if sizes.extra else n
-    if cpu_n not in cfg["sweep"]["N"] or rate not in [float(r) for r in cfg["sweep"]["shear_rate"]]:
-        raise ValueError(f"{config_path}: the sweep has no point N = {cpu_n}, shear_rate = {rate}")
+    sweeps = [g["sweep"] for g in (cfg.get("grids") or {}).values()] or [cfg["sweep"]]
+    if not any(cpu_n in sw.get("N", []) and rate in [float(r) for r in sw.get("shear_rate", [])] for sw in sweeps):
+        raise ValueError(f"{config_path}: no sweep has the point N = {cpu_n}, shear_rate = {rate}")
     metrics = ("c_over_c0", "L_over_L0", "stress")
     cpu, cpu_sps, reader = read_cpu_summary(summary_path, cpu_n, rate, metrics)
     ph = rep.data["physics"]

@@ -106,7 +106,7 @@ if [ $BUDGET -lt 30 ]; then
     say "only ${LEFT} s left of ${LIMIT} s: no time for the check"
     exit 124
 fi
-STUDY=(--config config/config.yaml --summary results/quick/summary.nc)
+STUDY=(--config config/config.yaml --summary results/quick/n10480/summary.nc)
 say "python bench/gpu_check.py $OUT ${STUDY[*]} ${SIM[*]:-} --budget $BUDGET (hard limit $LEFT s)"
 set -o pipefail
 timeout -k 10 "$LEFT" $PY bench/gpu_check.py "$OUT" "${STUDY[@]}" ${SIM[@]+"${SIM[@]}"} --budget "$BUDGET" 2>&1 \

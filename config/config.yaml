@@ -1,11 +1,19 @@
-# The quick study: N = 1380 and 10480 at four shear rates, the paper's model
-# with the time step and dipole sweeps the accuracy study chose, over the paper's 2 ms.
-# `snakemake --cores 2` runs it (docs/pipeline.md).
+# The quick study: the paper's model (force_convention paper, every magnetic and contact
+# force x 4 pi) beside SI, at the paper's shear rates, over the paper's 2 ms, on the
+# Rosenbrock-W step with implicit contacts. `snakemake --cores 2` runs it
+# (docs/pipeline.md) and writes results/quick/REPRODUCTION.md, the verdict of this grid.
+# The full grid (N = 10480 at every rate, a strain of 2, N = 103100, the referee's
+# tests): `snakemake reproduction` (config/reproduction.yaml).
 study: quick
 
-sweep:
-  N: [1380, 10480]
-  shear_rate: [100, 200, 500, 1000]   # [1/s]
+# Two grids: N = 1380 at the five rates with three seeds, and N = 10480 at 500 1/s
+# (Figs. 5, 7 and 9 need two N; 500 1/s alone keeps the 10-minute budget).
+grids:
+  n10480:
+    sweep: {N: [10480], shear_rate: [500], force_convention: [si, paper], seed: [0]}
+    priority: 10            # the longest runs first
+  n1380:
+    sweep: {N: [1380], shear_rate: [50, 100, 200, 500, 1000], force_convention: [si, paper], seed: [0, 1, 2]}
 
 fixed:
   # The paper's physics (MODEL.md defaults, spelled out).
@@ -18,34 +26,31 @@ fixed:
   contact: 2.2              # in radii
   dipole_model: mutual
   repulsion_Q: contact
-  # Departures from the paper, chosen by the accuracy study
-  # (results/accuracy/CONCLUSION.md, table.md): an 8x longer time step and one
-  # warm-started Jacobi sweep per evaluation (the paper: dt = 5e-8 s, 3 cold
-  # sweeps). Variant x8_warm1 there: 8.9x cheaper per simulated time than the
-  # paper's settings and within 0.31 % of the reference (float64, dt = 1.25e-8 s,
-  # CG-converged dipoles) on every steady figure metric, where the paper's
-  # settings themselves are off by up to 11 % (L/L0, the 3 cold sweeps leave
-  # ~3 % error in the moments). dt = 4e-7 s is 4x below the smallest unstable
-  # step found (1.6e-6 s).
-  dt: 4.0e-7                # [s]
+  # Departures from the paper, chosen by the accuracy study (results/accuracy/CONCLUSION.md):
+  # the Rosenbrock-W step with the contact stiffness implicit (docs/MODEL.md) at 4x the
+  # earlier quick step of 4e-7 s (under paper / 13: scale_dt below), one warm-started
+  # Jacobi sweep per evaluation, the far field beyond 4a held 8 steps, the stage solves
+  # to a relative residual of 1e-2.
+  time_scheme: rosenbrock
+  dt: 1.6e-6                # [s] under si; 1.6e-6 / 13 s under paper
+  implicit_tolerance: 1.0e-2
   moment_init: warm
   dipole_iterations: 1
-  # Departure: the multirate far field (docs/MODEL.md), variant x8_warm1_f8_r4 of
-  # results/accuracy/multirate.md: pairs beyond 4a held for 8 steps. Within
-  # 0.80 % of the reference on every steady metric (x8_warm1 alone: 0.31 %),
-  # time-series error 2.3 % (4.4 %), 3.1x cheaper per step at N = 10480.
   far_every: 8
   r_split: 4.0              # in radii
-  # The paper's span, 2 ms: chain formation (~0.2 ms at 100 kA/m) and a strain
-  # of 0.2-2.
-  t_end: 2.0e-3             # [s]
+  t_end: 2.0e-3             # [s] the span of the paper's figures
   seed: 0
   # No backend: the profile sets it (docs/pipeline.md "Profiles"); the run
   # file records the one each run took.
   precision: auto           # float64 on the CPU, float32 on CUDA
-  metrics_every: 10         # one sample every 4 us
+  metrics_every: 2          # one sample every 3.2 us (26 steps under paper)
+  topology: "on"            # the verdict reads L under both readings and the load paths
   checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
 
+# dt and metrics_every scaled with the force convention (simcore.timescales.aligned_dt):
+# dt / 13 and metrics_every x 13 under paper, so that both sample at the same times.
+scale_dt: true
+figures: [fig3, fig4, fig5, fig6, fig7, fig8, fig9]
 snapshots: first_last       # frames at step 0 and the last step (Fig. 3)
 steady_fraction: 0.5        # steady values: mean over the last half of each run
 

@@ -82,7 +82,7 @@ stability:
       n1380_g2000: {N: 1380, shear_rate: 2000}
       n10480_g500: {N: 10480, shear_rate: 500}
     # the quick study's final state (its t_end): an input of the spectral rule
-    quick_final_state: results/quick/final_state.nc
+    quick_final_state: results/quick/n10480/final_state.nc
     # close-packed clusters of touching spheres (nearest centres 2a apart):
     # a straight chain of `size` spheres along the field, or the lattice sites
     # within `radius` [a] of a site

@@ -12,8 +12,9 @@ import pytest
 from conftest import snakemake as run_snakemake
 
 REPO = Path(__file__).resolve().parents[1]
-FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "profile", "topology", "chain_sizes")
-DATASETS = ("timeseries.nc", "summary.nc", "final_state.nc", "table1.csv")
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
+GRIDS = ("n1380", "n10480")  # the quick study's grids (config/config.yaml)
+DATASETS = ("timeseries.nc", "summary.nc", "final_state.nc")
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -27,9 +28,11 @@ def report(tmp_path_factory):
     shutil.copy(REPO / "Snakefile", wd / "Snakefile")
     for name in ("workflow", "config"):
         shutil.copytree(REPO / name, wd / name, ignore=shutil.ignore_patterns("__pycache__", "site"))
-    (wd / "results" / "quick").mkdir(parents=True)
-    for name in DATASETS:  # what a fresh clone has: the committed datasets, no runs
-        shutil.copy(REPO / "results" / "quick" / name, wd / "results" / "quick" / name)
+    for grid in GRIDS:  # what a fresh clone has: the committed datasets, no runs
+        (wd / "results" / "quick" / grid).mkdir(parents=True)
+        for name in DATASETS:
+            shutil.copy(REPO / "results" / "quick" / grid / name, wd / "results" / "quick" / grid / name)
+    shutil.copy(REPO / "results" / "quick" / "table1.csv", wd / "results" / "quick" / "table1.csv")
     snakemake(wd, "figures", "--cores", "2", "--config", "from_datasets=True", "--forceall")  # independent figure jobs
     out = snakemake(wd, "--report", "report.html", "--config", "from_datasets=True")
     assert "Report created" in out.stdout + out.stderr
@@ -45,12 +48,13 @@ def embedded_pngs(html: str) -> list[bytes]:
 def test_report_embeds_every_figure(report):
     wd, html = report
     pngs = embedded_pngs(html)
-    figures = {fig: (wd / "results" / "quick" / "figures" / f"{fig}.png").read_bytes() for fig in FIGURES}
+    figures = {(grid, fig): (wd / "results" / "quick" / grid / "figures" / f"{fig}.png").read_bytes()
+               for grid in GRIDS for fig in FIGURES}
     assert all(p.startswith(PNG) for p in pngs)
-    for fig, data in figures.items():
-        assert data in pngs, f"{fig}.png is not embedded"
-        assert f"results/quick/figures/{fig}.png" in html
-        text = (wd / "results" / "quick" / "figures" / f"{fig}.txt").read_text()
+    for (grid, fig), data in figures.items():
+        assert data in pngs, f"{grid}/{fig}.png is not embedded"
+        assert f"results/quick/{grid}/figures/{fig}.png" in html
+        text = (wd / "results" / "quick" / grid / "figures" / f"{fig}.txt").read_text()
         plain = re.match(r"[ -~]*", text).group(0)  # up to the first character HTML or JSON would escape
         plain = re.split(r"[<>&\"\\]", plain)[0]
         assert len(plain) > 20 and plain in html, fig  # the script's own caption

@@ -64,7 +64,7 @@ def test_study_and_point_split_one_way(families):
 def test_point_names():
     assert point_name({"N": 10480, "shear_rate": 500.0, "dt": 5e-8, "repulsion_Q": "paper_eq15"}) == \
         "N~10480/shear_rate~500/dt~5e-08/repulsion_Q~paper_eq15"
-    spec = main(sweep={}, fixed={"N": 300, "shear_rate": 200})  # nothing swept: named by N and the shear rate
+    spec = main(sweep={}, grids={}, fixed={"N": 300, "shear_rate": 200})  # nothing swept: named by N and the shear rate
     assert list(spec.points) == ["N~300/shear_rate~200"] and spec.dims == ("N", "shear_rate")
 
 
@@ -72,16 +72,24 @@ def test_point_names():
 
 def test_the_quick_spec():
     spec = main()
-    assert spec.name == "quick" and spec.results == "results/quick" and len(spec.points) == 8
-    assert spec.dims == ("N", "shear_rate") and spec.figures[0] == "fig3"
-    assert spec.coord_attrs["shear_rate"] == {"units": "1/s", "long_name": simcore.SPEC["shear_rate"].doc}
-    first = spec.points["N~1380/shear_rate~100"]
-    assert first["snapshot_every"] == 5000 and first["backend"] == "auto" and first["dt"] == 4e-7
-    # the parameters common to every run: all but the swept ones (the aggregated datasets' attributes)
-    assert list(spec.fixed) == [k for k in first if k not in ("N", "shear_rate")]
-    assert spec.final_state_points()[0] == "N~10480/shear_rate~500"
+    assert spec.name == "quick" and spec.results == "results/quick" and not spec.points
+    assert list(spec.parts) == ["n10480", "n1380"]
+    n1380, n10480 = spec.part("n1380"), spec.part("n10480")
+    assert (n1380.name, n1380.results, len(n1380.points)) == ("quick/n1380", "results/quick/n1380", 30)
+    assert len(n10480.points) == 2 and n10480.priority > n1380.priority  # the longest runs first
+    assert n1380.dims == ("N", "shear_rate", "force_convention", "seed") and n1380.figures[0] == "fig3"
+    si = n1380.points["N~1380/shear_rate~100/force_convention~si/seed~0"]
+    paper = n1380.points["N~1380/shear_rate~100/force_convention~paper/seed~0"]
+    assert si["time_scheme"] == "rosenbrock" and si["dt"] == 1.6e-6 and si["metrics_every"] == 2
+    # the paper's convention: dt / 13, a sample at the same times (simcore.timescales.aligned_dt)
+    assert paper["dt"] == pytest.approx(1.6e-6 / 13, rel=1e-15) and paper["metrics_every"] == 26
+    assert si["snapshot_every"] == 1250 and si["backend"] == "auto"
+    # the parameters common to every run (the aggregated datasets' attributes): dt, the sampling and
+    # the snapshots differ between the conventions
+    assert list(n1380.fixed) == [k for k in si if k not in ("N", "shear_rate", "force_convention", "seed")
+                                 and si[k] == paper[k]]
+    assert n10480.final_state_points()[0] == "N~10480/shear_rate~500/force_convention~si/seed~0"
     assert spec.settings["bench"]["N"] == [1380, 10480]
-    assert spec.run("N~1380/shear_rate~100").params == first and spec.priority_of("N~1380/shear_rate~100") == 0
 
 
 def test_a_main_study_may_not_take_a_side_studys_name():
@@ -125,13 +133,13 @@ def test_the_accuracy_runs_are_those_of_its_dataset(families):
     recorded = {(str(c), str(v)) for c in ds["case"].values for v in ds["variant"].values
                 if float(ds["span"].sel(case=c, variant=v)) > 0}
     mine = {(c["case"], c["variant"]): p for p, c in spec.coords.items()}
-    # the multirate variants came later (their runs: bench/multirate_accuracy.py, results/accuracy/multirate.md)
-    assert {k for k in mine if k not in recorded} == {(c, v) for c, v in mine
-                                                      if spec.settings["variants"][v]["group"] == "multirate"}
+    assert set(mine) == recorded
     for case, variant in recorded:
         prm = spec.points[mine[(case, variant)]]
         sel = ds.sel(case=case, variant=variant)
-        assert float(sel["dt"]) == prm["dt"] and float(sel["span"]) == prm["t_end"], (case, variant)
+        scale = spec.settings["cases"][case].get("time_scale", 1)  # the dataset's time axis: the run's x scale
+        assert float(sel["dt"]) == prm["dt"], (case, variant)
+        assert float(sel["span"]) == pytest.approx(prm["t_end"] * scale, rel=1e-12), (case, variant)
     ref = "case~n1380_g0/variant~reference"
     assert spec.priority_of(ref) > spec.priority_of("case~n1380_g0/variant~paper")
     assert spec.run("case~n1380_g0/variant~perturbed").perturb == 1e-6
@@ -157,23 +165,29 @@ def test_the_reproduction_grids(families):
     paper_rates = yaml.safe_load((REPO / "config/paper.yaml").read_text())["sweep"]["shear_rate"]
     quick = catalog.check_main(yaml.safe_load((REPO / "config/config.yaml").read_text()))["fixed"]
     base = spec.settings["base"]
-    # the quick study's settings, the topology recorded; N and the seed are swept
-    assert set(base) ^ set(quick) == {"N", "topology", "seed"}
+    # the quick study's settings (N swept there), and skin 1a
+    assert set(base) ^ set(quick) == {"N", "skin"}
     assert {k: v for k, v in base.items() if k in quick} == {k: v for k, v in quick.items() if k in base}
     assert base["topology"] == "on" and base["checkpoint_every"] > 0 and spec.settings["snapshots"] == "first_last"
     grids = spec.parts
-    assert list(grids) == ["n1380", "n10480", "strain", "n103100"]
-    assert {g: len(p.points) for g, p in grids.items()} == {"n1380": 30, "n10480": 10, "strain": 10, "n103100": 1}
-    for grid in grids.values():
+    assert list(grids) == ["n1380", "n10480", "strain", "method1380", "method10480", "formation", "n103100"]
+    assert {g: len(p.points) for g, p in grids.items()} == {"n1380": 30, "n10480": 10, "strain": 10, "method1380": 12,
+                                                           "method10480": 2, "formation": 12, "n103100": 2}
+    for name in ("n1380", "n10480", "strain", "n103100"):
+        grid = grids[name]
         assert list(grid.sweep["shear_rate"]) == paper_rates or grid.name.endswith("n103100")
         assert "force_convention" in grid.dims and grid.figures == ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
         for point, prm in grid.points.items():
             n = 13 if prm["force_convention"] == "paper" else 1  # aligned_dt: ceil(4 pi)
-            assert prm["dt"] == pytest.approx(4e-7 / n, rel=1e-15) and prm["metrics_every"] == 10 * n, point
-            assert prm["topology"] == "on" and prm["far_every"] == 8 and prm["moment_init"] == "warm"
+            assert prm["dt"] == pytest.approx(1.6e-6 / n, rel=1e-15) and prm["metrics_every"] == 2 * n, point
+            assert prm["topology"] == "on" and prm["far_every"] == 8 and prm["time_scheme"] == "rosenbrock"
+    for point, prm in grids["method1380"].points.items():  # the paper's own method: no scaling
+        assert (prm["dt"], prm["time_scheme"], prm["dipole_iterations"], prm["moment_init"], prm["far_every"],
+                prm["metrics_every"]) == (5e-8, "heun", 3, "cold", 1, 20), point
+    for point, prm in grids["formation"].points.items():  # a sample every 1 us under both conventions
+        assert prm["dt"] == 2.5e-7 and prm["metrics_every"] == 4, point
     assert grids["n103100"].priority < min(g.priority for g in grids.values() if g is not grids["n103100"])
-    assert list(grids["n103100"].coords.values()) == [{"N": 103100, "shear_rate": 500.0, "force_convention": "paper",
-                                                       "seed": 0}]
+    assert [c["force_convention"] for c in grids["n103100"].coords.values()] == ["si", "paper"]
 
 
 def test_the_strain_grid_continues_the_2_ms_runs(families):
