@@ -45,6 +45,7 @@ def split(cfg):
 
 def make_timer(N, precision, cfg, initial=None):
     config, tune = split(cfg)
+    precision = config.pop("precision", precision)  # a setting's own precision=... wins
     timer = StepTimer(bench_config(N, "cpu", precision, **config), initial)
     return timer, int(tune.get("chunksize", 0))
 

@@ -280,6 +280,10 @@ accuracy:
       group: rosenbrock
       set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 2, r_split: 4.0, time_scheme: rosenbrock}
       runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long}
+    ros_x4_tol1e-2_f32:     # the quick study's settings (config/config.yaml)
+      group: rosenbrock
+      set: {dt: 1.6e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, implicit_tolerance: 1.0e-2, skin: 1.0, precision: float32}
+      runs: {n1380_g0: long, n1380_g500: long, p1380_g0: long, p1380_g500: long, n10480_g500: short}
     ros_x8_f32:
       group: rosenbrock
       set: {dt: 3.2e-6, dipole_iterations: 1, moment_init: warm, far_every: 8, r_split: 4.0, time_scheme: rosenbrock, precision: float32}

@@ -30,7 +30,8 @@ fixed:
   # the Rosenbrock-W step with the contact stiffness implicit (docs/MODEL.md) at 4x the
   # earlier quick step of 4e-7 s (under paper / 13: scale_dt below), one warm-started
   # Jacobi sweep per evaluation, the far field beyond 4a held 8 steps, the stage solves
-  # to a relative residual of 1e-2.
+  # to a relative residual of 1e-2, the pair arithmetic in float32 (the accuracy study's
+  # ros_x4_tol1e-2_f32), and a Verlet skin of 1a (fewer rebuilds at the larger step).
   time_scheme: rosenbrock
   dt: 1.6e-6                # [s] under si; 1.6e-6 / 13 s under paper
   implicit_tolerance: 1.0e-2
@@ -42,7 +43,8 @@ fixed:
   seed: 0
   # No backend: the profile sets it (docs/pipeline.md "Profiles"); the run
   # file records the one each run took.
-  precision: auto           # float64 on the CPU, float32 on CUDA
+  precision: float32        # the pair arithmetic; positions and the stages are float64
+  skin: 1.0                 # [a]
   metrics_every: 2          # one sample every 3.2 us (26 steps under paper)
   topology: "on"            # the verdict reads L under both readings and the load paths
   checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint

@@ -12,7 +12,7 @@
 reproduction:
   # The quick study's settings (config/config.yaml `fixed`: the Rosenbrock-W step at
   # 1.6e-6 s, one warm-started sweep, the far field held 8 steps beyond 4a, the stage
-  # solves to 1e-2, skin 1a) over the paper's 2 ms, the topology recorded (the verdict
+  # solves to 1e-2, float32 pair arithmetic, skin 1a) over the paper's 2 ms, the topology recorded (the verdict
   # reads L under both readings and the load paths). Every run is this with its grid's
   # point (and its grid's `set`).
   base:
@@ -36,7 +36,7 @@ reproduction:
     r_split: 4.0              # in radii
     t_end: 2.0e-3             # [s] the span of the paper's figures
     seed: 0
-    precision: auto           # float64 on the CPU, float32 on CUDA; the profile sets the backend
+    precision: float32        # the pair arithmetic (positions and the stages: float64); the profile sets the backend
     metrics_every: 2          # at the reference dt: one sample every 3.2 us (kept per run)
     topology: "on"
     checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
@@ -71,13 +71,13 @@ reproduction:
     # scaling), 3 cold sweeps, every pair every step, Heun's step, a sample every 1 us.
     method1380:
       sweep: {N: [1380], shear_rate: [50, 500], force_convention: [si, paper], seed: [0, 1, 2]}
-      set: {time_scheme: heun, dt: 5.0e-8, dipole_iterations: 3, moment_init: cold, far_every: 1, skin: 0.5,
+      set: {time_scheme: heun, dt: 5.0e-8, dipole_iterations: 3, moment_init: cold, far_every: 1, skin: 0.5, precision: float64,
             metrics_every: 20}
       scale_dt: false
       role: method
     method10480:
       sweep: {N: [10480], shear_rate: [500], force_convention: [si, paper], seed: [0]}
-      set: {time_scheme: heun, dt: 5.0e-8, dipole_iterations: 3, moment_init: cold, far_every: 1, skin: 0.5,
+      set: {time_scheme: heun, dt: 5.0e-8, dipole_iterations: 3, moment_init: cold, far_every: 1, skin: 0.5, precision: float64,
             metrics_every: 20}
       scale_dt: false
       role: method

@@ -165,8 +165,8 @@ def test_the_reproduction_grids(families):
     paper_rates = yaml.safe_load((REPO / "config/paper.yaml").read_text())["sweep"]["shear_rate"]
     quick = catalog.check_main(yaml.safe_load((REPO / "config/config.yaml").read_text()))["fixed"]
     base = spec.settings["base"]
-    # the quick study's settings (N swept there), and skin 1a
-    assert set(base) ^ set(quick) == {"N", "skin"}
+    # the quick study's settings (N swept there)
+    assert set(base) ^ set(quick) == {"N"}
     assert {k: v for k, v in base.items() if k in quick} == {k: v for k, v in quick.items() if k in base}
     assert base["topology"] == "on" and base["checkpoint_every"] > 0 and spec.settings["snapshots"] == "first_last"
     grids = spec.parts
