@@ -6,14 +6,15 @@
 # tests): `snakemake reproduction` (config/reproduction.yaml).
 study: quick
 
-# Two grids: N = 1380 at the five rates with three seeds, and N = 10480 at 500 1/s
-# (Figs. 5, 7 and 9 need two N; 500 1/s alone keeps the 10-minute budget).
+# Two grids: N = 1380 at the five rates with two seeds, and N = 10480 at 500 1/s
+# (Figs. 5, 7 and 9 need two N). The 10-minute budget on a 2-core Zen 3 sets the grid:
+# with three seeds at N = 1380 the command took 11 min 01 s from a cold cache.
 grids:
   n10480:
     sweep: {N: [10480], shear_rate: [500], force_convention: [si, paper], seed: [0]}
     priority: 10            # the longest runs first
   n1380:
-    sweep: {N: [1380], shear_rate: [50, 100, 200, 500, 1000], force_convention: [si, paper], seed: [0, 1, 2]}
+    sweep: {N: [1380], shear_rate: [50, 100, 200, 500, 1000], force_convention: [si, paper], seed: [0, 1]}
 
 fixed:
   # The paper's physics (MODEL.md defaults, spelled out).

@@ -75,7 +75,7 @@ def test_the_quick_spec():
     assert spec.name == "quick" and spec.results == "results/quick" and not spec.points
     assert list(spec.parts) == ["n10480", "n1380"]
     n1380, n10480 = spec.part("n1380"), spec.part("n10480")
-    assert (n1380.name, n1380.results, len(n1380.points)) == ("quick/n1380", "results/quick/n1380", 30)
+    assert (n1380.name, n1380.results, len(n1380.points)) == ("quick/n1380", "results/quick/n1380", 20)
     assert len(n10480.points) == 2 and n10480.priority > n1380.priority  # the longest runs first
     assert n1380.dims == ("N", "shear_rate", "force_convention", "seed") and n1380.figures[0] == "fig3"
     si = n1380.points["N~1380/shear_rate~100/force_convention~si/seed~0"]
