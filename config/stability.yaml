@@ -55,8 +55,8 @@ stability:
   # (config/config.yaml `fixed`); dt in multiples of the quick study's step, aligned to the
   # convention (4e-7 s under si, 4e-7 s / 13 under paper), up to 32x.
   schemes:
-    fixed: {precision: float64, k_rep: 20.0, dipole_model: mutual, dipole_iterations: 1, moment_init: warm,
-            far_every: 8, r_split: 4.0}
+    fixed: {precision: float32, k_rep: 20.0, dipole_model: mutual, dipole_iterations: 1, moment_init: warm,
+            far_every: 8, r_split: 4.0, skin: 1.0, implicit_tolerance: 1.0e-2}
     settings:
       time_scheme: [heun, rosenbrock]
       force_convention: [si, paper]

@@ -1,13 +1,34 @@
 study: quick
-sweep:
-  N:
-  - 1380
-  - 10480
-  shear_rate:
-  - 100
-  - 200
-  - 500
-  - 1000
+grids:
+  n10480:
+    sweep:
+      N:
+      - 10480
+      shear_rate:
+      - 500
+      force_convention:
+      - si
+      - paper
+      seed:
+      - 0
+    priority: 10
+  n1380:
+    sweep:
+      N:
+      - 1380
+      shear_rate:
+      - 50
+      - 100
+      - 200
+      - 500
+      - 1000
+      force_convention:
+      - si
+      - paper
+      seed:
+      - 0
+      - 1
+    priority: 0
 fixed:
   phi: 0.25
   a: 3.5e-06
@@ -18,16 +39,29 @@ fixed:
   contact: 2.2
   dipole_model: mutual
   repulsion_Q: contact
-  dt: 4.0e-07
+  time_scheme: rosenbrock
+  dt: 1.6e-06
+  implicit_tolerance: 0.01
   moment_init: warm
   dipole_iterations: 1
   far_every: 8
   r_split: 4.0
   t_end: 0.002
   seed: 0
-  precision: auto
-  metrics_every: 10
+  precision: float32
+  skin: 1.0
+  metrics_every: 2
+  topology: 'on'
   checkpoint_every: 500
+scale_dt: true
+figures:
+- fig3
+- fig4
+- fig5
+- fig6
+- fig7
+- fig8
+- fig9
 snapshots: first_last
 steady_fraction: 0.5
 bench:
@@ -38,4 +72,5 @@ bench:
   repeats: 5
   backend: cpu
   precision: null
+sweep: {}
 backend: auto
