@@ -168,8 +168,8 @@ def c_rows(data):
         for grid, n in systems(data, data_ext(data)):
             s, ts = data[grid]
             rates = s["shear_rate"].values
-            for r, target, tol, which in ((rates.min(), C_LOW, C_LOW_TOL, "lowest"),
-                                          (rates.max(), C_HIGH, C_HIGH_TOL, "highest")):
+            ends = ((rates.min(), C_LOW, C_LOW_TOL, "lowest"), (rates.max(), C_HIGH, C_HIGH_TOL, "highest"))
+            for r, target, tol, which in (ends if rates.size > 1 else ()):  # Fig. 6 needs a range of rates
                 m, sd, _ = scalar(pick(s, "c_over_c0_steady", conv, n, shear_rate=r))
                 out.append(row(f"steady c/c0 at the {which} shear rate ({r:g} 1/s)", "6", f"{target:g}",
                                f"± {tol:g}", conv, n, fmt(m, sd), abs(m - target) <= tol))
