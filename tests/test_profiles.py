@@ -59,12 +59,13 @@ def simulate_resources(*args) -> dict:
     proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--forceall", *args], cwd=REPO,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    jobs = re.findall(r"rule simulate:.*?wildcards: study=\w+, point=N~(\d+)/shear_rate~\d+.*?resources: ([^\n]+)",
-                      proc.stdout, re.S)
+    jobs = re.findall(r"rule simulate:.*?wildcards: study=[\w/]+, point=N~(\d+)/shear_rate~\d+"
+                      r"(?:/force_convention~(\w+))?.*?resources: ([^\n]+)", proc.stdout, re.S)
     seen = {}
-    for n, res in jobs:
+    for n, conv, res in jobs:
         values = dict(kv.split("=", 1) for kv in res.split(", "))
-        seen.setdefault(int(n), set()).add((int(values["mem_mb"]), int(values["runtime"])))
+        key = int(n) if not conv else (int(n), conv)
+        seen.setdefault(key, set()).add((int(values["mem_mb"]), int(values["runtime"])))
     assert all(len(v) == 1 for v in seen.values())
     return {n: v.pop() for n, v in seen.items()}
 
@@ -75,15 +76,17 @@ def test_simulate_jobs_ask_memory_and_time_from_N():
     for n, got in paper.items():  # paper.yaml: backend cuda, 40000 steps
         assert got == expected(n, 40000, cpu=False), n
     assert paper[1000000] == (5598, 1750)
-    # config/config.yaml names no backend, 2 ms at dt = 4e-7 s: without a profile the runs
-    # are auto (the CPU's time limit bounds both), the gpu-local profile makes them cuda
+    # config/config.yaml names no backend, 2 ms at dt = 1.6e-6 s (si: 1250 steps) and 1.6e-6 s / 13
+    # (paper: 16250): without a profile the runs are auto (the CPU's time limit bounds both), the
+    # gpu-local profile makes them cuda
+    steps = {"si": 1250, "paper": 16250}
     quick = simulate_resources()
-    assert sorted(quick) == [1380, 10480]
-    for n, got in quick.items():
-        assert got == expected(n, 5000, cpu=True), n
+    assert sorted(quick) == [(n, c) for n in (1380, 10480) for c in ("paper", "si")]
+    for (n, conv), got in quick.items():
+        assert got == expected(n, steps[conv], cpu=True), (n, conv)
     quick_gpu = simulate_resources("--profile", "workflow/profiles/gpu-local")
-    for n, got in quick_gpu.items():
-        assert got == expected(n, 5000, cpu=False), n
+    for (n, conv), got in quick_gpu.items():
+        assert got == expected(n, steps[conv], cpu=False), (n, conv)
 
 
 # ---- every rule whose jobs run simcore is named in every profile ------------------------

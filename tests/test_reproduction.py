@@ -93,8 +93,11 @@ def test_the_numbers_in_the_table_are_the_ones_put_in(grids, tmp_path):
     assert find("steady c/c0 at the lowest", "paper", 1380)["ours"] == "1.15 ± 0.0011"
     assert find("steady c/c0 at the highest", "si", 10480)["ours"] == "1.28"
     assert find("c/c0 at 0.2 ms", "paper", 10480)["ours"] == "1.2"
-    assert find("peak plate stress [kPa]", "si", 1380)["ours"].startswith("50: 0.7")
-    assert find("peak plate stress, N = 10480", "paper", "both")["ours"] == "largest difference 8 %"
+    windowed = find("plate stress [kPa], windowed peak", "si", 1380)["ours"]
+    assert windowed.startswith("50: 0.7") and "(strain 0.1, not judged)" in windowed  # 2 ms at 50 1/s
+    assert "500: 0.701" in windowed and "not judged" not in windowed.split("500:")[1]
+    # N compared at the same seed (0): 6.5 against 6.0 kPa
+    assert find("windowed peak of the plate stress, N = 10480", "paper", "both")["ours"] == "largest difference 8 %"
     assert find("chain-formation time", "si", 1380)["ours"].startswith("0.501 ± 0.0005")
     assert "N = 1380: 0.06" in find("relative stress fluctuation", "paper", "both")["ours"]
 

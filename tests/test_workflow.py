@@ -298,7 +298,7 @@ def test_side_study_configs_are_read_only_when_asked_for(tmp_path):
         edit(cfg[name])
         path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     out = snakemake(wd, "-n")
-    assert job_counts(out.stdout)["simulate"] == 8
+    assert job_counts(out.stdout)["simulate"] == 22  # the quick study's two grids
     bad = snakemake(wd, "-n", "sensitivity", check=False)
     assert bad.returncode != 0
     assert ("config/sensitivity.yaml: sensitivity: base.H00: not a simcore parameter (did you mean H0?)"
@@ -311,8 +311,9 @@ def test_reproduction_dry_run_lists_its_jobs(tmp_path):
     N = 103100 last."""
     out = snakemake(workdir(tmp_path), "-n", "reproduction")
     counts = job_counts(out.stdout)
-    assert counts["simulate"] == 30 + 10 + 8 + 1
-    assert counts["aggregate"] == 4 and counts["figure"] == 4 * 6 and counts["reproduction_report"] == 1
+    # n1380, n10480, strain (its 1000 1/s runs are n1380's), method1380, method10480, formation, n103100
+    assert counts["simulate"] == 30 + 10 + 8 + 12 + 2 + 12 + 2
+    assert counts["aggregate"] == 7 and counts["figure"] == 7 * 6 and counts["reproduction_report"] == 1
     point = "N~1380/shear_rate~50/force_convention~paper/seed~0"
     assert (f"input: results/reproduction/n1380/runs/{point}/run.nc\n"
             f"    output: results/reproduction/strain/runs/{point}/run.nc") in out.stdout
@@ -338,15 +339,19 @@ def test_paper_grid_dry_run(tmp_path):
 
 def test_quick_config(tmp_path):
     config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
-    assert config["study"] == "quick"
-    assert {1380, 10480} <= set(config["sweep"]["N"])
-    assert len(config["sweep"]["shear_rate"]) >= 4
-    # the accuracy study's settings (results/accuracy/CONCLUSION.md), within the
-    # documented stable time step (results/stability/CONCLUSION.md)
-    assert float(config["fixed"]["dt"]) <= 4.0e-7
-    assert float(config["fixed"]["t_end"]) >= 2.0e-4  # chain formation takes ~0.2 ms
+    assert config["study"] == "quick" and not config.get("sweep")
+    grids = config["grids"]
+    assert {n for g in grids.values() for n in g["sweep"]["N"]} == {1380, 10480}  # Figs. 5, 7, 9 need two N
+    assert all(g["sweep"]["force_convention"] == ["si", "paper"] for g in grids.values())
+    assert len(grids["n1380"]["sweep"]["shear_rate"]) == 5
+    # the accuracy study's choice (docs/accuracy.md): the Rosenbrock-W step at 4x the Heun quick
+    # step, far inside its stability map (stable to 32x, results/stability/table_schemes.md)
+    fixed = config["fixed"]
+    assert fixed["time_scheme"] == "rosenbrock" and float(fixed["dt"]) == 1.6e-6 and config["scale_dt"]
+    assert float(fixed["t_end"]) == 2.0e-3
     out = snakemake(workdir(tmp_path), "-n")
-    assert job_counts(out.stdout)["simulate"] == len(config["sweep"]["N"]) * len(config["sweep"]["shear_rate"])
+    runs = sum(len(g["sweep"]["N"]) * len(g["sweep"]["shear_rate"]) * 2 * len(g["sweep"]["seed"]) for g in grids.values())
+    assert job_counts(out.stdout)["simulate"] == runs
 
 
 @pytest.mark.parametrize("config, names", [

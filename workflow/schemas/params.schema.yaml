@@ -163,7 +163,7 @@ $defs:
     description: pairs closer than this (in radii) enter the implicit contact stiffness of time_scheme rosenbrock,
       in (2, cutoff]; at most r_split when far_every > 1 (numerics; units a)
     type: number
-    default: 2.7
+    default: 2.5
     exclusiveMinimum: 2.0
   implicit_tolerance:
     description: relative residual to which conjugate gradients solve each stage of time_scheme rosenbrock, in (0,

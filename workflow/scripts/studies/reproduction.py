@@ -88,7 +88,9 @@ def data_ext(data):
 
 def pick(ds, name, conv, n, **sel):
     """``ds[name]`` at force_convention ``conv``, N ``n`` and ``sel`` (e.g. shear_rate), seeds kept."""
-    da = ds[name].sel(force_convention=conv)
+    da = ds[name]
+    if "force_convention" in da.dims:
+        da = da.sel(force_convention=conv)
     if "N" in da.dims:
         da = da.sel(N=n)
     for k, v in sel.items():
@@ -202,6 +204,8 @@ def stress_rows(data):
             for grid, n in systems(data, data_ext(data)):
                 s, _ = data[grid]
                 name = f"{var}_peak_windowed" if kind == "windowed" and f"{var}_peak_windowed" in s else f"{var}_peak"
+                if name not in s:
+                    continue
                 rates = s["shear_rate"].values
                 vals = [scalar(pick(s, name, conv, n, shear_rate=r)) for r in rates]
                 strain = [float(np.nanmean(pick(s, "strain_end", conv, n, shear_rate=r).values))
