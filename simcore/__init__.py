@@ -29,7 +29,10 @@ from .errors import SimulationError  # noqa: E402
 from .evaluation import Evaluation, evaluate  # noqa: E402
 from .geometry import minimum_image  # noqa: E402
 from .files import atomic_output, read_csv, write_csv, write_text  # noqa: E402
-from .measure import METRICS  # noqa: E402
+from .measure import METRICS, METRIC_INFO  # noqa: E402
+from .io import PINNED_FLAGS, cf_ready, write_atomic  # noqa: E402
+from .snapshot import contact_pairs, label_chains, min_gap  # noqa: E402
+from .timescales import aligned_dt  # noqa: E402
 from .params import SPEC, ConfigError, Param, Params, make_params, parameter_group  # noqa: E402
 
 
@@ -55,4 +58,5 @@ def random_state(config):
 
 __all__ = ["run", "evaluate", "Evaluation", "make_params", "Params", "Param", "parameter_group", "SPEC", "METRICS", "ConfigError",
            "SimulationError", "random_state", "minimum_image", "atomic_output", "write_csv", "write_text",
-           "read_csv", "__version__", "NUMERICS_ID"]
+           "read_csv", "__version__", "NUMERICS_ID", "METRIC_INFO", "PINNED_FLAGS", "cf_ready", "write_atomic",
+           "contact_pairs", "label_chains", "min_gap", "aligned_dt"]

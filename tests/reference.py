@@ -4,6 +4,7 @@ Independent of simcore's kernels: no neighbour lists, no scaled units, no
 numba. O(N^2) memory, for a few hundred particles.
 """
 
+import networkx as nx
 import numpy as np
 
 from simcore.geometry import minimum_image
@@ -90,3 +91,40 @@ def pair_forces(p, pos, m, pairs=None):
     fc = Q * np.exp(-p.k_rep * (r[..., None] / (2 * p.a) - 1)) * u
     factor = 4 * np.pi if p.force_convention == "paper" else 1.0
     return np.where(inside[..., None], factor * (fm + fc), 0.0)
+
+
+# ---- one snapshot's contacts and chains, by brute force and networkx (simcore.snapshot's references) ----
+
+def _pair_distance2(pos, i, j, h):
+    d = minimum_image(pos[i] - pos[j], h)  # x and z periodic; y is bounded by the walls
+    return np.einsum("ij,ij->i", d, d)
+
+
+def contact_pairs_brute(pos: np.ndarray, h: float, r: float) -> np.ndarray:
+    """All pairs i < j with |r_i - r_j| < r, by brute force: (n_pairs, 2) int64."""
+    n = len(pos)
+    i, j = np.triu_indices(n, 1)
+    keep = _pair_distance2(pos, i, j, h) < r * r
+    return np.stack([i[keep], j[keep]], axis=1).astype(np.int64)
+
+
+def label_chains(n: int, pairs: np.ndarray, pinned: np.ndarray):
+    """Chains (connected components of >= 2 particles) of the contact graph.
+
+    Returns ``chain`` (n,) int32: the chain index of each particle, chains
+    numbered by decreasing size (ties by smallest member), -1 for a particle in
+    no chain; ``size`` (n_chains,) int64; ``spanning`` (n_chains,) bool: the
+    chain holds a top-pinned (+1) and a bottom-pinned (-1) particle.
+    """
+    graph = nx.Graph()
+    graph.add_edges_from(pairs.tolist())
+    components = sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: (-len(c), c[0]))
+    chain = np.full(n, -1, np.int32)
+    size = np.zeros(len(components), np.int64)
+    spanning = np.zeros(len(components), bool)
+    for k, members in enumerate(components):
+        members = np.asarray(members, np.int64)
+        chain[members] = k
+        size[k] = len(members)
+        spanning[k] = bool((pinned[members] > 0).any() and (pinned[members] < 0).any())
+    return chain, size, spanning

@@ -15,7 +15,7 @@ import yaml
 import simcore
 from simcore.export import chain_index
 from simcore.measure import contact_pairs
-from studies.chains import contact_pairs_brute, label_chains  # the networkx reference
+from reference import contact_pairs_brute, label_chains  # the brute-force and networkx references
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -9,6 +9,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+
 from conftest import snakemake as run_snakemake
 
 REPO = Path(__file__).resolve().parents[1]

@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import snakemake as run_snakemake
-from conftest import workdir
 import xarray as xr
 import yaml
 
+from conftest import snakemake as run_snakemake
+from conftest import workdir
 import simcore
 from simcore.timescales import aligned_dt, contact_time, dt_factor, magnetic_time, scaled_dt
 

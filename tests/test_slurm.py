@@ -12,11 +12,11 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import snakemake as run_snakemake
-from conftest import workdir as shared_workdir
 import xarray as xr
 import yaml
 
+from conftest import snakemake as run_snakemake
+from conftest import workdir as shared_workdir
 from slurm_cluster import LocalSlurm
 
 pytestmark = pytest.mark.slurm

@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import snakemake as run_snakemake
-from conftest import workdir
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import snakemake as run_snakemake
+from conftest import workdir
 import simcore
 from simcore.checkpoint import load as load_checkpoint
 from simcore.params import make_params

@@ -13,12 +13,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import snakemake as run_snakemake
-from conftest import workdir
 import xarray as xr
 import yaml
 
-from studies.chains import contact_pairs, contact_pairs_brute, label_chains
+from conftest import snakemake as run_snakemake
+from conftest import workdir
+from reference import contact_pairs_brute
+from reference import label_chains as label_chains_networkx
+import simcore
+from simcore import contact_pairs, label_chains, min_gap
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -430,6 +433,28 @@ def test_contact_pairs_match_brute_force(seed):
     pos[: n // 10, 0] = rng.choice([0.0, h * (1 - 1e-12)], n // 10)  # on the periodic faces
     r = 2.2 * a
     np.testing.assert_array_equal(contact_pairs(pos, h, r), contact_pairs_brute(pos, h, r))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_simcore_chains_match_networkx(seed):
+    rng = np.random.default_rng(seed)
+    h, a = 60e-6, 3.5e-6
+    n = int(rng.integers(50, 400))
+    pos = rng.uniform(0, h, (n, 3))
+    pinned = rng.choice(np.array([-1, 0, 0, 0, 1], np.int8), n)
+    pairs = contact_pairs(pos, h, 2.6 * a)
+    for got, want in zip(label_chains(n, pairs, pinned), label_chains_networkx(n, pairs, pinned)):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_min_gap_is_the_closest_pair_over_every_frame():
+    rng = np.random.default_rng(7)
+    h, a = 60e-6, 3.5e-6
+    frames = rng.uniform(0, h, (3, 120, 3))
+    frames[1, 5] = frames[1, 9] + [h - 1e-7, 0.0, 0.0]  # 1e-7 m apart across the periodic x face
+    brute = min(np.sqrt(((simcore.minimum_image(f[:, None] - f[None], h)) ** 2).sum(-1)
+                        + np.diag(np.full(120, np.inf))).min() for f in frames)
+    assert min_gap(frames, h, a) == pytest.approx(brute / (2 * a), rel=1e-12)
 
 
 def test_label_chains():

@@ -39,12 +39,9 @@ import xarray as xr
 import yaml
 
 import simcore
-from simcore import METRICS, analysis
+from simcore import METRIC_INFO, METRICS, PINNED_FLAGS, analysis, cf_ready, contact_pairs, label_chains
 from simcore.analysis import TIME_QUANTUM
-from simcore.measure import METRIC_INFO
-from simcore.io import PINNED_FLAGS, cf_ready
 
-from .chains import contact_pairs, label_chains
 from .common import (atomic_output, failure_error, perturbed_initial, read_csv, remove_checkpoint, run_point,
                      write_csv, write_text)
 

@@ -27,7 +27,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
-from scipy.spatial import cKDTree  # noqa: E402
 
 import simcore  # noqa: E402
 from simcore.timescales import aligned_dt  # noqa: E402
@@ -43,18 +42,8 @@ TRIAL_COLUMNS = ("dt", "stable", "reason", "min_gap", "fail_step", "steps", "c_o
 # ---- one setting: bisection on dt ---------------------------------------------------
 
 def min_gap(positions, h, a):
-    """min over frames of the smallest pair distance / 2a; positions (F, N, 3) [m]."""
-    best = math.inf
-    box = np.array([h, 4.0 * h, h])  # y is not periodic: a box 4h tall never wraps it
-    for pos in positions:
-        p = pos.copy()
-        p[:, 0] = np.mod(p[:, 0], h)
-        p[:, 2] = np.mod(p[:, 2], h)
-        p[:, [0, 2]] = np.where(p[:, [0, 2]] >= h, 0.0, p[:, [0, 2]])
-        p[:, 1] = np.clip(p[:, 1], 0.0, 4.0 * h * (1 - 1e-12))
-        d, _ = cKDTree(p, boxsize=box).query(p, k=2)
-        best = min(best, float(d[:, 1].min()))
-    return best / (2.0 * a)
+    """min over frames of the smallest pair distance / 2a; positions (F, N, 3) [m] (simcore.min_gap)."""
+    return simcore.min_gap(positions, h, a)
 
 
 def trial(base, dt, search, threads, log):
