@@ -57,6 +57,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 class Sizes:
     agree_n: tuple
     time_n: tuple
+    scheme_n: tuple = ()  # the sizes of the Rosenbrock-W agreement cases and the schemes' timings
     physics_n: int = 10480
     physics_rate: float = 500.0
     physics_steps: int = 0  # 0: the config's full t_end
@@ -85,10 +86,10 @@ class Sizes:
 
 
 SIZES = {
-    "gpu": Sizes(agree_n=(1380, 10480), time_n=(1380, 10480, 103100, 10**6)),
+    "gpu": Sizes(agree_n=(1380, 10480), time_n=(1380, 10480, 103100, 10**6), scheme_n=(1380, 10480)),
     # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles;
     # the quick study's multirate split moves inside that cutoff, to 3a
-    "simulator": Sizes(agree_n=(100, 160), time_n=(100,), physics_n=100, physics_steps=2,
+    "simulator": Sizes(agree_n=(100, 160), time_n=(100,), scheme_n=(100,), physics_n=100, physics_steps=2,
                        physics_precisions=("float32",), largest=160, largest_min=0,
                        extra={"cutoff": 4.0, "r_split": 3.0}, budget=240.0, shares=(0.70, 0.08), skip_by_estimate=False),
 }
@@ -281,7 +282,8 @@ def agreement(rep, sizes, deadline, cpu_warmup=None):
             print(f"gpu-check: CPU kernels compiled (child exit status {rc})", file=sys.stderr, flush=True)
         except subprocess.TimeoutExpired:
             pass
-    for n, (scheme, extra) in ((n, s) for n in sizes.agree_n for s in SCHEMES.items()):
+    cases = [(n, s) for n in sizes.agree_n for s in SCHEMES.items() if s[0] == "heun" or n in sizes.scheme_n]
+    for n, (scheme, extra) in cases:
         p = make_params(bench_config(n, "cuda", **sizes.extra, **extra))
         h = p.h / p.a
         states = (("random", random_pinned), ("chained", chained)) if scheme == "heun" else (("chained", chained),)
@@ -502,7 +504,7 @@ def scheme_timings(rep, sizes, deadline):
     from simcore.units import make_consts
 
     rep.data.setdefault("scheme_timings", [])
-    for n in sizes.agree_n:
+    for n in sizes.scheme_n:
         for scheme, extra in (("heun", {}), ("rosenbrock", {"time_scheme": "rosenbrock",
                                                             "dt": ROSENBROCK_MULTIPLE * QUICK_PAPER["dt"]})):
             if _late(deadline):

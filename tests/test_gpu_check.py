@@ -132,7 +132,11 @@ def test_rehearsal_under_the_simulator(tmp_path):
     assert {s: v["status"] for s, v in d["sections"].items()} == {
         "device": "done", "agreement": "done", "physics": "done", "timings": "done"}
     sizes = check.SIZES["simulator"]
-    assert len(d["agreement"]) == len(sizes.agree_n) * 2 * 2 * len(QUANTITIES)
+    # Heun: random and chained states at every size; the Rosenbrock-W step: the chained state at its sizes
+    assert len(d["agreement"]) == (len(sizes.agree_n) * 2 + len(sizes.scheme_n)) * 2 * len(QUANTITIES)
+    assert sum("rosenbrock" in c["name"] for c in d["agreement"]) == len(sizes.scheme_n) * 2 * len(QUANTITIES)
+    assert [(r["N"], r["scheme"]) for r in d["scheme_timings"]] == [
+        (n, s) for n in sizes.scheme_n for s in ("heun", "rosenbrock")]
     assert all(c["ok"] and c["error"] is not None and c["error"] <= c["tolerance"] for c in d["agreement"])
     f32 = [c["error"] for c in d["agreement"] if "float32 forces" in c["name"]]
     assert all(0 < e < TOL["float32"]["forces"] for e in f32)  # float32 differs from float64, a little
