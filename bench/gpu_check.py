@@ -509,7 +509,7 @@ def scheme_timings(rep, sizes, deadline):
                                                             "dt": ROSENBROCK_MULTIPLE * QUICK_PAPER["dt"]})):
             if _late(deadline):
                 return "stopped"
-            p = make_params(bench_config(n, "cuda", "float32", **sizes.extra, **dict(QUICK_PAPER, **extra)))
+            p = make_params(bench_config(n, "cuda", "float32", **{**QUICK_PAPER, **sizes.extra, **extra}))
             pos = random_state(p, make_consts(p, np.float64))
             row = {"N": n, "scheme": scheme, "dt": p.dt, "precision": "float32"}
             try:

@@ -1,6 +1,6 @@
 """Cost per sample of the contact-graph topology (simcore.topology) against networkx.
 
-    python bench/topology_cost.py [results/quick/final_state.nc] [--repeats 5] [--steps 10]
+    python bench/topology_cost.py [results/quick/n10480/final_state.nc] [--repeats 5] [--steps 10]
     python bench/topology_cost.py --random 1000000 --repeats 3 --steps 2 --no-networkx \
         [--save-graph graph.npz]
 
@@ -58,7 +58,7 @@ def median_time(fn, repeats):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("state", nargs="?", default="results/quick/final_state.nc")
+    ap.add_argument("state", nargs="?", default="results/quick/n10480/final_state.nc")
     ap.add_argument("--random", type=int, metavar="N", help="the random initial state of N particles instead")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--steps", type=int, default=10, help="steps per timed block")

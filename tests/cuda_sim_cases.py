@@ -466,8 +466,9 @@ def test_options_match_cpu(cfg):
 
 def _through_a_checkpoint(be):
     """``be.checkpoint_state()`` after a round trip through the checkpoint file's arrays."""
-    state = {"key": "k", "step": be.step_index, "backend_name": "cuda", "precision": be.dtype.name,
-             "backend": be.checkpoint_state(), "samples": [], "frames": []}
+    state = {"key": "k", "numerics_id": "n", "step": be.step_index, "backend_name": "cuda",
+             "precision": be.dtype.name, "builds": [("b", 0, "v")], "backend": be.checkpoint_state(),
+             "replay": None, "samples": [], "frames": []}
     return unpack(pack(state))["backend"]
 
 

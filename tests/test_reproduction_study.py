@@ -12,18 +12,21 @@ import xarray as xr
 import yaml
 
 import simcore
-from test_workflow import snakemake, workdir
+from test_workflow import REPO, snakemake, workdir
 
-STEPS = 40  # of the base's dt, 4e-7 s: 16 us
+STEPS = 20  # of the base's dt (the shipped config's, 1.6e-6 s: 32 us)
+CONFIG = yaml.safe_load((REPO / "config" / "reproduction.yaml").read_text())
+BASE = CONFIG["reproduction"]["base"]
+DT = BASE["dt"]
 
 
 def tiny(cfg):
     r = cfg["reproduction"]
-    r["base"].update(N=300, t_end=STEPS * 4.0e-7, checkpoint_every=20)
+    r["base"].update(N=300, t_end=STEPS * DT, checkpoint_every=10)
     sweep = {"N": [300], "shear_rate": [500, 1000], "force_convention": ["si", "paper"], "seed": [0]}
     r["grids"] = {"n300": {"sweep": sweep},
-                  # twice as long at 500 1/s (strain 0.016); 1000 1/s reaches it in the base's span
-                  "strain": {"sweep": sweep, "min_strain": 500 * 2 * STEPS * 4.0e-7, "continues": "n300"}}
+                  # twice as long at 500 1/s; 1000 1/s reaches that strain in the base's span
+                  "strain": {"sweep": sweep, "min_strain": 500 * 2 * STEPS * DT, "continues": "n300"}}
     return cfg
 
 
@@ -48,10 +51,10 @@ def test_tiny_reproduction_end_to_end(tmp_path):
         summary = xr.open_dataset(res / grid / "summary.nc")
         assert summary["stress_steady"].dims == ("N", "shear_rate", "force_convention", "seed")
         assert "L_all_over_L0_steady" in summary and summary.attrs["study"] == f"reproduction/{grid}"
-    # the paper convention's forces are 4 pi larger: dt / 13, samples at the same times
+    # the paper convention's forces are 4 pi larger: dt / 13, samples at the same times (13x the steps)
     runs = res / "n300" / "runs" / "N~300"
     paper = yaml.safe_load((runs / "shear_rate~500" / "force_convention~paper" / "seed~0" / "params.yaml").read_text())
-    assert paper["dt"] == pytest.approx(4.0e-7 / 13) and paper["metrics_every"] == 130 and paper["topology"] == "on"
+    assert paper["dt"] == pytest.approx(DT / 13) and paper["metrics_every"] == 13 * BASE["metrics_every"] and paper["topology"] == "on"
     ts = xr.open_dataset(res / "n300" / "timeseries.nc")
     assert np.isfinite(ts["stress"].sel(shear_rate=500, force_convention="paper")).all()
     # the strain grid continues the 500 1/s runs; at 1000 1/s it is the n300 run itself
@@ -63,12 +66,12 @@ def test_tiny_reproduction_end_to_end(tmp_path):
         assert f"continued results/reproduction/n300/runs/{point}/run.nc from step" in log
         with xr.open_dataset(res / "strain" / "runs" / point / "run.nc") as run:
             assert run.attrs["continued_from"] == f"results/reproduction/n300/runs/{point}/run.nc"
-            assert float(run["time"][-1]) == pytest.approx(2 * STEPS * 4.0e-7)
+            assert float(run["time"][-1]) == pytest.approx(2 * STEPS * DT)
             continued[conv] = run.load()
-    # bit-identical to the run made that long from the start (si: 80 steps)
+    # bit-identical to the run made that long from the start (si: 2 x STEPS steps)
     prm = yaml.safe_load((res / "strain" / "runs" / "N~300/shear_rate~500/force_convention~si/seed~0"
                           / "params.yaml").read_text())
     direct = simcore.run(prm)
     for name in ("stress", "c_over_c0", "L_over_L0", "position"):
         np.testing.assert_array_equal(continued["si"][name].values, direct[name].values, err_msg=name)
-    assert continued["si"]["frame_time"].values.tolist() == pytest.approx([0.0, STEPS * 4.0e-7, 2 * STEPS * 4.0e-7])
+    assert continued["si"]["frame_time"].values.tolist() == pytest.approx([0.0, STEPS * DT, 2 * STEPS * DT])

@@ -299,7 +299,7 @@ def test_stability_study_end_to_end(tmp_path):
     wd = workdir(tmp_path)
     edit_config(wd, "stability", tiny_stability)
     (wd / "given").mkdir()
-    shutil.copy(REPO / "results" / "quick" / "final_state.nc", wd / "given" / "final_state.nc")
+    shutil.copy(REPO / "results" / "quick" / "n1380" / "final_state.nc", wd / "given" / "final_state.nc")
     out = snakemake(wd, "stability", "--cores", "2", timeout=1200)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-6000:]
     res = wd / "results" / "stability"

@@ -382,7 +382,11 @@ class CUDABackend(Backend):
                 f_held, held, self.far_lim2,
             )
 
-        m2 = self._evaluate(self.x_pred, rows, launch)
+        self._end_step(self._evaluate(self.x_pred, rows, launch))
+
+    def _end_step(self, m2):
+        """After the corrector: read its flags, keep the second evaluation's moments ``m2`` (the
+        next warm start) and make x_{n+1} the current state."""
         stale, early = self._read_report(self.x_pred, final=True)
         if self.multirate:  # the list was not rebuilt at x~: x_{n+1} is measured from the same reference
             self._stale = self._stale or stale
@@ -428,17 +432,7 @@ class CUDABackend(Backend):
         k2 = ct.solve(w["b"], 1, p.implicit_tolerance, p.implicit_iterations, self.step_index)
         implicit.stage_correct[blocks, BLOCK](self.pos, k1, k2, self.pinned, self.cg, self.pos_new,
                                               self.pinned_new, nl.ref, nl.lim2, self.report, held, self.far_lim2)
-        stale, early = self._read_report(self.x_pred, final=True)
-        if self.multirate:
-            self._stale = self._stale or stale
-            self.far["early"] = early
-        else:
-            self._stale = stale
-        self._m = m2
-        self.pos, self.pos_new = self.pos_new, self.pos
-        self.pinned, self.pinned_new = self.pinned_new, self.pinned
-        self._version += 1
-        self.step_index += 1
+        self._end_step(m2)
 
     # ---- measurements -----------------------------------------------------------
     def _current_list(self, contacts_only=False):
