@@ -5,7 +5,7 @@
 # simulate and aggregate rules, the paper's Figs. 4-9), with force_convention
 # as a sweep dimension; the verdict, from every grid's summary.nc and
 # timeseries.nc: results/reproduction/REPRODUCTION.md and verdict.csv.
-#   snakemake reproduction --cores 2          (hours; N = 103100 runs last)
+#   snakemake reproduction --cores 2          (hours; N = 103100 starts first)
 # Read when a reproduction target is asked for, checked against
 # workflow/schemas/reproduction.schema.yaml, every grid against the main study
 # schema (config.schema.yaml); the keys sit under `reproduction:`.
@@ -90,8 +90,9 @@ reproduction:
       set: {dt: 2.5e-7, metrics_every: 4}
       scale_dt: false
       role: formation
-    # the largest system, both conventions: last
+    # the largest system, both conventions: first, on one core, while the other core
+    # runs the smaller grids (its paper run is the longest single job)
     n103100:
       sweep: {N: [103100], shear_rate: [500], force_convention: [si, paper], seed: [0]}
       role: large
-      priority: -10
+      priority: 5

@@ -4,6 +4,7 @@ accuracy table takes them from simcore.analysis), the steady window of the
 aggregation, the smallest pair distance, the perturbed initial state and the
 failure record of a study point."""
 
+import logging
 import math
 
 import numpy as np
@@ -150,3 +151,24 @@ def test_run_point_records_a_failure():
     assert e.step == ds.attrs["error_step"] and str(e).startswith(f"step {e.step}")
     ok = common.run_point({"N": 300, "dt": 1e-7, "t_end": 2e-7, "backend": "cpu"}, threads=1)
     assert ok.attrs["failed"] == 0 and ok.sizes["time"] == 2 and ok.attrs["wall_seconds"] > 0
+
+
+def test_run_point_writes_its_progress_to_the_log(monkeypatch, caplog):
+    """A study point with a log gets simcore's progress lines there, the last at the final step."""
+    monkeypatch.setattr(common, "PROGRESS_EVERY", 1e-9)  # a line at every chance
+    log = logging.getLogger("test_progress")
+    with caplog.at_level(logging.INFO, logger="test_progress"):
+        ds = common.run_point({"N": 300, "dt": 1e-7, "t_end": 5e-7, "backend": "cpu"}, threads=1, log=log)
+    assert ds.attrs["failed"] == 0
+    lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("simcore: step ")]
+    assert lines and lines[-1].startswith("simcore: step 5/5 (100.0%)")
+
+
+def test_log_lines_hands_on_whole_lines_only(caplog):
+    log = logging.getLogger("test_lines")
+    stream = common.LogLines(log)
+    with caplog.at_level(logging.INFO, logger="test_lines"):
+        stream.write("first par")
+        assert not caplog.records
+        stream.write("t\n\nsecond\nthi")
+    assert [r.getMessage() for r in caplog.records] == ["first part", "second"] and stream.pending == "thi"

@@ -13,10 +13,15 @@ checkpoints there and resumes from one left by a killed job. A run may
 continue a finished shorter run of the same trajectory (``continue_from``,
 :func:`simcore.run`): a checkpoint of its own, when a killed job left one,
 comes first. Every file is written through :func:`simcore.atomic_output`.
+With a ``log``, simcore's progress line (steps done, steps/s, ETA) goes to
+it every PROGRESS_EVERY seconds, so a long job shows how far it is in its
+log file.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import os
 import sys
@@ -96,6 +101,24 @@ def perturbed_initial(p, rms, seed=20111):
     return pos * p.a, pinned
 
 
+PROGRESS_EVERY = 60.0  # [s] between progress lines in a run's log
+
+
+class LogLines(io.TextIOBase):
+    """A text stream that hands each complete line written to it to ``log.info``."""
+
+    def __init__(self, log):
+        self.log, self.pending = log, ""
+
+    def write(self, text):
+        self.pending += text
+        *lines, self.pending = self.pending.split("\n")
+        for line in lines:
+            if line.strip():
+                self.log.info("%s", line)
+        return len(text)
+
+
 def continued_failure(p, path):
     """The failure record of a run whose shorter run (``path``) failed: it fails the same way."""
     import xarray as xr
@@ -128,7 +151,9 @@ def run_point(config, threads, initial=None, log=None, checkpoint=None, continue
     ds = continued_failure(p, continue_from) if continue_from else None
     if ds is None:
         try:
-            ds = simcore.run(p, initial, checkpoint=checkpoint, progress=False, continue_from=continue_from)
+            with contextlib.redirect_stderr(LogLines(log)) if log else contextlib.nullcontext():
+                ds = simcore.run(p, initial, checkpoint=checkpoint, progress=log is not None,
+                                 progress_every=PROGRESS_EVERY, continue_from=continue_from)
         except simcore.SimulationError as e:
             if log:
                 log.warning("simulation failed: %s", e)
