@@ -58,6 +58,7 @@ class Sizes:
     agree_n: tuple
     time_n: tuple
     scheme_n: tuple = ()  # the sizes of the Rosenbrock-W agreement cases and the schemes' timings
+    scheme_precisions: tuple = ("float64", "float32")  # of the Rosenbrock-W agreement cases
     physics_n: int = 10480
     physics_rate: float = 500.0
     physics_steps: int = 0  # 0: the config's full t_end
@@ -89,9 +90,12 @@ SIZES = {
     "gpu": Sizes(agree_n=(1380, 10480), time_n=(1380, 10480, 103100, 10**6), scheme_n=(1380, 10480)),
     # the simulator runs ~4e4 pair terms per second: R_c = 4a (about 23 neighbours) and a few hundred particles;
     # the quick study's multirate split moves inside that cutoff, to 3a
-    "simulator": Sizes(agree_n=(100, 160), time_n=(100,), scheme_n=(100,), physics_n=100, physics_steps=2,
+    # the Rosenbrock-W case in float64 only: its tight stage solves take about 45 s per precision there
+    # (its float32 step is compared in tests/simcore/cuda_sim_cases.py)
+    "simulator": Sizes(agree_n=(100, 160), time_n=(100,), scheme_n=(100,), scheme_precisions=("float64",),
+                       physics_n=100, physics_steps=2,
                        physics_precisions=("float32",), largest=160, largest_min=0,
-                       extra={"cutoff": 4.0, "r_split": 3.0}, budget=240.0, shares=(0.70, 0.08), skip_by_estimate=False),
+                       extra={"cutoff": 4.0, "r_split": 3.0}, budget=390.0, shares=(0.60, 0.12), skip_by_estimate=False),
 }
 
 
@@ -292,7 +296,7 @@ def agreement(rep, sizes, deadline, cpu_warmup=None):
                 return "stopped"
             pos, pinned = make(p, seed=0)
             ref = evaluate_and_step("cpu", p, "float64", pos, pinned)
-            for precision in ("float64", "float32"):
+            for precision in ("float64", "float32") if scheme == "heun" else sizes.scheme_precisions:
                 if _late(deadline):
                     return "stopped"
                 t0 = time.monotonic()

@@ -10,7 +10,7 @@
 # (the files then hold everything measured until then).
 #
 # Environment: PYTHON (default python3), SIMCORE_GPU_CHECK_LIMIT (seconds for the whole script;
-# default 470, 295 for the rehearsal), SIMCORE_GPU_CHECK_WHEELS=force (install the carried wheels
+# default 470, 420 for the rehearsal), SIMCORE_GPU_CHECK_WHEELS=force (install the carried wheels
 # even when netCDF4 imports).
 set -u
 if [ $# -ne 1 ]; then
@@ -29,7 +29,7 @@ SIM=()
 if [ "${SIMCORE_GPU_CHECK_SIM:-0}" = 1 ]; then
     export NUMBA_ENABLE_CUDASIM=1
     SIM=(--sim)
-    LIMIT=${SIMCORE_GPU_CHECK_LIMIT:-295}
+    LIMIT=${SIMCORE_GPU_CHECK_LIMIT:-420}
 else
     LIMIT=${SIMCORE_GPU_CHECK_LIMIT:-470}
 fi

@@ -123,7 +123,7 @@ def _rehearse(out, *args, budget=None):
 @pytest.mark.slow
 @pytest.mark.cudasim
 def test_rehearsal_under_the_simulator(tmp_path):
-    """The whole check at the simulator's sizes: every section done, every case in tolerance (~3 min)."""
+    """The whole check at the simulator's sizes: every section done, every case in tolerance (~4-6 min)."""
     proc = _rehearse(tmp_path)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     d = json.loads((tmp_path / "gpu_check.json").read_text())
@@ -133,8 +133,9 @@ def test_rehearsal_under_the_simulator(tmp_path):
         "device": "done", "agreement": "done", "physics": "done", "timings": "done"}
     sizes = check.SIZES["simulator"]
     # Heun: random and chained states at every size; the Rosenbrock-W step: the chained state at its sizes
-    assert len(d["agreement"]) == (len(sizes.agree_n) * 2 + len(sizes.scheme_n)) * 2 * len(QUANTITIES)
-    assert sum("rosenbrock" in c["name"] for c in d["agreement"]) == len(sizes.scheme_n) * 2 * len(QUANTITIES)
+    rosenbrock = len(sizes.scheme_n) * len(sizes.scheme_precisions) * len(QUANTITIES)
+    assert len(d["agreement"]) == len(sizes.agree_n) * 2 * 2 * len(QUANTITIES) + rosenbrock
+    assert sum("rosenbrock" in c["name"] for c in d["agreement"]) == rosenbrock
     assert [(r["N"], r["scheme"]) for r in d["scheme_timings"]] == [
         (n, s) for n in sizes.scheme_n for s in ("heun", "rosenbrock")]
     assert all(c["ok"] and c["error"] is not None and c["error"] <= c["tolerance"] for c in d["agreement"])
