@@ -1,7 +1,7 @@
 # The quick study: the paper's model (force_convention paper, every magnetic and contact
 # force x 4 pi) beside SI, at the paper's shear rates, over the paper's 2 ms, on the
 # Rosenbrock-W step with implicit contacts. `snakemake --cores 2` runs it
-# (docs/pipeline.md) and writes results/quick/REPRODUCTION.md, the verdict of this grid.
+# (docs/config.md, "Grids") and writes results/quick/REPRODUCTION.md, the verdict of this grid.
 # The full grid (N = 10480 at every rate, a strain of 2, N = 103100, the referee's
 # tests): `snakemake reproduction` (config/reproduction.yaml).
 study: quick
@@ -42,7 +42,7 @@ fixed:
   r_split: 4.0              # in radii
   t_end: 2.0e-3             # [s] the span of the paper's figures
   seed: 0
-  # No backend: the profile sets it (docs/pipeline.md "Profiles"); the run
+  # No backend: the profile sets it (docs/profiles.md); the run
   # file records the one each run took.
   precision: float32        # the pair arithmetic; positions and the stages are float64
   skin: 1.0                 # [a]

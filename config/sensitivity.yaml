@@ -2,7 +2,7 @@
 # point, each an ordinary study of the main pipeline (the simulate and
 # aggregate rules, results/sensitivity/<knob>/) with the knob as a sweep
 # dimension.
-#   snakemake sensitivity --cores 2          (docs/pipeline.md, "The sensitivity study")
+#   snakemake sensitivity --cores 2          (docs/sensitivity.md, "In the pipeline")
 # Read when a target of the study is asked for (never for the quick study) and
 # checked against workflow/schemas/sensitivity.schema.yaml, then every
 # sub-study against the main study schema (config.schema.yaml); the keys sit

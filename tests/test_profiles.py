@@ -1,6 +1,6 @@
 """Profiles: the tracked SLURM profile holds no site values, make_site.py
 writes the per-user one, the simulate jobs' memory and time follow the
-measured lines of docs/pipeline.md "Resources" (a dry run of the paper grid),
+measured lines of docs/profiles.md "Resources" (a dry run of the paper grid),
 and every rule whose jobs run simcore (found by reading the rules, their
 scripts and the study code) is named in every profile."""
 
@@ -48,7 +48,7 @@ def test_make_site_writes_the_per_user_profile(tmp_path):
 
 
 def expected(N, n_steps, cpu):
-    """docs/pipeline.md "Resources" (simcore.resources), with first_last frames (2: no extra)."""
+    """docs/profiles.md "Resources" (simcore.resources), with first_last frames (2: no extra)."""
     mem = math.ceil(1.5 * (362.0 + 3.37e-3 * N))
     per_step = 4.6e-3 + 3.41e-6 * N if cpu else 1.74e-6 * N
     return mem, math.ceil((3.0 if cpu else 1.5) * n_steps * per_step / 60) + 10

@@ -1,5 +1,5 @@
 # The reproduction study: do the paper's forces carry no 1/(4 pi)? (issue 20;
-# docs/pipeline.md, "The reproduction study").
+# docs/reproduction.md, "In the pipeline").
 #
 #   snakemake reproduction --cores 2          (hours: do not start it casually)
 #

@@ -1,5 +1,5 @@
 # Resources of the simulate jobs as functions of the run's parameters (N above
-# all): memory and time limits that a cluster needs (docs/pipeline.md "Resources").
+# all): memory and time limits that a cluster needs (docs/profiles.md, "Resources").
 
 import math
 import os
@@ -8,7 +8,7 @@ from simcore import make_params
 from simcore.resources import host_bytes
 
 
-# Memory and time limits of a simulate job from N (docs/pipeline.md "Resources").
+# Memory and time limits of a simulate job from N (docs/profiles.md, "Resources").
 # Memory: the estimate every run checks itself against before any work
 # (simcore.resources.host_bytes: measured bytes per particle, the frames kept),
 # times a margin.
@@ -45,7 +45,7 @@ def simulate_runtime(wildcards):
 
 # GPUs: each job that holds `gpu` slots of the machine's `resources: gpu: D`
 # (profile gpu-local) runs through workflow/scripts/gpu_slot.py, which gives it
-# devices of its own through CUDA_VISIBLE_DEVICES (docs/pipeline.md "Profiles").
+# devices of its own through CUDA_VISIBLE_DEVICES (docs/profiles.md).
 # relative to the working directory, so that a moved checkout does not change the rules' params
 GPU_SLOT = os.path.relpath(os.path.normpath(os.path.join(workflow.current_basedir, "..", "scripts", "gpu_slot.py")))
 

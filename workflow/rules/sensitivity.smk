@@ -1,5 +1,5 @@
 # The sensitivity study: one sub-study per knob around the paper's point
-# (docs/pipeline.md, "The sensitivity study"; docs/sensitivity.md).
+# (docs/sensitivity.md, "In the pipeline"; docs/sensitivity.md).
 #
 #   snakemake sensitivity --cores 2
 #

@@ -147,7 +147,7 @@ properties:
     description: >
       the backend of every run whose `fixed` or `sweep` names none; the
       profile sets it (`config: [backend=cuda]` in workflow/profiles/gpu-local,
-      docs/pipeline.md "Profiles"). auto takes CUDA where a usable GPU is
+      docs/profiles.md). auto takes CUDA where a usable GPU is
       present and the CPU otherwise; the run file records the backend chosen
       and why CUDA was passed over (cuda_unavailable_reason)
   snapshots:

@@ -1,6 +1,6 @@
 # A SLURM cluster, through snakemake-executor-plugin-slurm. This is the
 # template every site shares; it holds no account and no partition. Make your
-# per-user profile from it once (git-ignored, docs/pipeline.md "Profiles"):
+# per-user profile from it once (git-ignored, docs/profiles.md):
 #   python workflow/profiles/make_site.py --account ACCOUNT --partition CPU_PART --gpu-partition GPU_PART
 #   snakemake --configfile config/paper.yaml --profile workflow/profiles/site
 # Every job that may run simcore on CUDA (simulate, the dt searches, bench)
