@@ -15,7 +15,7 @@ not listed.
 ``--check`` also compares the loops with what the kernels are written to
 vectorise (:data:`EXPECTED`) on the widest vector register this CPU offers
 to LLVM (ymm with AVX or AVX2, ymm or zmm with AVX-512, xmm otherwise) and
-exits with status 1 if a kernel has fewer such loops: tests/test_vector.py
+exits with status 1 if a kernel has fewer such loops: tests/simcore/test_vector.py
 runs it, so that an edit that breaks the vectorisation fails loudly.
 Writes nothing; bench/NOTES.md quotes its output.
 """

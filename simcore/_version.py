@@ -5,7 +5,7 @@ so that they need not import the package top).
 with the same id give bit-identical runs on one machine (same CPU, same
 numba and llvmlite); a change of summation order, of a formula's algebra or of
 a compiler option changes it. Every change is listed, with its reason, in
-docs/numerics.md; tests/test_numerics.py holds the golden trajectory whose
+docs/numerics.md; tests/simcore/test_numerics.py holds the golden trajectory whose
 hash the id stands for.
 """
 

@@ -4,7 +4,7 @@ measures, the comparison on a given state and the states to compare on.
 The CPU backend in float64 is the reference. :func:`evaluate_and_step` runs
 one evaluation and one Heun step of a named backend and precision on a given
 state; :func:`compare` turns a result and its reference into the cases of
-:data:`TOL`. The CUDA tests under the simulator (tests/cuda_sim_cases.py),
+:data:`TOL`. The CUDA tests under the simulator (tests/simcore/cuda_sim_cases.py),
 ``simcore bench --backend cuda`` and the GPU check (bench/gpu_check.py) all
 measure with these functions against this table.
 
@@ -52,7 +52,7 @@ QUANTITIES = ("forces", "moments", "plate_forces", "heun_step", "heun_pinning", 
 #:
 #: Where each number comes from. Three tables were merged, each quantity
 #: keeping the tightest value that the CUDA cases under the simulator
-#: (tests/cuda_sim_cases.py, N = 300 at the paper's settings over three
+#: (tests/simcore/cuda_sim_cases.py, N = 300 at the paper's settings over three
 #: steps, and 64 dilute particles) and the GPU check's rehearsal
 #: (bench/gpu_check.sh, N = 100 and 160 at R_c = 4a) pass:
 #:

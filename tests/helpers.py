@@ -1,5 +1,7 @@
-"""Shared helpers of the core tests: small systems (the error measure is simcore.testing.rel_err)."""
+"""Shared helpers of the tests: small systems (the error measure is simcore.testing.rel_err), and the
+netCDF conventions every written file keeps."""
 
+import netCDF4
 import numpy as np
 
 from simcore.cpu.backend import CPUBackend
@@ -28,3 +30,21 @@ def first_evaluation(be):
     """(moments (N, 3) [m0], forces (N, 3) [F_u]) of the backend's begin_step()."""
     be.begin_step()
     return be.moments(), be.forces()
+
+
+def check_cf_file(path):
+    """Assert the conventions on one file; returns the open netCDF4 Dataset's variable names."""
+    with netCDF4.Dataset(path) as nc:
+        assert nc.Conventions == "CF-1.10"
+        names = set(nc.variables)
+        for name, var in nc.variables.items():
+            attrs = set(var.ncattrs())
+            if name in nc.dimensions:  # a coordinate variable
+                assert "_FillValue" not in attrs, f"{path}: coordinate {name} has a _FillValue"
+            if "coordinates" in attrs:
+                missing = set(var.coordinates.split()) - names
+                assert not missing, f"{path}: {name}.coordinates names {missing}, absent from the file"
+            if name == "pinned":
+                assert list(var.flag_values) == [-1, 0, 1] and var.flag_values.dtype == np.int8
+                assert var.flag_meanings.split() == ["pinned_bottom", "free", "pinned_top"]
+        return names

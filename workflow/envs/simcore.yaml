@@ -1,6 +1,6 @@
 # The software of every rule (used with `--software-deployment-method conda`).
 # The pip pins are those of environment.txt, line for line
-# (tests/test_dependencies.py checks it). simcore itself is installed by
+# (tests/workflow/test_dependencies.py checks it). simcore itself is installed by
 # simcore.post-deploy.sh, which Snakemake runs in the new environment from the
 # working directory (the repository root), so nothing here depends on where
 # Snakemake keeps its copy of this file.

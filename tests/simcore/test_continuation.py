@@ -90,7 +90,7 @@ def test_a_file_without_continuation_is_refused(runs, tmp_path):
 
 
 # ---- another build: replay, then continue or refuse (simcore/replay.py) -------------------------
-# The real edits of the source are in tests/test_cross_build.py (slow: cold compiles); here the
+# The real edits of the source are in tests/simcore/test_cross_build.py (slow: cold compiles); here the
 # stored build is renamed, so that this build replays its own run.
 
 def as_other_build(state):

@@ -2,7 +2,7 @@
 
 The simulator has to be switched on (NUMBA_ENABLE_CUDASIM=1) before
 numba.cuda is first imported, and it must not leak into the rest of the
-suite. So the cases live in tests/cuda_sim_cases.py and run once, in a
+suite. So the cases live in tests/simcore/cuda_sim_cases.py and run once, in a
 child interpreter with the variable set; each case is reported here as its
 own test. Two children share the cases. The default set runs the FAST
 cases (simcore.evaluate on cuda against cpu); the rest are marked slow.
@@ -40,7 +40,7 @@ def _run_children(groups, tmp):
         xml = tmp / f"cases{k}.xml"
         cmd = [sys.executable, "-m", "pytest", str(CASES), "-q", "-p", "no:cacheprovider",
                f"--junitxml={xml}", "-k", " or ".join(names)]
-        procs.append((xml, subprocess.Popen(cmd, cwd=HERE.parent, env=env, text=True,
+        procs.append((xml, subprocess.Popen(cmd, cwd=HERE.parents[1], env=env, text=True,
                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)))
     out = []
     for xml, proc in procs:

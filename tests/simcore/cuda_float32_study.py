@@ -15,8 +15,8 @@ paper, for a few steps from the same state, and prints
 With ``--cuda`` it adds the CUDA backend in float32 (float64 positions),
 which must run under the simulator on a machine without a GPU:
 
-    NUMBA_ENABLE_CUDASIM=1 python tests/cuda_float32_study.py --N 300 --steps 3 --cuda
-    python tests/cuda_float32_study.py --N 1380 10480 103100 --steps 10
+    NUMBA_ENABLE_CUDASIM=1 python tests/simcore/cuda_float32_study.py --N 300 --steps 3 --cuda
+    python tests/simcore/cuda_float32_study.py --N 1380 10480 103100 --steps 10
 """
 
 import argparse

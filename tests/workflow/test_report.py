@@ -12,7 +12,7 @@ import pytest
 
 from conftest import snakemake as run_snakemake
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
 GRIDS = ("n1380", "n10480")  # the quick study's grids (config/config.yaml)
 DATASETS = ("timeseries.nc", "summary.nc", "final_state.nc")

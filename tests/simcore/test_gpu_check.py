@@ -1,6 +1,6 @@
 """The GPU check (bench/gpu_check.py, bench/gpu_check.sh): its parts here, its rehearsal under
 numba's CUDA simulator (slow), and its stop without a GPU. Its comparison, tolerances and states
-are simcore.testing's (tests/test_testing.py)."""
+are simcore.testing's (tests/simcore/test_testing.py)."""
 
 import json
 import os
@@ -16,7 +16,7 @@ from simcore.bench import bench_config
 from simcore.params import make_params
 from simcore.testing import QUANTITIES, TOL
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "bench"))
 import gpu_check as check  # noqa: E402
 import gpu_check_report as check_report  # noqa: E402

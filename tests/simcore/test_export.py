@@ -17,7 +17,7 @@ from simcore.export import chain_index
 from simcore.measure import contact_pairs
 from reference import contact_pairs_brute, label_chains  # the brute-force and networkx references
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 DT = 5e-8
 TINY = {"N": 300, "t_end": 20 * DT, "shear_rate": 500.0, "metrics_every": 10, "snapshot_every": 10,

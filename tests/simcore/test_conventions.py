@@ -1,35 +1,17 @@
 """netCDF conventions of the run file, read back with netCDF4: CF-1.10,
 pinned's flags, no _FillValue on coordinate variables, no coordinates
 attribute naming a variable the file lacks. (The aggregated datasets:
-tests/test_workflow.py::test_datasets_follow_cf.)"""
+tests/workflow/test_workflow.py::test_datasets_follow_cf.)"""
 
 import netCDF4
-import numpy as np
 import pytest
 import xarray as xr
+from helpers import check_cf_file
 
 import simcore
 from simcore.io import cf_ready, write_atomic
 
 TINY = {"N": 300, "t_end": 10 * 5e-8, "metrics_every": 5, "snapshot_every": 5, "backend": "cpu"}
-
-
-def check_cf_file(path):
-    """Assert the conventions on one file; returns the open netCDF4 Dataset's variable names."""
-    with netCDF4.Dataset(path) as nc:
-        assert nc.Conventions == "CF-1.10"
-        names = set(nc.variables)
-        for name, var in nc.variables.items():
-            attrs = set(var.ncattrs())
-            if name in nc.dimensions:  # a coordinate variable
-                assert "_FillValue" not in attrs, f"{path}: coordinate {name} has a _FillValue"
-            if "coordinates" in attrs:
-                missing = set(var.coordinates.split()) - names
-                assert not missing, f"{path}: {name}.coordinates names {missing}, absent from the file"
-            if name == "pinned":
-                assert list(var.flag_values) == [-1, 0, 1] and var.flag_values.dtype == np.int8
-                assert var.flag_meanings.split() == ["pinned_bottom", "free", "pinned_top"]
-        return names
 
 
 @pytest.mark.parametrize("writer", ["write_atomic", "to_netcdf"])

@@ -15,7 +15,7 @@ import simcore
 from simcore.paramtable import range_text, rows, schema_text
 from simcore.params import GROUPS, SPEC, ConfigError, parameter_group, make_params
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())
 NUMERIC = [k for k, v in SPEC.items() if not isinstance(v.kind, tuple)]
 

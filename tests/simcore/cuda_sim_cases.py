@@ -1,4 +1,4 @@
-"""CUDA backend cases, run under numba's CUDA simulator by tests/test_cuda_sim.py.
+"""CUDA backend cases, run under numba's CUDA simulator by tests/simcore/test_cuda_sim.py.
 
 The simulator must be switched on before numba.cuda is first imported, so
 these cases run in their own interpreter with NUMBA_ENABLE_CUDASIM=1 (this
@@ -26,7 +26,7 @@ import yaml
 from numba.cuda.core import config
 
 if not config.ENABLE_CUDASIM:
-    pytest.skip("run through tests/test_cuda_sim.py (needs NUMBA_ENABLE_CUDASIM=1)", allow_module_level=True)
+    pytest.skip("run through tests/simcore/test_cuda_sim.py (needs NUMBA_ENABLE_CUDASIM=1)", allow_module_level=True)
 
 from numba import cuda  # noqa: E402
 
@@ -408,7 +408,7 @@ def test_plate_force_reduction(precision):
 
 
 def test_force_convention_is_a_change_of_units():
-    """force_convention paper at H0 is si at H0 sqrt(4 pi) (tests/test_force_convention.py
+    """force_convention paper at H0 is si at H0 sqrt(4 pi) (tests/simcore/test_force_convention.py
     derives why), on the cuda backend: 12 steps of the 64-particle lattice, float64."""
     import math
 

@@ -21,7 +21,7 @@ import yaml
 
 from simcore import cache
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 RUN = ("import simcore; ds = simcore.run({'N': 300, 't_end': 2e-7, 'dt': 5e-8, 'shear_rate': 500.0, "
        "'dipole_model': 'fixed', 'backend': 'cpu'}); print(repr(float(ds.stress[-1])))")
 

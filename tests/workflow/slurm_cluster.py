@@ -1,4 +1,4 @@
-"""A one-node SLURM cluster on this machine, for tests/test_slurm.py.
+"""A one-node SLURM cluster on this machine, for tests/workflow/test_slurm.py.
 
 Debian's packages (slurmctld, slurmd, slurm-client, munge) are installed
 with apt-get when absent (root only). munged, slurmctld and slurmd run on

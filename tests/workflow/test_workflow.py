@@ -23,7 +23,7 @@ from reference import label_chains as label_chains_networkx
 import simcore
 from simcore import contact_pairs, label_chains, min_gap
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "profile", "topology", "chain_sizes")
 TINY = {
@@ -110,7 +110,7 @@ def test_tiny_study_writes_a_trajectory_per_run(tiny_study):
 
 @pytest.mark.slow
 def test_datasets_follow_cf(tiny_study):
-    from test_conventions import check_cf_file
+    from helpers import check_cf_file
 
     for name in ("timeseries.nc", "summary.nc", "final_state.nc"):
         check_cf_file(tiny_study / name)

@@ -10,7 +10,7 @@ import pytest
 
 from studies.figures import dataset_of, figure
 
-QUICK = Path(__file__).resolve().parents[1] / "results" / "quick"
+QUICK = Path(__file__).resolve().parents[2] / "results" / "quick"
 FIGURES = sorted((png.parent.parent, png.stem) for png in QUICK.glob("*/figures/*.png"))
 
 

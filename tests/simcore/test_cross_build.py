@@ -19,7 +19,7 @@ import simcore
 from test_cache import edit, env_for
 from test_continuation import BASE, LONG, SHORT, same_run
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
 
 RENAME = ("contact_exp", "contact_decay")  # a pair formula's name, in every file that calls it

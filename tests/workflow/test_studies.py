@@ -32,7 +32,7 @@ from simcore.checkpoint import load as load_checkpoint
 from simcore.params import make_params
 from simcore.geometry import minimum_image
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 # The documented stable time step (results/stability/CONCLUSION.md): 4e-7 s
 # at the paper's H0 and eta, half the smallest dt_stable of the stability map

@@ -1,6 +1,6 @@
 """The golden trajectory whose hash the numerics id stands for (docs/numerics.md).
 
-    python tests/golden_trajectory.py      # prints the CPU name and the hashes on this machine
+    python tests/simcore/golden_trajectory.py      # prints the CPU name and the hashes on this machine
 
 The quick study's settings (dt = 4e-7 s, one warm sweep, the multirate far
 field) at N = 300 and 500 1/s over 24 steps (three far-field refreshes),

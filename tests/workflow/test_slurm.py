@@ -1,5 +1,5 @@
 """SLURM for real: a tiny study through workflow/profiles/slurm on a one-node
-cluster brought up on this machine (tests/slurm_cluster.py) gives the same
+cluster brought up on this machine (tests/workflow/slurm_cluster.py) gives the same
 summary.nc as a local run.
 
 Marked ``slurm`` (not in the default run): it needs root, and installs
@@ -21,7 +21,7 @@ from slurm_cluster import LocalSlurm
 
 pytestmark = pytest.mark.slurm
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = {
     "study": "tiny",
     "sweep": {"N": [300], "shear_rate": [200, 500]},

@@ -115,7 +115,7 @@ def test_two_touching_spheres_mutual(strain):
 
 
 def study_fixed():
-    with open(Path(__file__).resolve().parents[1] / "config" / "config.yaml") as fh:
+    with open(Path(__file__).resolve().parents[2] / "config" / "config.yaml") as fh:
         return yaml.safe_load(fh)["fixed"]
 
 

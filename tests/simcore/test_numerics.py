@@ -1,8 +1,8 @@
 """The numerics id: versions that share it give bit-identical runs on one machine
 (docs/numerics.md, docs/guarantees.md).
 
-The golden trajectory (tests/golden_trajectory.py) is hashed and compared with
-the hash recorded for this numerics id and this CPU in tests/golden/numerics.json.
+The golden trajectory (tests/simcore/golden_trajectory.py) is hashed and compared with
+the hash recorded for this numerics id and this CPU in tests/simcore/golden/numerics.json.
 A change of the kernels' floating-point behaviour must change NUMERICS_ID,
 record the new hash and say why in docs/numerics.md.
 """
@@ -34,7 +34,7 @@ def test_every_run_file_names_its_numerics_and_source(golden):
 
 
 def test_the_numerics_id_has_a_changelog_entry():
-    log = (HERE.parent / "docs" / "numerics.md").read_text()
+    log = (HERE.parents[1] / "docs" / "numerics.md").read_text()
     assert f"## {simcore.NUMERICS_ID}" in log
     assert simcore.NUMERICS_ID in TABLE
 
@@ -65,7 +65,7 @@ def test_the_golden_trajectory_matches_this_numerics_id(golden):
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == got["heun"]
     print(f"no golden hash of numerics {simcore.NUMERICS_ID} recorded for CPU {cpu}: record "
-          f'"{cpu}": {got} in tests/golden/numerics.json')
+          f'"{cpu}": {got} in tests/simcore/golden/numerics.json')
 
 
 @pytest.mark.slow

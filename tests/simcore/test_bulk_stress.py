@@ -176,7 +176,7 @@ def test_run_file_records_the_new_variables():
 
 
 def test_profile_survives_a_netcdf_round_trip(tmp_path):
-    from test_conventions import check_cf_file
+    from helpers import check_cf_file
 
     ds = simcore.run({**QUICK, "t_end": 4.0e-7, "metrics_every": 1, "backend": "cpu"})
     path = tmp_path / "run.nc"

@@ -298,7 +298,7 @@ def test_aggregation_carries_the_topology_and_the_size_distribution(tiny_run, tm
 
     from studies.paper import aggregate
     from studies.spec import sweep_study
-    from test_conventions import check_cf_file
+    from helpers import check_cf_file
 
     paths = []
     for rate, ds in ((200.0, simcore.run(dict(TINY, shear_rate=200.0), progress=False)), (500.0, tiny_run)):

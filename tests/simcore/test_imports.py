@@ -11,7 +11,7 @@ figures and the topology figures used to import each other).
 import ast
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PACKAGE = REPO / "simcore"
 STUDIES = REPO / "workflow" / "scripts" / "studies"
 

@@ -172,7 +172,7 @@ def _checkpoint_every(tree):
 
 
 def test_every_study_config_sets_checkpoint_every():
-    configs = sorted((Path(__file__).resolve().parents[1] / "config").glob("*.yaml"))
+    configs = sorted((Path(__file__).resolve().parents[2] / "config").glob("*.yaml"))
     assert len(configs) >= 4
     for path in configs:
         values = _checkpoint_every(yaml.safe_load(path.read_text()))

@@ -20,7 +20,7 @@ from conftest import workdir
 import simcore
 from simcore.timescales import aligned_dt, contact_time, dt_factor, magnetic_time, scaled_dt
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 BASE = {"H0": 1.0e5, "k_rep": 20.0, "repulsion_Q": "contact", "dt": 4.0e-7}
 
 
