@@ -186,7 +186,7 @@ def test_the_reproduction_grids(families):
                 prm["metrics_every"]) == (5e-8, "heun", 3, "cold", 1, 20), point
     for point, prm in grids["formation"].points.items():  # a sample every 1 us under both conventions
         assert prm["dt"] == 2.5e-7 and prm["metrics_every"] == 4, point
-    assert grids["n103100"].priority < min(g.priority for g in grids.values() if g is not grids["n103100"])
+    assert grids["n103100"].priority > max(g.priority for g in grids.values() if g is not grids["n103100"])
     assert [c["force_convention"] for c in grids["n103100"].coords.values()] == ["si", "paper"]
 
 

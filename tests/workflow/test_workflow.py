@@ -321,7 +321,7 @@ def test_reproduction_dry_run_lists_its_jobs(tmp_path):
     assert (f"input: results/reproduction/n1380/runs/{point}/run.nc\n"
             f"    output: results/reproduction/strain/runs/{point}/run.nc") in out.stdout
     assert "results/reproduction/strain/runs/N~1380/shear_rate~1000" not in out.stdout
-    assert re.search(r"wildcards: study=reproduction/n103100, point=\S+\n    priority: -10", out.stdout)
+    assert re.search(r"wildcards: study=reproduction/n103100, point=\S+\n    priority: 5", out.stdout)
     assert "results/quick" not in out.stdout and "config/sensitivity" not in out.stdout
 
 
