@@ -311,7 +311,7 @@ def test_side_study_configs_are_read_only_when_asked_for(tmp_path):
 def test_reproduction_dry_run_lists_its_jobs(tmp_path):
     """Every grid an ordinary study (simulate, aggregate, Figs. 4-9), the verdict from all
     of them; the strain grid continues n1380's 2 ms runs (at 1000 1/s it is that run);
-    N = 103100 last."""
+    N = 103100 first."""
     out = snakemake(workdir(tmp_path), "-n", "reproduction")
     counts = job_counts(out.stdout)
     # n1380, n10480, strain (its 1000 1/s runs are n1380's), method1380, method10480, formation, n103100
