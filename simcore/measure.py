@@ -250,26 +250,29 @@ def sums_to_si(p, sums):
     return top * s.force, bottom * s.force, top_y * s.force, virial * s.force * s.length
 
 
-def sample(p, backend):
+def sample(p, backend, contacts=None):
     """The measurement sample of the backend's current step (after begin_step()).
 
     The force sums come from the backend (on the device for CUDA). With
     ``topology: on`` the contact pairs are fetched once and one union-find on
     the host gives the chain counts and the topology (:func:`contact_graph`);
     with ``topology: off`` the backend counts the chains (on the device for
-    CUDA) and no pair leaves it.
+    CUDA) and no pair leaves it. ``contacts``: a function that returns this
+    step's contact pairs (default ``backend.contact_pairs``; the runner passes
+    one that fetches them once per step for the sample and the frame).
     """
     sums = sums_to_si(p, backend.stress_sums())
     if p.topology == "on":
-        counts, topo = contact_graph(backend.contact_pairs(), backend.state()[1])
+        counts, topo = contact_graph((contacts or backend.contact_pairs)(), backend.state()[1])
         return assemble(p, sums, counts, topo)
     return assemble(p, sums, backend.chain_counts())
 
 
-def frame_sizes(p, backend):
+def frame_sizes(p, backend, contacts=None):
     """The chain size distribution of the backend's current step: (components, particles) per
-    size bin (:func:`simcore.topology.size_histogram`), from the backend's contact pairs."""
-    return size_histogram(p.N, backend.contact_pairs())
+    size bin (:func:`simcore.topology.size_histogram`), from the step's contact pairs
+    (``contacts``, as for :func:`sample`)."""
+    return size_histogram(p.N, (contacts or backend.contact_pairs)())
 
 
 def metrics(p, forces_si, positions_si, pinned, pairs):

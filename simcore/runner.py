@@ -305,17 +305,30 @@ def _base_due(p, n, checkpointing, have_base):
     return next_sample >= next_save
 
 
+def _once(fetch):
+    """``fetch`` called at most once: later calls return its first result."""
+    held = []
+
+    def once():
+        if not held:
+            held.append(fetch())
+        return held[0]
+
+    return once
+
+
 def _advance(p, backend, s, n, samples, frames):
     """Step n: its first evaluation, its sample and frame when the schedule asks for them
     (appended to ``samples``, ``frames``), then, unless n is the last step, the step to n + 1."""
     want_frame = p.snapshot_every > 0 and (n % p.snapshot_every == 0 or n == p.n_steps)
     backend.begin_step()
+    contacts = _once(backend.contact_pairs)  # a step's sample and frame share one fetch
     if _sampled(p, n):
-        samples.append((n, sample(p, backend)))
+        samples.append((n, sample(p, backend, contacts)))
     if want_frame:
         pos_now, pin_now = backend.state()
         frames.append((n, pos_now * s.length, backend.moments() * s.moment, pin_now.copy(),
-                       *frame_sizes(p, backend)))
+                       *frame_sizes(p, backend, contacts)))
     if n < p.n_steps:
         backend.finish_step()
 

@@ -194,3 +194,29 @@ def test_write_csv_round_trip(tmp_path):
     with pytest.raises(ValueError, match="no rows"):
         simcore.write_csv(str(tmp_path / "empty.csv"), [])
     assert not (tmp_path / "empty.csv").exists()
+
+
+def test_a_step_fetches_its_contacts_once_for_sample_and_frame(monkeypatch):
+    """With the topology on, a step that writes both a sample and a frame takes the contact pairs
+    from the backend once, and the run's values are those of a fetch per use."""
+    from simcore import runner
+
+    cfg = {"N": 300, "t_end": 4 * 5e-8, "metrics_every": 2, "snapshot_every": 2, "topology": "on"}
+    calls = []
+    original = CPUBackend.contact_pairs
+
+    def counted(self):
+        calls.append(self.step_index)
+        return original(self)
+
+    monkeypatch.setattr(CPUBackend, "contact_pairs", counted)
+    ds = simcore.run(cfg)
+    assert calls == [0, 2, 4]  # the steps with a sample and a frame, once each
+    monkeypatch.setattr(runner, "_once", lambda fetch: fetch)  # a fetch per use, as before
+    calls.clear()
+    again = simcore.run(cfg)
+    assert calls == [0, 0, 2, 2, 4, 4]
+    compared = [name for name in ds.data_vars if {"time", "frame"} & set(ds[name].dims)]
+    assert {"c_over_c0", "n_load_paths", "position", "chain_count"} <= set(compared)
+    for name in compared:
+        np.testing.assert_array_equal(ds[name].values, again[name].values, err_msg=name)
