@@ -109,7 +109,7 @@ def quick_study_params(**extra):
     """The Heun step at config/config.yaml's earlier quick settings (dt 4e-7 s, one warm sweep,
     far_every 8, r_split 4a) at N = 245 and 500 1/s, the physics of config/config.yaml's ``fixed``
     otherwise (run length, sampling, device and the time scheme dropped)."""
-    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "config.yaml").read_text())
+    config = yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "config.yaml").read_text())
     run_only = ("t_end", "metrics_every", "checkpoint_every", "snapshot_every", "backend", "precision", "time_scheme",
                 "implicit_tolerance", "dt")
     cfg = {k: v for k, v in config["fixed"].items() if k not in run_only}
