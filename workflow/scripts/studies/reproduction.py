@@ -281,8 +281,8 @@ def extension_rows(data):
     units of strain at every rate, and steady c/c0 and L/L0 there (informative: the paper ran 2 ms)."""
     out = []
     for name, (s, _) in data.items():
-        if name not in data_ext(data) or "force_convention" not in s.dims:
-            continue
+        if getattr(data, "roles", {}).get(name) != "extension" or "force_convention" not in s.dims:
+            continue  # the referee's grids (method, formation, large) have their own sections
         for conv in [c for c in CONVENTIONS if c in s["force_convention"].values]:
             for n in np.atleast_1d(s["N"].values):
                 for var, label, scale in (("stress_peak_windowed", "peak plate stress [kPa]", 1e3),
