@@ -115,3 +115,21 @@ def test_the_verdict_names_its_grids_whole_partial_or_absent(grids, tmp_path):
     assert ("- `n10480`: N 10480; shear_rate 50, 100, 200, 500, 1000; force_convention si, paper; seed 0 "
             "(the finished runs of the sweep reproduction/n10480 (shear_rate: [50, 100, 200, 500, 1000, 2000]))") in md
     assert "- `n103100`: not in this verdict (not run)" in md
+
+
+def test_the_papers_method_is_judged_on_its_stress_its_plateau_and_c_at_2_ms():
+    """The method grid against the quick settings' grid of the same N: equal stresses are within
+    the spread; a plateau 0.05 higher under paper is not, its 2 ms value (the same) is."""
+    from studies import reproduction_readings as rr
+
+    quick = grid(1380, [0, 1, 2], dict(GOOD, std=300.0), dict(BAD, std=50.0))
+    higher = dict(GOOD, std=300.0, c_t=lambda t: np.where(t < 1e-3, 1.25, 1.65))
+    method = grid(1380, [0, 1, 2], higher, dict(BAD, std=50.0))
+    rows = rr.method_rows(["m"], {"n1380": quick, "m": method}, [("n1380", 1380)])
+    assert len(rows) == 2 * len(RATES) and all(r["failed runs"] == 0 for r in rows)
+    for r in rows:
+        assert r["steady plate stress [kPa]: within"] == "yes"
+        assert r["c/c0 at 2 ms: within"] == "yes"
+        assert r["c/c0 at 0.2 ms: within"] == ("no" if r["force_convention"] == "paper" else "yes")
+    paper = next(r for r in rows if r["force_convention"] == "paper")
+    assert paper["c/c0 at 0.2 ms"] == "1.25 ± 0" and paper["c/c0 at 0.2 ms, quick settings"] == "1.2 ± 0"

@@ -238,11 +238,32 @@ def discrimination(systems, data):
     return out
 
 
+def _within(ours, quick):
+    """"yes" when the seed means differ by at most twice the quick settings' seed spread."""
+    if not (math.isfinite(quick[1]) and math.isfinite(ours[0])):
+        return "–"
+    return "yes" if abs(ours[0] - quick[0]) <= 2 * quick[1] else "no"
+
+
+def _method_values(s, ts, sel):
+    """(steady plate stress, c/c0 at 0.2 ms, c/c0 at 2 ms) as (mean, sd) over the seeds of a point."""
+    out = [_mean_sd(np.atleast_1d(_sel(s["stress_steady"], **sel).values))]
+    c = _sel(ts["c_over_c0"], **sel)
+    for t in METHOD_TIMES:
+        out.append(_mean_sd(np.atleast_1d(c.sel(time=t, method="nearest").values)))
+    return out
+
+
+METHOD_TIMES = (2.0e-4, 2.0e-3)  # [s] Fig. 7's plateau and its 2 ms value
+
+
 def method_rows(method_grids, data, reference):
     """The paper's own method (its dt, 3 cold sweeps, every pair every step) against the quick
-    settings' runs of the same points: did it run, and do its steady stress and c/c0 at 0.2 ms
-    fall within the quick settings' seed spread?"""
+    settings' runs of the same points: did it run, and do its steady stress, its plateau (c/c0 at
+    0.2 ms) and c/c0 at 2 ms fall within twice the quick settings' seed spread?"""
     out = []
+    labels = ("steady plate stress [kPa]", "c/c0 at 0.2 ms", "c/c0 at 2 ms")
+    scales = (1e-3, 1.0, 1.0)
     for grid in method_grids:
         s, ts = data[grid]
         for n in np.atleast_1d(s["N"].values).tolist():
@@ -251,16 +272,15 @@ def method_rows(method_grids, data, reference):
                 for r in s["shear_rate"].values.tolist():
                     sel = {"force_convention": conv, "N": n, "shear_rate": r}
                     failed = int(np.nansum(_sel(s["failed"], **sel).values)) if "failed" in s else 0
-                    ours = _mean_sd(np.atleast_1d(_sel(s["stress_steady"], **sel).values))
                     row = {"grid": grid, "N": int(n), "force_convention": conv, "shear_rate": f"{r:g}",
-                           "failed runs": failed, "steady plate stress [kPa]": fmt(*ours, 1e-3)}
-                    if ref is not None:
-                        rs, _ = data[ref]
-                        quick = _mean_sd(np.atleast_1d(_sel(rs["stress_steady"], **sel).values))
-                        row["quick settings [kPa]"] = fmt(*quick, 1e-3)
-                        spread = quick[1] if math.isfinite(quick[1]) else math.nan
-                        row["within the seed spread"] = ("–" if not math.isfinite(spread) else
-                                                         "yes" if abs(ours[0] - quick[0]) <= 2 * spread else "no")
+                           "failed runs": failed}
+                    ours = _method_values(s, ts, sel)
+                    quick = _method_values(*data[ref], sel) if ref is not None else None
+                    for k, (label, scale) in enumerate(zip(labels, scales)):
+                        row[label] = fmt(*ours[k], scale)
+                        if quick is not None:
+                            row[f"{label}, quick settings"] = fmt(*quick[k], scale)
+                            row[f"{label}: within"] = _within(ours[k], quick[k])
                     out.append(row)
     return out
 
