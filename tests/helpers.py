@@ -4,6 +4,8 @@ netCDF conventions every written file keeps."""
 import netCDF4
 import numpy as np
 
+import simcore
+
 from simcore.cpu.backend import CPUBackend
 from simcore.params import make_params
 from simcore.units import make_consts
@@ -48,3 +50,22 @@ def check_cf_file(path):
                 assert list(var.flag_values) == [-1, 0, 1] and var.flag_values.dtype == np.int8
                 assert var.flag_meanings.split() == ["pinned_bottom", "free", "pinned_top"]
         return names
+
+
+def jittered_cube(half_side, jitter, seed=0):
+    """8 particles on a cube of side 2 ``half_side`` [a], each moved by up to ``jitter`` [a], at the
+    centre of a dilute box: positions (8, 3) [a] and the config (N, phi)."""
+    cfg = {"N": 8, "phi": 0.006}
+    p = make_params(cfg)
+    g = p.h / p.a / 2 + np.array([-half_side, half_side])
+    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    pos += np.random.default_rng(seed).uniform(-jitter, jitter, pos.shape)
+    return pos, cfg
+
+
+def final_positions(pos_a, cfg, dt, t_end):
+    """The positions [a] at ``t_end`` of a run from ``pos_a`` [a] (nothing pinned) with step ``dt``."""
+    a = make_params(cfg).a
+    ds = simcore.run({**cfg, "dt": dt, "t_end": t_end, "metrics_every": 10**6, "snapshot_every": 10**6},
+                     initial=(pos_a * a, np.zeros(len(pos_a), np.int8)))
+    return ds.position.isel(frame=-1).values / a

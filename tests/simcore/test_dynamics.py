@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import simcore
-from helpers import backend_for, random_positions
+from helpers import backend_for, final_positions, jittered_cube, random_positions
 from simcore.cpu import kernels
 from simcore.params import make_params
 
@@ -22,20 +22,7 @@ def small_cluster(seed=0):
     right-hand side is smooth over the test interval (a pair crossing the
     cutoff or a particle pinning would make it non-smooth and cut the order).
     """
-    cfg = {"N": 8, "phi": 0.006}
-    h = make_params(cfg).h / A
-    g = h / 2 + np.array([-1.3, 1.3])
-    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
-    pos += np.random.default_rng(seed).uniform(-0.3, 0.3, pos.shape)
-    return pos, cfg
-
-
-def final_positions(pos_a, cfg, dt, t_end):
-    ds = simcore.run(
-        {**cfg, "dt": dt, "t_end": t_end, "metrics_every": 10**6, "snapshot_every": 10**6},
-        initial=(pos_a * A, np.zeros(len(pos_a), np.int8)),
-    )
-    return ds.position.isel(frame=-1).values / A
+    return jittered_cube(1.3, 0.3, seed)
 
 
 @pytest.mark.slow

@@ -9,7 +9,7 @@ import pytest
 
 import simcore
 import simcore.checkpoint
-from helpers import random_positions
+from helpers import final_positions, jittered_cube, random_positions
 from simcore.cpu.implicit import ContactSolver
 from simcore.motion import ROS2_GAMMA
 from simcore.params import make_params
@@ -121,18 +121,7 @@ def test_without_pairs_in_range_the_step_is_heuns():
 
 def touching_cluster(seed=0):
     """8 particles on a jittered cube of side 2.1a (every edge a contact under compression) in a dilute box."""
-    cfg = {"N": 8, "phi": 0.006}
-    h = make_params(cfg).h / A
-    g = h / 2 + np.array([-1.05, 1.05])
-    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
-    pos += np.random.default_rng(seed).uniform(-0.03, 0.03, pos.shape)
-    return pos, cfg
-
-
-def final_positions(pos_a, cfg, dt, t_end):
-    ds = simcore.run({**cfg, "dt": dt, "t_end": t_end, "metrics_every": 10**6, "snapshot_every": 10**6},
-                     initial=(pos_a * A, np.zeros(len(pos_a), np.int8)))
-    return ds.position.isel(frame=-1).values / A
+    return jittered_cube(1.05, 0.03, seed)
 
 
 def test_rosenbrock_is_second_order():
