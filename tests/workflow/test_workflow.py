@@ -424,12 +424,17 @@ def test_schema_documents_simcore_parameters():
                 assert _accepts(doc, v) == prm.check(v), (key, bound, v)
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_contact_pairs_match_brute_force(seed):
+def _random_box(seed):
+    """(rng, h [m], a [m], n, positions (n, 3) [m]): 50-400 particles uniform in a 60 um box."""
     rng = np.random.default_rng(seed)
     h, a = 60e-6, 3.5e-6
     n = int(rng.integers(50, 400))
-    pos = rng.uniform(0, h, (n, 3))
+    return rng, h, a, n, rng.uniform(0, h, (n, 3))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_contact_pairs_match_brute_force(seed):
+    rng, h, a, n, pos = _random_box(seed)
     pos[: n // 10, 0] = rng.choice([0.0, h * (1 - 1e-12)], n // 10)  # on the periodic faces
     r = 2.2 * a
     np.testing.assert_array_equal(contact_pairs(pos, h, r), contact_pairs_brute(pos, h, r))
@@ -437,10 +442,7 @@ def test_contact_pairs_match_brute_force(seed):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_simcore_chains_match_networkx(seed):
-    rng = np.random.default_rng(seed)
-    h, a = 60e-6, 3.5e-6
-    n = int(rng.integers(50, 400))
-    pos = rng.uniform(0, h, (n, 3))
+    rng, h, a, n, pos = _random_box(seed)
     pinned = rng.choice(np.array([-1, 0, 0, 0, 1], np.int8), n)
     pairs = contact_pairs(pos, h, 2.6 * a)
     for got, want in zip(label_chains(n, pairs, pinned), label_chains_networkx(n, pairs, pinned)):
