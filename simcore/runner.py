@@ -25,6 +25,7 @@ what a run does not record it does not compute.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import signal
@@ -307,14 +308,7 @@ def _base_due(p, n, checkpointing, have_base):
 
 def _once(fetch):
     """``fetch`` called at most once: later calls return its first result."""
-    held = []
-
-    def once():
-        if not held:
-            held.append(fetch())
-        return held[0]
-
-    return once
+    return functools.cache(fetch)
 
 
 def _advance(p, backend, s, n, samples, frames):
