@@ -122,14 +122,19 @@ def quick_study_params(**extra):
 QUICK_STEPS = {"float64": 24, "float32": 9}
 
 
+def _random_pair(p, precision):
+    """simcore's random initial state x0 [a] (nothing pinned), and a float64 CPU backend and a CUDA
+    backend in ``precision`` on it."""
+    x0 = random_state(p, make_consts(p, np.float64))
+    pin = np.zeros(p.N, np.int8)
+    return x0, CPUBackend(p, np.float64, x0.copy(), pin.copy()), CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
+
+
 def _quick_study_matches_cpu(precision):
     p = quick_study_params()
     tol = TOL[precision]
     h = p.h / p.a
-    x0 = random_state(p, make_consts(p, np.float64))
-    pin = np.zeros(p.N, np.int8)
-    cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
-    gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
+    x0, cpu, gpu = _random_pair(p, precision)
     worst = dict.fromkeys(("forces", "moments", "heun_step", "plate_forces"), 0.0)
     far_steps = []
     for step in range(QUICK_STEPS[precision]):
@@ -177,10 +182,7 @@ def _rosenbrock_matches_cpu(precision, steps):
                            implicit_tolerance=1e-12, implicit_iterations=500)
     tol = TOL[precision]
     h = p.h / p.a
-    x0 = random_state(p, make_consts(p, np.float64))
-    pin = np.zeros(p.N, np.int8)
-    cpu = CPUBackend(p, np.float64, x0.copy(), pin.copy())
-    gpu = CUDABackend(p, np.dtype(precision), x0.copy(), pin.copy())
+    x0, cpu, gpu = _random_pair(p, precision)
     for step in range(steps):
         cpu.begin_step()
         gpu.begin_step()
