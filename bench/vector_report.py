@@ -32,10 +32,11 @@ PACKED = re.compile(r"^v?" + ARITH + r"p[sd]$")
 SCALAR = re.compile(r"^v?" + ARITH + r"s[sd]$")
 
 #: The loops each hot kernel is written to vectorise, per precision: (the element-wise loops of the
-#: gather-compute-sum pattern, of them with packed square roots and divisions). _geometry: the
-#: separation and the geometry alone, with the cold field, with the warm sweep (fuse 0, 1, 2);
-#: _geometry_forces (the fixed model's one pass): the separation, the geometry, the force.
-EXPECTED = {"_geometry": (4, 3), "_sweep": (1, 0), "_forces": (1, 0), "_far": (1, 0), "_geometry_forces": (3, 1)}
+#: gather-compute-sum pattern, of them with packed square roots and divisions), each loop one
+#: phase of simcore.cpu.rows. _geometry: the separation, the geometry, both fields (the first
+#: sweep, cold or warm); _far: both fields, the force; _geometry_forces (the fixed model's one
+#: pass): the separation, the geometry, the force.
+EXPECTED = {"_geometry": (3, 1), "_sweep": (1, 0), "_forces": (1, 0), "_far": (2, 0), "_geometry_forces": (3, 1)}
 MIN_PACKED = 8  # packed arithmetic instructions that make a loop count as vectorised
 
 

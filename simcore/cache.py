@@ -68,7 +68,7 @@ _active = None  # the Cache of this process, made by activate()
 
 # ---- the key -------------------------------------------------------------------------------
 
-COMPILERS = {"cpu_kernel", "cpu_func", "shared", "njit", "jit", "intrinsic", "overload", "register_jitable",
+COMPILERS = {"cpu_kernel", "cpu_func", "cpu_inline", "shared", "njit", "jit", "intrinsic", "overload", "register_jitable",
              "vectorize", "guvectorize", "kernel", "device"}
 MEMO = ".source-memo.json"
 

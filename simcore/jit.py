@@ -30,6 +30,15 @@ def cpu_func(fn):
     return numba.njit(**CPU_FUNC)(fn)
 
 
+def cpu_inline(fn):
+    """A serial CPU helper inlined into its caller's numba IR (``inline='always'``).
+
+    The phases that several fused loops share (:mod:`simcore.cpu.rows`): inlined,
+    they compile to the same machine code as when written out in each loop.
+    """
+    return numba.njit(inline="always", **CPU_FUNC)(fn)
+
+
 def shared(fn):
     """A pair formula shared by both backends.
 

@@ -91,6 +91,27 @@ def dipole_field(mjx, mjy, mjz, ux, uy, uz, inv_r, c):
 
 
 @shared
+def moment_from_field(hx, hy, hz, c):
+    """The moment closed from the field at a particle (Eq. 12): m = y + beta h [m0].
+
+    (h_x, h_y, h_z): the dipole field at the particle without the prefactor
+    beta (:func:`dipole_field` summed, plus any held far field), in kernel
+    units; y is the applied field's direction.
+    """
+    return c.beta * hx, c.one + c.beta * hy, c.beta * hz
+
+
+@shared
+def far_pair(inv_r, ir_split):
+    """Whether a pair at 1/r = ``inv_r`` [1/a] is far in the multirate split: r >= r_split, 1/r <= ``ir_split``.
+
+    A pair beyond R_c has 1/r = 0 (:func:`unit_separation`) and counts as far, so
+    that the far sums add its exact zeros; 1/r is never NaN there.
+    """
+    return inv_r <= ir_split
+
+
+@shared
 def contact_exp(inv_r, rep_inv_r, c):
     """The contact exponential exp(k - k r / 2) at r = 1 / ``inv_r`` [a], or 0 where 1/r <= ``rep_inv_r``.
 

@@ -71,7 +71,7 @@ import numpy as np
 from numba import prange
 
 from simcore.cpu import kernels as real
-from simcore.cpu.kernels import N_CHUNKS, _chunk_rows
+from simcore.cpu.rows import N_CHUNKS, chunk_rows as _chunk_rows
 from simcore.cpu.vmath import cast_like
 from simcore.pairs import dipole_field, pair_force
 

@@ -37,193 +37,55 @@ from numba import prange
 
 from ..jit import cpu_func, cpu_kernel
 from ..motion import velocity
-from ..pairs import (contact_exp, dipole_field, in_contact, pair_energy, pair_force_e, separation,
-                     unit_separation)
-from .vmath import cast_like
-
-N_CHUNKS = 16
-U = np.uint64  # list and particle indices: no negative-index wraparound, so that LLVM vectorises
-
-
-@cpu_func
-def _chunk_rows(n, ch):
-    return (n * ch) // N_CHUNKS, (n * (ch + 1)) // N_CHUNKS
+from ..pairs import far_pair, in_contact, moment_from_field, pair_energy, separation
+from .rows import (N_CHUNKS, U, block_sum, both_fields, contact_exps, far_only, gather3, open_block, row_forces,
+                   row_min, row_span, scratch3, separations, sum_scatter3, unit_rows)
 
 
 @cpu_kernel
 def _reduce_field(bufs, win, c, m_new, extra):
     """m_i = y + beta * (extra_i + sum over blocks of the block fields at i)."""
-    lo, hi, off = win
-    n = m_new.shape[0]
-    for i in prange(n):
-        hx = extra[i, 0]
-        hy = extra[i, 1]
-        hz = extra[i, 2]
-        for ch in range(N_CHUNKS):
-            if lo[ch] <= i < hi[ch]:
-                q = off[ch] - lo[ch] + i
-                hx += bufs[q, 0]
-                hy += bufs[q, 1]
-                hz += bufs[q, 2]
-        m_new[i, 0] = c.beta * hx
-        m_new[i, 1] = c.one + c.beta * hy
-        m_new[i, 2] = c.beta * hz
+    for i in prange(m_new.shape[0]):
+        hx, hy, hz = block_sum(bufs, win, i, extra)
+        m_new[i, 0], m_new[i, 1], m_new[i, 2] = moment_from_field(hx, hy, hz, c)
 
 
 @cpu_kernel
 def _reduce_sum(bufs, win, c, out, extra):
     """out_i = extra_i + sum over blocks of the block sums at i."""
-    lo, hi, off = win
-    n = out.shape[0]
-    for i in prange(n):
-        sx = extra[i, 0]
-        sy = extra[i, 1]
-        sz = extra[i, 2]
-        for ch in range(N_CHUNKS):
-            if lo[ch] <= i < hi[ch]:
-                q = off[ch] - lo[ch] + i
-                sx += bufs[q, 0]
-                sy += bufs[q, 1]
-                sz += bufs[q, 2]
-        out[i, 0] = sx
-        out[i, 1] = sy
-        out[i, 2] = sz
-
-
-@cpu_func
-def _longest_row(start, i0, i1):
-    """The most entries in one of rows i0..i1-1 (the size of a block's scratch)."""
-    w = 0
-    for i in range(i0, i1):
-        w = max(w, start[i + 1] - start[i])
-    return w
+    for i in prange(out.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = block_sum(bufs, win, i, extra)
 
 
 @cpu_kernel
 def _geometry(pos, start, index, c, c64, ux, uy, uz, ir, fuse, m_src, bufs, win, rmin2):
-    lo, hi, off = win
     for ch in prange(N_CHUNKS):
-        i0, i1 = _chunk_rows(pos.shape[0], ch)
-        if fuse:
-            bufs[off[ch]:off[ch + 1], :] = c.zero
-        base = U(off[ch] - lo[ch])
+        i0, i1, base, w = open_block(start, pos.shape[0], ch, win, bufs, fuse != 0, c)
         best = c.rc2
-        w = _longest_row(start, i0, i1)
-        px = np.empty(w, pos.dtype)  # r_j, float64
-        py = np.empty(w, pos.dtype)
-        pz = np.empty(w, pos.dtype)
-        dxs = np.empty(w, ux.dtype)  # r_i - r_j in the run's precision
-        dys = np.empty(w, ux.dtype)
-        dzs = np.empty(w, ux.dtype)
+        px, py, pz = scratch3(w, pos.dtype)  # r_j, float64
+        dxs, dys, dzs = scratch3(w, ux.dtype)  # r_i - r_j in the run's precision
         rr = np.empty(w, ux.dtype)
-        bx = np.empty(w, ux.dtype)  # m_j (fuse 2)
-        by = np.empty(w, ux.dtype)
-        bz = np.empty(w, ux.dtype)
-        hxs = np.empty(w, ux.dtype)  # field at i from j
-        hys = np.empty(w, ux.dtype)
-        hzs = np.empty(w, ux.dtype)
-        gxs = np.empty(w, ux.dtype)  # field at j from i (fuse 2)
-        gys = np.empty(w, ux.dtype)
-        gzs = np.empty(w, ux.dtype)
+        bx, by, bz = scratch3(w, ux.dtype)  # m_j: y (fuse 1) or gathered (fuse 2)
+        if fuse == 1:
+            bx[:] = c.zero
+            by[:] = c.one
+            bz[:] = c.zero
+        hxs, hys, hzs = scratch3(w, ux.dtype)  # field at i from j
+        gxs, gys, gzs = scratch3(w, ux.dtype)  # field at j from i
         for ii in range(i0, i1):
-            i = U(ii)
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
-            s0 = U(start[i])
-            nk = U(start[i + U(1)]) - s0
-            for k in range(nk):  # (1) gather
-                j = U(index[s0 + k])
-                px[k] = pos[j, 0]
-                py[k] = pos[j, 1]
-                pz[k] = pos[j, 2]
-            if fuse == 2:
-                for k in range(nk):
-                    j = U(index[s0 + k])
-                    bx[k] = m_src[j, 0]
-                    by[k] = m_src[j, 1]
-                    bz[k] = m_src[j, 2]
-            for k in range(nk):  # (2a) the separation in float64, rounded once
-                sx, sy, sz = separation(xi, yi, zi, px[k], py[k], pz[k], c64)
-                dxs[k] = cast_like(sx, c.one)
-                dys[k] = cast_like(sy, c.one)
-                dzs[k] = cast_like(sz, c.one)
+            i, s0, nk = row_span(start, ii)
+            gather3(pos, index, s0, nk, px, py, pz)  # (1)
+            separations(pos[i, 0], pos[i, 1], pos[i, 2], px, py, pz, nk, c64, c, dxs, dys, dzs)  # (2a)
+            unit_rows(dxs, dys, dzs, nk, c, ux, uy, uz, ir, s0, rr)  # (2b) the stored geometry
+            best = row_min(rr, nk, best)  # (3)
             if fuse == 0:
-                for k in range(nk):  # (2b) the stored geometry
-                    q = s0 + k
-                    ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
-                    ux[q] = ax
-                    uy[q] = ay
-                    uz[q] = az
-                    ir[q] = inv_r
-                    rr[k] = r2
-                for k in range(nk):  # (3) the closest pair
-                    best = rr[k] if rr[k] < best else best
                 continue
-            if fuse == 1:
-                for k in range(nk):  # (2b) geometry and the first sweep from m = y (same field at i and j)
-                    q = s0 + k
-                    ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
-                    ux[q] = ax
-                    uy[q] = ay
-                    uz[q] = az
-                    ir[q] = inv_r
-                    rr[k] = r2
-                    fx, fy, fz = dipole_field(c.zero, c.one, c.zero, ax, ay, az, inv_r, c)
-                    hxs[k] = fx
-                    hys[k] = fy
-                    hzs[k] = fz
-                hx = c.zero
-                hy = c.zero
-                hz = c.zero
-                for k in range(nk):
-                    j = base + U(index[s0 + k])
-                    best = rr[k] if rr[k] < best else best
-                    hx += hxs[k]
-                    hy += hys[k]
-                    hz += hzs[k]
-                    bufs[j, 0] += hxs[k]
-                    bufs[j, 1] += hys[k]
-                    bufs[j, 2] += hzs[k]
-                bufs[base + i, 0] += hx
-                bufs[base + i, 1] += hy
-                bufs[base + i, 2] += hz
-                continue
-            else:
-                mix = m_src[i, 0]
-                miy = m_src[i, 1]
-                miz = m_src[i, 2]
-                for k in range(nk):  # (2b) geometry and the first sweep from m_src (a warm start)
-                    q = s0 + k
-                    ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
-                    ux[q] = ax
-                    uy[q] = ay
-                    uz[q] = az
-                    ir[q] = inv_r
-                    rr[k] = r2
-                    fx, fy, fz = dipole_field(bx[k], by[k], bz[k], ax, ay, az, inv_r, c)
-                    hxs[k] = fx
-                    hys[k] = fy
-                    hzs[k] = fz
-                    fx, fy, fz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
-                    gxs[k] = fx
-                    gys[k] = fy
-                    gzs[k] = fz
-            hx = c.zero
-            hy = c.zero
-            hz = c.zero
-            for k in range(nk):  # (3) the closest pair, sums and scatters in list order
-                j = base + U(index[s0 + k])
-                best = rr[k] if rr[k] < best else best
-                hx += hxs[k]
-                hy += hys[k]
-                hz += hzs[k]
-                bufs[j, 0] += gxs[k]
-                bufs[j, 1] += gys[k]
-                bufs[j, 2] += gzs[k]
-            bufs[base + i, 0] += hx
-            bufs[base + i, 1] += hy
-            bufs[base + i, 2] += hz
+            mix, miy, miz = c.zero, c.one, c.zero  # the first sweep from m = y (a cold start) ...
+            if fuse == 2:  # ... or from m_src (a warm start)
+                gather3(m_src, index, s0, nk, bx, by, bz)
+                mix, miy, miz = m_src[i, 0], m_src[i, 1], m_src[i, 2]
+            both_fields(mix, miy, miz, bx, by, bz, ux, uy, uz, s0, ir, s0, nk, c, hxs, hys, hzs, gxs, gys, gzs)
+            sum_scatter3(index, s0, nk, base, i, hxs, hys, hzs, gxs, gys, gzs, c.one, bufs, c)
         rmin2[ch] = best
 
 
@@ -249,62 +111,17 @@ def pair_geometry(pos, start, index, c, c64, geom, bufs, win, extra, m_first=Non
 
 @cpu_kernel
 def _sweep(start, index, ux, uy, uz, ir, m_old, c, bufs, win):
-    lo, hi, off = win
-    n = m_old.shape[0]
     for ch in prange(N_CHUNKS):
-        i0, i1 = _chunk_rows(n, ch)
-        bufs[off[ch]:off[ch + 1], :] = c.zero
-        base = U(off[ch] - lo[ch])
-        w = _longest_row(start, i0, i1)
-        bx = np.empty(w, m_old.dtype)  # m_j
-        by = np.empty(w, m_old.dtype)
-        bz = np.empty(w, m_old.dtype)
-        hxs = np.empty(w, m_old.dtype)  # field at i from j
-        hys = np.empty(w, m_old.dtype)
-        hzs = np.empty(w, m_old.dtype)
-        gxs = np.empty(w, m_old.dtype)  # field at j from i
-        gys = np.empty(w, m_old.dtype)
-        gzs = np.empty(w, m_old.dtype)
+        i0, i1, base, w = open_block(start, m_old.shape[0], ch, win, bufs, True, c)
+        bx, by, bz = scratch3(w, m_old.dtype)  # m_j
+        hxs, hys, hzs = scratch3(w, m_old.dtype)  # field at i from j
+        gxs, gys, gzs = scratch3(w, m_old.dtype)  # field at j from i
         for ii in range(i0, i1):
-            i = U(ii)
-            mix = m_old[i, 0]
-            miy = m_old[i, 1]
-            miz = m_old[i, 2]
-            s0 = U(start[i])
-            nk = U(start[i + U(1)]) - s0
-            for k in range(nk):  # (1) gather m_j
-                j = U(index[s0 + k])
-                bx[k] = m_old[j, 0]
-                by[k] = m_old[j, 1]
-                bz[k] = m_old[j, 2]
-            for k in range(nk):  # (2) both fields, element-wise
-                q = s0 + k
-                ax = ux[q]
-                ay = uy[q]
-                az = uz[q]
-                inv_r = ir[q]
-                fx, fy, fz = dipole_field(bx[k], by[k], bz[k], ax, ay, az, inv_r, c)
-                hxs[k] = fx
-                hys[k] = fy
-                hzs[k] = fz
-                fx, fy, fz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
-                gxs[k] = fx
-                gys[k] = fy
-                gzs[k] = fz
-            hx = c.zero
-            hy = c.zero
-            hz = c.zero
-            for k in range(nk):  # (3) sum and scatter, in list order
-                j = base + U(index[s0 + k])
-                hx += hxs[k]
-                hy += hys[k]
-                hz += hzs[k]
-                bufs[j, 0] += gxs[k]
-                bufs[j, 1] += gys[k]
-                bufs[j, 2] += gzs[k]
-            bufs[base + i, 0] += hx
-            bufs[base + i, 1] += hy
-            bufs[base + i, 2] += hz
+            i, s0, nk = row_span(start, ii)
+            gather3(m_old, index, s0, nk, bx, by, bz)  # (1)
+            both_fields(m_old[i, 0], m_old[i, 1], m_old[i, 2], bx, by, bz, ux, uy, uz, s0, ir, s0, nk, c,
+                        hxs, hys, hzs, gxs, gys, gzs)  # (2)
+            sum_scatter3(index, s0, nk, base, i, hxs, hys, hzs, gxs, gys, gzs, c.one, bufs, c)  # (3)
 
 
 def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win, extra):
@@ -320,62 +137,18 @@ def dipole_sweep(start, index, geom, m_old, m_new, c, bufs, win, extra):
 
 @cpu_kernel
 def _forces(start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r):
-    lo, hi, off = win
-    n = m.shape[0]
     for ch in prange(N_CHUNKS):
-        i0, i1 = _chunk_rows(n, ch)
-        bufs[off[ch]:off[ch + 1], :] = c.zero
-        base = U(off[ch] - lo[ch])
-        w = _longest_row(start, i0, i1)
-        bx = np.empty(w, m.dtype)  # m_j
-        by = np.empty(w, m.dtype)
-        bz = np.empty(w, m.dtype)
+        i0, i1, base, w = open_block(start, m.shape[0], ch, win, bufs, True, c)
+        bx, by, bz = scratch3(w, m.dtype)  # m_j
         ex = np.empty(w, m.dtype)  # the contact exponential
         near = np.empty(w, U)
-        ox = np.empty(w, m.dtype)  # force on i from j
-        oy = np.empty(w, m.dtype)
-        oz = np.empty(w, m.dtype)
+        ox, oy, oz = scratch3(w, m.dtype)  # force on i from j
         for ii in range(i0, i1):
-            i = U(ii)
-            mix = m[i, 0]
-            miy = m[i, 1]
-            miz = m[i, 2]
-            s0 = U(start[i])
-            nk = U(start[i + U(1)]) - s0
-            ne = U(0)
-            for k in range(nk):
-                q = s0 + k
-                j = U(index[q])
-                bx[k] = m[j, 0]
-                by[k] = m[j, 1]
-                bz[k] = m[j, 2]
-                ex[k] = c.zero
-                near[ne] = k
-                ne += U(1) if ir[q] > rep_inv_r else U(0)
-            for t in range(ne):
-                k = near[t]
-                ex[k] = contact_exp(ir[s0 + k], rep_inv_r, c)
-            for k in range(nk):  # (2) the force, element-wise (exact zeros beyond R_c)
-                q = s0 + k
-                gx, gy, gz = pair_force_e(mix, miy, miz, bx[k], by[k], bz[k], ux[q], uy[q], uz[q], ir[q],
-                                          ex[k], c)
-                ox[k] = gx
-                oy[k] = gy
-                oz[k] = gz
-            fx = c.zero
-            fy = c.zero
-            fz = c.zero
-            for k in range(nk):  # (3) sum and scatter, in list order
-                j = base + U(index[s0 + k])
-                fx += ox[k]
-                fy += oy[k]
-                fz += oz[k]
-                bufs[j, 0] -= ox[k]
-                bufs[j, 1] -= oy[k]
-                bufs[j, 2] -= oz[k]
-            bufs[base + i, 0] += fx
-            bufs[base + i, 1] += fy
-            bufs[base + i, 2] += fz
+            i, s0, nk = row_span(start, ii)
+            gather3(m, index, s0, nk, bx, by, bz)  # (1)
+            contact_exps(ir, s0, nk, rep_inv_r, ex, near, c)
+            row_forces(m[i, 0], m[i, 1], m[i, 2], bx, by, bz, ux, uy, uz, s0, ir, s0, ex, nk, c, ox, oy, oz)  # (2)
+            sum_scatter3(index, s0, nk, base, i, ox, oy, oz, ox, oy, oz, -c.one, bufs, c)  # (3)
 
 
 def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r, extra):
@@ -392,91 +165,29 @@ def pair_forces(start, index, geom, m, c, bufs, win, force, rep_inv_r, extra):
 @cpu_kernel
 def _geometry_forces(pos, start, index, c, c64, m, bufs, win, rep_inv_r, rmin2):
     """:func:`_geometry` and :func:`_forces` in one pass, the geometry kept in scratch (fixed moments)."""
-    lo, hi, off = win
     for ch in prange(N_CHUNKS):
-        i0, i1 = _chunk_rows(pos.shape[0], ch)
-        bufs[off[ch]:off[ch + 1], :] = c.zero
-        base = U(off[ch] - lo[ch])
+        i0, i1, base, w = open_block(start, pos.shape[0], ch, win, bufs, True, c)
         best = c.rc2
-        w = _longest_row(start, i0, i1)
-        px = np.empty(w, pos.dtype)  # r_j, float64
-        py = np.empty(w, pos.dtype)
-        pz = np.empty(w, pos.dtype)
-        dxs = np.empty(w, m.dtype)  # r_i - r_j in the run's precision
-        dys = np.empty(w, m.dtype)
-        dzs = np.empty(w, m.dtype)
-        sux = np.empty(w, m.dtype)  # u and 1/r
-        suy = np.empty(w, m.dtype)
-        suz = np.empty(w, m.dtype)
-        sir = np.empty(w, m.dtype)
+        px, py, pz = scratch3(w, pos.dtype)  # r_j, float64
+        dxs, dys, dzs = scratch3(w, m.dtype)  # r_i - r_j in the run's precision
+        sux, suy, suz = scratch3(w, m.dtype)  # u
+        sir = np.empty(w, m.dtype)  # 1/r
         rr = np.empty(w, m.dtype)
-        bx = np.empty(w, m.dtype)  # m_j
-        by = np.empty(w, m.dtype)
-        bz = np.empty(w, m.dtype)
+        bx, by, bz = scratch3(w, m.dtype)  # m_j
         ex = np.empty(w, m.dtype)  # the contact exponential
         near = np.empty(w, U)  # the entries inside the repulsion range
-        ox = np.empty(w, m.dtype)  # force on i from j
-        oy = np.empty(w, m.dtype)
-        oz = np.empty(w, m.dtype)
+        ox, oy, oz = scratch3(w, m.dtype)  # force on i from j
         for ii in range(i0, i1):
-            i = U(ii)
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
-            mix = m[i, 0]
-            miy = m[i, 1]
-            miz = m[i, 2]
-            s0 = U(start[i])
-            nk = U(start[i + U(1)]) - s0
-            for k in range(nk):  # (1) gather r_j, m_j
-                j = U(index[s0 + k])
-                px[k] = pos[j, 0]
-                py[k] = pos[j, 1]
-                pz[k] = pos[j, 2]
-                bx[k] = m[j, 0]
-                by[k] = m[j, 1]
-                bz[k] = m[j, 2]
-            for k in range(nk):  # (2a) the separation in float64, rounded once
-                sx, sy, sz = separation(xi, yi, zi, px[k], py[k], pz[k], c64)
-                dxs[k] = cast_like(sx, c.one)
-                dys[k] = cast_like(sy, c.one)
-                dzs[k] = cast_like(sz, c.one)
-            for k in range(nk):  # (2b) u, 1/r (zeros beyond R_c)
-                ax, ay, az, inv_r, r2 = unit_separation(dxs[k], dys[k], dzs[k], c)
-                sux[k] = ax
-                suy[k] = ay
-                suz[k] = az
-                sir[k] = inv_r
-                rr[k] = r2
-            ne = U(0)
-            for k in range(nk):  # the closest pair; the entries that need the contact exponential
-                best = rr[k] if rr[k] < best else best
-                ex[k] = c.zero
-                near[ne] = k
-                ne += U(1) if sir[k] > rep_inv_r else U(0)
-            for t in range(ne):  # the exponential, a libm call (scalar), without a branch per entry
-                k = near[t]
-                ex[k] = contact_exp(sir[k], rep_inv_r, c)
-            for k in range(nk):  # (2c) the force, element-wise
-                gx, gy, gz = pair_force_e(mix, miy, miz, bx[k], by[k], bz[k], sux[k], suy[k], suz[k], sir[k],
-                                          ex[k], c)
-                ox[k] = gx
-                oy[k] = gy
-                oz[k] = gz
-            fx = c.zero
-            fy = c.zero
-            fz = c.zero
-            for k in range(nk):  # (3) sum and scatter, in list order
-                j = base + U(index[s0 + k])
-                fx += ox[k]
-                fy += oy[k]
-                fz += oz[k]
-                bufs[j, 0] -= ox[k]
-                bufs[j, 1] -= oy[k]
-                bufs[j, 2] -= oz[k]
-            bufs[base + i, 0] += fx
-            bufs[base + i, 1] += fy
-            bufs[base + i, 2] += fz
+            i, s0, nk = row_span(start, ii)
+            gather3(pos, index, s0, nk, px, py, pz)  # (1) r_j, m_j
+            gather3(m, index, s0, nk, bx, by, bz)
+            separations(pos[i, 0], pos[i, 1], pos[i, 2], px, py, pz, nk, c64, c, dxs, dys, dzs)  # (2a)
+            unit_rows(dxs, dys, dzs, nk, c, sux, suy, suz, sir, U(0), rr)  # (2b) in scratch
+            best = row_min(rr, nk, best)
+            contact_exps(sir, U(0), nk, rep_inv_r, ex, near, c)
+            row_forces(m[i, 0], m[i, 1], m[i, 2], bx, by, bz, sux, suy, suz, U(0), sir, U(0), ex, nk, c,
+                       ox, oy, oz)  # (2c)
+            sum_scatter3(index, s0, nk, base, i, ox, oy, oz, ox, oy, oz, -c.one, bufs, c)  # (3)
         rmin2[ch] = best
 
 
@@ -492,94 +203,29 @@ def geometry_forces(pos, start, index, c, c64, m, bufs, win, force, rep_inv_r, e
 
 @cpu_kernel
 def _far(start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, rep_inv_r, ir_split):
-    lo, hi, off = win
-    n = m.shape[0]
     for ch in prange(N_CHUNKS):
-        i0, i1 = _chunk_rows(n, ch)
-        bufs[off[ch]:off[ch + 1], :] = c.zero
-        fbufs[off[ch]:off[ch + 1], :] = c.zero
-        base = U(off[ch] - lo[ch])
-        w = _longest_row(start, i0, i1)
-        bx = np.empty(w, m.dtype)  # m_j
-        by = np.empty(w, m.dtype)
-        bz = np.empty(w, m.dtype)
+        i0, i1, base, w = open_block(start, m.shape[0], ch, win, bufs, True, c)
+        fbufs[win[2][ch]:win[2][ch + 1], :] = c.zero
+        bx, by, bz = scratch3(w, m.dtype)  # m_j
+        mir = np.empty(w, m.dtype)  # 1/r of the far pairs, 0 for the near ones
         ex = np.empty(w, m.dtype)  # the contact exponential
         near = np.empty(w, U)
-        hxs = np.empty(w, m.dtype)  # field at i from j
-        hys = np.empty(w, m.dtype)
-        hzs = np.empty(w, m.dtype)
-        gxs = np.empty(w, m.dtype)  # field at j from i
-        gys = np.empty(w, m.dtype)
-        gzs = np.empty(w, m.dtype)
-        ox = np.empty(w, m.dtype)  # force on i from j
-        oy = np.empty(w, m.dtype)
-        oz = np.empty(w, m.dtype)
+        hxs, hys, hzs = scratch3(w, m.dtype)  # field at i from j
+        gxs, gys, gzs = scratch3(w, m.dtype)  # field at j from i
+        ox, oy, oz = scratch3(w, m.dtype)  # force on i from j
         for ii in range(i0, i1):
-            i = U(ii)
+            i, s0, nk = row_span(start, ii)
             mix = m[i, 0]
             miy = m[i, 1]
             miz = m[i, 2]
-            s0 = U(start[i])
-            nk = U(start[i + U(1)]) - s0
-            ne = U(0)
-            for k in range(nk):  # (1) gather m_j; the exponential of the far pairs
-                q = s0 + k
-                j = U(index[q])
-                bx[k] = m[j, 0]
-                by[k] = m[j, 1]
-                bz[k] = m[j, 2]
-                inv_r = ir[q]
-                ex[k] = c.zero
-                near[ne] = k
-                ne += U(1) if (inv_r > rep_inv_r) & (inv_r <= ir_split) else U(0)
-            for t in range(ne):
-                k = near[t]
-                ex[k] = contact_exp(ir[s0 + k], rep_inv_r, c)
-            for k in range(nk):  # (2) both fields and the force; near pairs masked to 1/r = 0
-                q = s0 + k
-                inv_r = ir[q]
-                inv_r = inv_r if inv_r <= ir_split else c.zero
-                ax = ux[q]
-                ay = uy[q]
-                az = uz[q]
-                fx, fy, fz = dipole_field(bx[k], by[k], bz[k], ax, ay, az, inv_r, c)
-                hxs[k] = fx
-                hys[k] = fy
-                hzs[k] = fz
-                fx, fy, fz = dipole_field(mix, miy, miz, ax, ay, az, inv_r, c)
-                gxs[k] = fx
-                gys[k] = fy
-                gzs[k] = fz
-                fx, fy, fz = pair_force_e(mix, miy, miz, bx[k], by[k], bz[k], ax, ay, az, inv_r, ex[k], c)
-                ox[k] = fx
-                oy[k] = fy
-                oz[k] = fz
-            hx = c.zero
-            hy = c.zero
-            hz = c.zero
-            fx = c.zero
-            fy = c.zero
-            fz = c.zero
-            for k in range(nk):  # (3) sums and scatters, in list order
-                j = base + U(index[s0 + k])
-                hx += hxs[k]
-                hy += hys[k]
-                hz += hzs[k]
-                bufs[j, 0] += gxs[k]
-                bufs[j, 1] += gys[k]
-                bufs[j, 2] += gzs[k]
-                fx += ox[k]
-                fy += oy[k]
-                fz += oz[k]
-                fbufs[j, 0] -= ox[k]
-                fbufs[j, 1] -= oy[k]
-                fbufs[j, 2] -= oz[k]
-            bufs[base + i, 0] += hx
-            bufs[base + i, 1] += hy
-            bufs[base + i, 2] += hz
-            fbufs[base + i, 0] += fx
-            fbufs[base + i, 1] += fy
-            fbufs[base + i, 2] += fz
+            gather3(m, index, s0, nk, bx, by, bz)  # (1) m_j; the far pairs' 1/r and exponential
+            far_only(ir, s0, nk, ir_split, mir, c)
+            contact_exps(mir, U(0), nk, rep_inv_r, ex, near, c)
+            both_fields(mix, miy, miz, bx, by, bz, ux, uy, uz, s0, mir, U(0), nk, c,
+                        hxs, hys, hzs, gxs, gys, gzs)  # (2) near pairs add exact zeros
+            row_forces(mix, miy, miz, bx, by, bz, ux, uy, uz, s0, mir, U(0), ex, nk, c, ox, oy, oz)
+            sum_scatter3(index, s0, nk, base, i, hxs, hys, hzs, gxs, gys, gzs, c.one, bufs, c)  # (3)
+            sum_scatter3(index, s0, nk, base, i, ox, oy, oz, ox, oy, oz, -c.one, fbufs, c)
 
 
 def far_part(start, index, geom, m, c, bufs, fbufs, win, rep_inv_r, ir_split, h_far, f_far):
@@ -601,7 +247,7 @@ def _count_near(start, ir, ir_min, counts):
     for i in prange(start.shape[0] - 1):
         k = 0
         for q in range(start[i], start[i + 1]):
-            if ir[q] > ir_min:
+            if not far_pair(ir[q], ir_min):
                 k += 1
         counts[i + 1] = k
 
@@ -611,7 +257,7 @@ def _fill_near(start, index, ir, ir_min, new_start, new_index):
     for i in prange(start.shape[0] - 1):
         k = new_start[i]
         for q in range(start[i], start[i + 1]):
-            if ir[q] > ir_min:
+            if not far_pair(ir[q], ir_min):
                 new_index[k] = index[q]
                 k += 1
 

@@ -73,7 +73,7 @@ def _rebind(fn, table):
 # the shared formulas, callees before their callers
 SHARED = (
     (pairs, ("periodic_fold", "wrap", "separation", "in_contact", "unit_separation", "dipole_field",
-             "contact_exp", "pair_force_e", "pair_force", "contact_stiffness")),
+             "moment_from_field", "far_pair", "contact_exp", "pair_force_e", "contact_stiffness")),
     (motion, ("velocity", "predict", "correct", "pin", "contact_coupling", "sym3_inverse")),
 )
 

@@ -57,7 +57,11 @@ REBUILD, BAD_FORCE, CLOSE, BAD_POS, FAR_DUE, SWEEP = 0, 1, 2, 3, 4, 5
 separation = formulas.separation
 in_contact = formulas.in_contact
 dipole_field = formulas.dipole_field
-pair_force = formulas.pair_force
+unit_separation = formulas.unit_separation
+moment_from_field = formulas.moment_from_field
+far_pair = formulas.far_pair
+contact_exp = formulas.contact_exp
+pair_force_e = formulas.pair_force_e
 velocity = formulas.velocity
 predict = formulas.predict
 correct = formulas.correct
@@ -206,18 +210,13 @@ def for_precision(name):
             for k in range(n_nbr[i]):
                 j = nbr[k, i]
                 dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-                r2 = dx * dx + dy * dy + dz * dz
+                ux, uy, uz, inv_r, r2 = unit_separation(dx, dy, dz, c)
                 if r2 < c.rc2:
-                    inv_r = c.one / math.sqrt(r2)
-                    fx, fy, fz = dipole_field(
-                        m_old[j, 0], m_old[j, 1], m_old[j, 2], dx * inv_r, dy * inv_r, dz * inv_r, inv_r, c
-                    )
+                    fx, fy, fz = dipole_field(m_old[j, 0], m_old[j, 1], m_old[j, 2], ux, uy, uz, inv_r, c)
                     hx += fx
                     hy += fy
                     hz += fz
-            mx = c.beta * hx
-            my = c.one + c.beta * hy
-            mz = c.beta * hz
+            mx, my, mz = moment_from_field(hx, hy, hz, c)
             m_new[i, 0] = mx
             m_new[i, 1] = my
             m_new[i, 2] = mz
@@ -234,7 +233,7 @@ def for_precision(name):
 
         The sum starts from the held far force ``f_held[i]`` when ``held`` is 1.
         The contact exponential acts where 1/r > ``rep_inv_r`` (0: all of R_c);
-        beyond, r = inf drops it, as on the CPU (``repulsion_cutoff``).
+        beyond, :func:`simcore.pairs.contact_exp` gives 0, as on the CPU (``repulsion_cutoff``).
         """
         fx = c.zero
         fy = c.zero
@@ -250,14 +249,10 @@ def for_precision(name):
         for k in range(n_nbr[i]):
             j = nbr[k, i]
             dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-            r2 = dx * dx + dy * dy + dz * dz
+            ux, uy, uz, inv_r, r2 = unit_separation(dx, dy, dz, c)
             if r2 < c.rc2:
-                inv_r = c.one / math.sqrt(r2)
-                r = c.one / inv_r if inv_r > rep_inv_r else c.inf
-                gx, gy, gz = pair_force(
-                    mix, miy, miz, m[j, 0], m[j, 1], m[j, 2],
-                    dx * inv_r, dy * inv_r, dz * inv_r, r, inv_r, c,
-                )
+                gx, gy, gz = pair_force_e(mix, miy, miz, m[j, 0], m[j, 1], m[j, 2], ux, uy, uz, inv_r,
+                                          contact_exp(inv_r, rep_inv_r, c), c)
                 fx += gx
                 fy += gy
                 fz += gz
@@ -379,17 +374,13 @@ def for_precision(name):
             for k in range(n_nbr[i]):
                 j = nbr[k, i]
                 dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-                r2 = dx * dx + dy * dy + dz * dz
+                ux, uy, uz, inv_r, r2 = unit_separation(dx, dy, dz, c)
                 if r2 < c.rc2:
-                    inv_r = c.one / math.sqrt(r2)
-                    if inv_r > ir_split:
+                    if not far_pair(inv_r, ir_split):
                         if cnt < cap:
                             near[cnt, i] = j
                         cnt += 1
                         continue
-                    ux = dx * inv_r
-                    uy = dy * inv_r
-                    uz = dz * inv_r
                     mjx = m[j, 0]
                     mjy = m[j, 1]
                     mjz = m[j, 2]
@@ -397,8 +388,8 @@ def for_precision(name):
                     hx += ex
                     hy += ey
                     hz += ez
-                    r = c.one / inv_r if inv_r > rep_inv_r else c.inf
-                    gx, gy, gz = pair_force(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, r, inv_r, c)
+                    gx, gy, gz = pair_force_e(mix, miy, miz, mjx, mjy, mjz, ux, uy, uz, inv_r,
+                                              contact_exp(inv_r, rep_inv_r, c), c)
                     fx += gx
                     fy += gy
                     fz += gz
@@ -424,9 +415,7 @@ def for_precision(name):
                 hx = h_held[i, 0]
                 hy = h_held[i, 1]
                 hz = h_held[i, 2]
-            b[i, 0] = c.beta * hx
-            b[i, 1] = c.one + c.beta * hy
-            b[i, 2] = c.beta * hz
+            b[i, 0], b[i, 1], b[i, 2] = moment_from_field(hx, hy, hz, c)
 
     @kernel
     def cg_start(x, s, r, d, partial):
