@@ -4,7 +4,7 @@
 
 The quick study's settings (multirate far field, r_split = 4a) leave about 11 entries per row
 in the near list, too few for the per-row element-wise loop of
-:func:`simcore.cpu.kernels._forces` to fill its vector lanes. This variant gathers a block of
+:func:`simcore.backends.cpu.kernels._forces` to fill its vector lanes. This variant gathers a block of
 rows (up to ``--cap`` entries: m_i and m_j per entry), computes every entry's force in one
 element-wise loop, then sums and scatters row by row in list order: the same operations on
 the same values in the same order, so its forces must equal the kernel's bit for bit (checked
@@ -20,12 +20,12 @@ import numba
 import numpy as np
 from numba import prange
 
-from simcore.cpu import kernels
-from simcore.cpu.backend import CPUBackend
-from simcore.initial import random_state
-from simcore.pairs import contact_exp, pair_force_e
-from simcore.params import make_params
-from simcore.units import make_consts
+from simcore.backends.cpu import kernels
+from simcore.backends.cpu.backend import CPUBackend
+from simcore.model.initial import random_state
+from simcore.model.pairs import contact_exp, pair_force_e
+from simcore.model.params import make_params
+from simcore.model.units import make_consts
 
 U = np.uint64
 N_CHUNKS = kernels.N_CHUNKS

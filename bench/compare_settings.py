@@ -27,7 +27,7 @@ import statistics
 import sys
 
 from simcore.bench import StepTimer, bench_config, machine_name
-from simcore.params import parse_assignment
+from simcore.model.params import parse_assignment
 
 
 BACKEND_KEYS = ("chunksize",)

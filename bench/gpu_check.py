@@ -10,7 +10,7 @@ point still leaves everything it measured:
 
 1. **device**: name, driver, CUDA runtime, numba and numba-cuda versions,
    memory. Without a usable GPU the check stops here with
-   :func:`simcore.cuda.available`'s reason (exit status 2).
+   :func:`simcore.backends.cuda.available`'s reason (exit status 2).
 2. **agreement**: CUDA against the CPU backend in float64, both fed the same
    state, at the paper's physics (mutual dipoles, 3 cold sweeps, dt = 5e-8 s,
    500 1/s): a random state with pinned wall layers and a chained state
@@ -27,7 +27,7 @@ point still leaves everything it measured:
    median of repeats after warm-up, synchronised) of the paper's physics in
    float32 and float64 at N = 1380, 10480, 103100, 10^6 and the largest N
    that fits in 60 % of the free device memory (from
-   :func:`simcore.cuda.backend.bytes_per_particle`), beside the paper's
+   :func:`simcore.backends.cuda.backend.bytes_per_particle`), beside the paper's
    Table 1 (GTX 480).
 
 ``--sim`` runs the same steps under numba's CUDA simulator at tiny sizes
@@ -137,8 +137,8 @@ def _timed(p, pos, sizes):
 
 def _bytes_per_particle(p, precision):
     """Device bytes per particle of a CUDA run of ``p`` (row capacity as the backend starts it)."""
-    from simcore.cuda.backend import bytes_per_particle
-    from simcore.cuda.cells import DeviceNeighbourList
+    from simcore.backends.cuda.backend import bytes_per_particle
+    from simcore.backends.cuda.cells import DeviceNeighbourList
 
     cap = DeviceNeighbourList.default_capacity(p.N, p.cutoff, p.h / p.a, p.skin)
     return bytes_per_particle(precision, cap)
@@ -160,7 +160,7 @@ def warm_cpu():
     """Compile the CPU kernels of the agreement into numba's disk cache (run in a child process,
     while the parent compiles the CUDA kernels)."""
     from simcore.bench import bench_config
-    from simcore.params import make_params
+    from simcore.model.params import make_params
     from simcore.testing import evaluate_and_step, random_pinned
 
     p = make_params(bench_config(300))
@@ -181,7 +181,7 @@ def _start_cpu_warmup(log_dir):
 def _warm_cuda(rep, sizes):
     """Compile the CUDA kernels (both precisions) on a lattice state of the first agreement N; seconds."""
     from simcore.bench import bench_config
-    from simcore.params import make_params
+    from simcore.model.params import make_params
     from simcore.testing import evaluate_and_step, lattice
 
     p = make_params(bench_config(sizes.agree_n[0], "cuda", **sizes.extra))
@@ -242,7 +242,7 @@ def device_info(simulated):
     import numba_cuda
     from numba import cuda
 
-    from simcore.cuda import available, device_name
+    from simcore.backends.cuda import available, device_name
 
     ok, reason = available()
     info = {"name": device_name(), "usable": ok, "reason": reason, "simulator": simulated,
@@ -276,7 +276,7 @@ def device_info(simulated):
 
 def agreement(rep, sizes, deadline, cpu_warmup=None):
     from simcore.bench import bench_config
-    from simcore.params import make_params
+    from simcore.model.params import make_params
     from simcore.testing import chained, compare, evaluate_and_step, failures, random_pinned
 
     _warm_cuda(rep, sizes)
@@ -426,7 +426,7 @@ def _largest_n(sizes):
     from numba import cuda
 
     from simcore.bench import bench_config
-    from simcore.params import make_params
+    from simcore.model.params import make_params
 
     if sizes.largest:
         return sizes.largest, "fixed size (simulator)"
@@ -439,10 +439,10 @@ def _largest_n(sizes):
 def timings(rep, sizes, deadline):
     from simcore.bench import bench_config
     from simcore.benchcli import PAPER_GTX480
-    from simcore.initial import random_state
-    from simcore.params import make_params
+    from simcore.model.initial import random_state
+    from simcore.model.params import make_params
     from simcore.testing import lattice
-    from simcore.units import make_consts
+    from simcore.model.units import make_consts
 
     sizes_n = list(sizes.time_n) + ["largest"]
     last = None  # (N, seconds per step) of the last row, to size what is left
@@ -503,9 +503,9 @@ def scheme_timings(rep, sizes, deadline):
     convention: Heun at its dt against the Rosenbrock-W step at ROSENBROCK_MULTIPLE times it (float32,
     from the random initial state), at the agreement's sizes."""
     from simcore.bench import bench_config
-    from simcore.initial import random_state
-    from simcore.params import make_params
-    from simcore.units import make_consts
+    from simcore.model.initial import random_state
+    from simcore.model.params import make_params
+    from simcore.model.units import make_consts
 
     rep.data.setdefault("scheme_timings", [])
     for n in sizes.scheme_n:

@@ -86,9 +86,9 @@ $PY -c "import netCDF4, cftime; print('netCDF4', netCDF4.__version__, 'cftime', 
 probe() {
     $PY -c "
 import sys
-from simcore.cuda import available
+from simcore.backends.cuda import available
 ok, why = available()
-print('simcore.cuda.available():', ok, why)
+print('simcore.backends.cuda.available():', ok, why)
 sys.exit(0 if ok else 3)" 2>&1 | tee -a "$LOG"
     return "${PIPESTATUS[0]}"
 }

@@ -5,7 +5,7 @@
 
 One state of the paper's system (random initial positions, the first step's
 half Verlet list in cell order, the moments of three cold sweeps), then each
-pass of :mod:`simcore.cpu.kernels` through its Python entry point
+pass of :mod:`simcore.backends.cpu.kernels` through its Python entry point
 (``pair_geometry`` in its three fuse modes, ``dipole_sweep``, ``pair_forces``,
 ``far_part`` at r_split = 4a), each called ``--repeats`` times in a row after
 a first (compiling) call: the median and the fastest call (wall clock) and
@@ -33,11 +33,11 @@ import time
 def measure(N, repeats, precision):
     import numpy as np
 
-    from simcore.cpu import kernels
-    from simcore.cpu.backend import CPUBackend
-    from simcore.initial import random_state
-    from simcore.params import make_params
-    from simcore.units import make_consts
+    from simcore.backends.cpu import kernels
+    from simcore.backends.cpu.backend import CPUBackend
+    from simcore.model.initial import random_state
+    from simcore.model.params import make_params
+    from simcore.model.units import make_consts
 
     p = make_params({"N": N, "shear_rate": 500.0, "precision": precision})
     dt = np.dtype(precision)

@@ -12,7 +12,7 @@ of config/accuracy.yaml), and compares each with the study's reference:
   and time-series errors (rms of X(t) - X_ref(t) over mean |X_ref|) of c/c0,
   L/L0 and the stress, against the reference series stored in the committed
   ``results/accuracy/accuracy.nc`` (the same formulas as the study's table:
-  :func:`simcore.analysis.steady` and :func:`simcore.analysis.series_error`);
+  :func:`simcore.measure.analysis.steady` and :func:`simcore.measure.analysis.series_error`);
 * the trajectory error, mean |r - r_ref| / a at 1.92e-5 s, against a rerun of
   the reference over that short window (the committed dataset keeps errors,
   not the reference's positions);
@@ -35,9 +35,9 @@ import xarray as xr
 import yaml
 
 import simcore
-from simcore.analysis import series_error, steady
+from simcore.measure.analysis import series_error, steady
 from simcore.bench import StepTimer, bench_config, machine_name
-from simcore.geometry import minimum_image
+from simcore.model.geometry import minimum_image
 
 
 BASE = "x8_warm1"

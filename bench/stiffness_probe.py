@@ -7,7 +7,7 @@ Runs the quick settings (dt = 4e-7 s / aligned to the convention, one warm
 sweep, the far field held 8 steps beyond 4a) at multiples of that dt from the
 random initial state (seed 0) for ``--t-end`` or until simcore stops the run,
 and keeps the last states. On the sampled states, and on the states just before
-a failure, it measures, in the kernel units of simcore.units (length a,
+a failure, it measures, in the kernel units of simcore.model.units (length a,
 mobility 1, so an eigenvalue of the force Jacobian is a rate in 1/t_u and
 dt times it is the dimensionless number that Heun's stability bound, -2 on the
 real axis, limits):
@@ -45,10 +45,10 @@ from scipy.spatial import cKDTree
 from simcore import backends
 from simcore.bench import machine_name
 from simcore.errors import SimulationError
-from simcore.initial import random_state
-from simcore.params import make_params, parse_assignment
-from simcore.timescales import aligned_dt
-from simcore.units import make_consts
+from simcore.model.initial import random_state
+from simcore.model.params import make_params, parse_assignment
+from simcore.model.timescales import aligned_dt
+from simcore.model.units import make_consts
 
 QUICK = {"dt": 4.0e-7, "moment_init": "warm", "dipole_iterations": 1, "far_every": 8, "r_split": 4.0,
          "backend": "cpu", "precision": "float64", "seed": 0}

@@ -1,4 +1,4 @@
-"""Cost per sample of the contact-graph topology (simcore.topology) against networkx.
+"""Cost per sample of the contact-graph topology (simcore.measure.topology) against networkx.
 
     python bench/topology_cost.py [results/quick/n10480/final_state.nc] [--repeats 5] [--steps 10]
     python bench/topology_cost.py --random 1000000 --repeats 3 --steps 2 --no-networkx \
@@ -16,7 +16,7 @@ number of load paths. ``--save-graph`` writes the contact pairs and the
 pinning (npz: pairs, pinned), so that another version's ``load_paths`` can
 be timed on the same graph. Then, in the same process and on the same state, the run's cost:
 seconds per time step with the snapshot's own parameters (a CPU StepTimer,
-blocks of ``steps`` steps), against one whole sample (simcore.measure.sample)
+blocks of ``steps`` steps), against one whole sample (simcore.measure.metrics.sample)
 and its topology part (the contact pairs and pinning copied out of the
 backend, then the topology). Prints seconds per sample and the ratios.
 """
@@ -29,8 +29,8 @@ import networkx as nx
 import numpy as np
 import xarray as xr
 
-from simcore.measure import contact_pairs
-from simcore.topology import reachable_max_flow, topology
+from simcore.measure.metrics import contact_pairs
+from simcore.measure.topology import reachable_max_flow, topology
 
 
 def nx_load_paths(n, pairs, pinned):
@@ -99,7 +99,7 @@ def main():
 
     from simcore import SPEC
     from simcore.bench import StepTimer
-    from simcore.measure import sample
+    from simcore.measure.metrics import sample
 
     if timer is None:
         with xr.open_dataset(args.state, engine="netcdf4") as ds:

@@ -2,7 +2,7 @@
 
     python bench/vector_report.py [--N 300] [--check]
 
-Compiles the pair loops of :mod:`simcore.cpu.kernels` afresh (a temporary
+Compiles the pair loops of :mod:`simcore.backends.cpu.kernels` afresh (a temporary
 cache, since numba cannot show the assembly of code loaded from its cache),
 runs a few steps in each precision that call every pass (cold and warm
 starts, the multirate far field), and for each hot kernel and precision
@@ -33,7 +33,7 @@ SCALAR = re.compile(r"^v?" + ARITH + r"s[sd]$")
 
 #: The loops each hot kernel is written to vectorise, per precision: (the element-wise loops of the
 #: gather-compute-sum pattern, of them with packed square roots and divisions), each loop one
-#: phase of simcore.cpu.rows. _geometry: the separation, the geometry, both fields (the first
+#: phase of simcore.backends.cpu.rows. _geometry: the separation, the geometry, both fields (the first
 #: sweep, cold or warm); _far: both fields, the force; _geometry_forces (the fixed model's one
 #: pass): the separation, the geometry, the force.
 EXPECTED = {"_geometry": (3, 1), "_sweep": (1, 0), "_forces": (1, 0), "_far": (2, 0), "_geometry_forces": (3, 1)}
@@ -99,11 +99,11 @@ def widest_register():
 def child(N, check):
     import numpy as np
 
-    from simcore.cpu import kernels
-    from simcore.cpu.backend import CPUBackend
-    from simcore.initial import random_state
-    from simcore.params import make_params
-    from simcore.units import make_consts
+    from simcore.backends.cpu import kernels
+    from simcore.backends.cpu.backend import CPUBackend
+    from simcore.model.initial import random_state
+    from simcore.model.params import make_params
+    from simcore.model.units import make_consts
 
     for prec in ("float64", "float32"):
         for extra in ({}, {"far_every": 2, "moment_init": "warm", "dipole_iterations": 1},

@@ -50,7 +50,7 @@ fixed:
   topology: "on"            # the verdict reads L under both readings and the load paths
   checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
 
-# dt and metrics_every scaled with the force convention (simcore.timescales.aligned_dt):
+# dt and metrics_every scaled with the force convention (simcore.model.timescales.aligned_dt):
 # dt / 13 and metrics_every x 13 under paper, so that both sample at the same times.
 scale_dt: true
 figures: [fig3, fig4, fig5, fig6, fig7, fig8, fig9]

@@ -41,7 +41,7 @@ reproduction:
     topology: "on"
     checkpoint_every: 500     # steps: a killed run resumes from its last checkpoint
 
-  # Time step per run: simcore.timescales.aligned_dt(run, base), as the
+  # Time step per run: simcore.model.timescales.aligned_dt(run, base), as the
   # sensitivity study scales it: force_convention paper makes every force 4 pi
   # larger, so dt = 1.6e-6 s / 13 and metrics_every = 13 x 2 (every run samples
   # every 3.2 us).

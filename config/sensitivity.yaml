@@ -39,7 +39,7 @@ sensitivity:
   # (sweep: seed). A knob's run at the base values is the base run itself.
   base_seeds: [0, 1, 2, 3]
 
-  # Time step per run: simcore.timescales.aligned_dt(run, base) = base dt / n,
+  # Time step per run: simcore.model.timescales.aligned_dt(run, base) = base dt / n,
   # n = ceil(tau_c(base) / tau_c(run)), tau_c = t0 / (k_rep q) the contact
   # relaxation time (t0 = C_d a / F0 ~ eta / H0^2, q = 4 pi for paper_eq15):
   # H0 = 4e5 A/m -> n = 16, k_rep = 30 -> 2, paper_eq15 -> 13; metrics_every

@@ -10,7 +10,7 @@ The public API, what the studies, the bench scripts and users call:
 * :mod:`simcore.testing` - one backend against another: the tolerance
   table :data:`simcore.testing.TOL`, :func:`simcore.testing.rel_err`,
   :func:`simcore.testing.compare` on a given state, the check states;
-* :mod:`simcore.analysis` - spectral radius of C_p T, lattice clusters,
+* :mod:`simcore.measure.analysis` - spectral radius of C_p T, lattice clusters,
   the minimum image;
 * :func:`make_params`, :data:`SPEC` (the parameter registry: name -> :class:`Param`),
   :func:`parameter_group`, :data:`METRICS`, :func:`random_state`,
@@ -26,19 +26,19 @@ The public API, what the studies, the bench scripts and users call:
 
 from ._version import NUMERICS_ID, __version__  # noqa: E402
 from .errors import SimulationError  # noqa: E402
-from .evaluation import Evaluation, evaluate  # noqa: E402
-from .geometry import minimum_image  # noqa: E402
-from .files import atomic_output, read_csv, write_csv, write_text  # noqa: E402
-from .measure import METRICS, METRIC_INFO  # noqa: E402
-from .io import PINNED_FLAGS, cf_ready, write_atomic  # noqa: E402
-from .snapshot import contact_pairs, label_chains, min_gap  # noqa: E402
-from .timescales import aligned_dt  # noqa: E402
-from .params import SPEC, ConfigError, Param, Params, make_params, parameter_group  # noqa: E402
+from .runs.evaluation import Evaluation, evaluate  # noqa: E402
+from .model.geometry import minimum_image  # noqa: E402
+from .files.atomic import atomic_output, read_csv, write_csv, write_text  # noqa: E402
+from .measure.metrics import METRICS, METRIC_INFO  # noqa: E402
+from .files.io import PINNED_FLAGS, cf_ready, write_atomic  # noqa: E402
+from .measure.snapshot import contact_pairs, label_chains, min_gap  # noqa: E402
+from .model.timescales import aligned_dt  # noqa: E402
+from .model.params import SPEC, ConfigError, Param, Params, make_params, parameter_group  # noqa: E402
 
 
 def run(config, initial=None, *, checkpoint=None, progress=False, progress_every=2.0, continue_from=None):
-    """Run the model; see :func:`simcore.runner.run` (the same defaults). Returns an xarray.Dataset."""
-    from .runner import run as _run
+    """Run the model; see :func:`simcore.runs.runner.run` (the same defaults). Returns an xarray.Dataset."""
+    from .runs.runner import run as _run
 
     return _run(config, initial, checkpoint=checkpoint, progress=progress, progress_every=progress_every,
                 continue_from=continue_from)
@@ -49,8 +49,8 @@ def random_state(config):
     removed, seed ``seed``) and pinned (N,) int8 zeros, as :func:`run` starts from it."""
     import numpy as np
 
-    from .initial import random_state as _random_state
-    from .units import make_consts
+    from .model.initial import random_state as _random_state
+    from .model.units import make_consts
 
     p = config if isinstance(config, Params) else make_params(config)
     return _random_state(p, make_consts(p, np.float64)) * p.a, np.zeros(p.N, np.int8)

@@ -41,10 +41,10 @@ class StepTimer:
     """
 
     def __init__(self, config, initial=None, warmup=3):
-        from .backends import create, select
-        from .initial import random_state
-        from .params import Params, make_params
-        from .units import make_consts
+        from .backends.registry import create, select
+        from .model.initial import random_state
+        from .model.params import Params, make_params
+        from .model.units import make_consts
 
         p = config if isinstance(config, Params) else make_params(config)
         name = select(p).name
@@ -83,7 +83,7 @@ def time_steps(config, steps, repeats, warmup=3, initial=None):
 def time_evaluations(config, positions, pinned, repeats):
     """Median seconds of one force evaluation (geometry, moments, forces) at fixed
     positions (N, 3) [m] over ``repeats`` evaluations after a first untimed one, and the backend."""
-    from .evaluation import evaluation_backend
+    from .runs.evaluation import evaluation_backend
 
     _, be = evaluation_backend(config, positions, pinned)
     times = []
@@ -98,12 +98,12 @@ def time_evaluations(config, positions, pinned, repeats):
 
 def machine_name(backend):
     if backend == "cuda":
-        from .cuda import device_name
+        from .backends.cuda import device_name
 
         return device_name()
     import numba
 
-    from .cpu.backend import cpu_name
+    from .backends.cpu.backend import cpu_name
 
     return f"{cpu_name()} ({numba.get_num_threads()} threads, {platform.machine()})"
 
@@ -119,8 +119,8 @@ def time_sample(p, be):
     """Seconds of one measurement sample of backend ``be`` (run ``p``) after its ``begin_step()``:
     (with the contact pairs copied out and the chains found on the host, all on the device,
     whether both gave the same c and number of chains)."""
-    from .measure import metrics, sample
-    from .units import Scales
+    from .measure.metrics import metrics, sample
+    from .model.units import Scales
 
     be.begin_step()
     t0 = time.perf_counter()

@@ -42,10 +42,10 @@ def main(args) -> int:
 
 
 def main_cpu(args) -> int:
-    from .backends import select
+    from .backends.registry import select
     from .bench import bench_config, machine_name, peak_rss_mb, time_steps
-    from .files import write_csv
-    from .params import ConfigError, make_params, parse_assignment
+    from .files.atomic import write_csv
+    from .model.params import ConfigError, make_params, parse_assignment
 
     Ns = args.N or list(DEFAULT_N["cpu"])
     rows = []
@@ -102,7 +102,7 @@ def check_cuda(N, precisions=("float64", "float32")):
     """CUDA against the CPU in float64 on :func:`simcore.testing.random_pinned` at N; print one
     line per precision; True when every case is in tolerance."""
     from .bench import bench_config
-    from .params import make_params
+    from .model.params import make_params
     from .testing import compare, evaluate_and_step, failures, random_pinned
 
     p = make_params(bench_config(N, "cuda"))
@@ -127,10 +127,10 @@ def _slug(name):
 
 def main_cuda(args) -> int:
     from .bench import bench_config, time_sample, time_steps
-    from .cuda import available, device_name
-    from .cuda.device import SIMULATOR
-    from .files import write_csv
-    from .params import make_params
+    from .backends.cuda import available, device_name
+    from .backends.cuda.device import SIMULATOR
+    from .files.atomic import write_csv
+    from .model.params import make_params
 
     ok, reason = available()
     if not ok:

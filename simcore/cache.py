@@ -2,7 +2,7 @@
 
 numba's own cache key covers a function's own file, its signature, the CPU
 and its bytecode, but not the files of the functions it calls and inlines
-(every pair formula of :mod:`simcore.pairs`), nor the JIT flags of
+(every pair formula of :mod:`simcore.model.pairs`), nor the JIT flags of
 :mod:`simcore.jit`, nor numba's code-generation settings. An edit of a
 formula would then be ignored by every kernel that inlines it. So every
 compiled simcore function is cached in a directory of its own per *source
@@ -78,7 +78,7 @@ def _analyse(text: str, path: str) -> tuple:
 
     A module compiles code when it decorates a function with, or calls, one of
     :data:`COMPILERS` (simcore.jit's helpers, numba's njit/jit/intrinsic,
-    cuda.jit, the CUDA helpers of simcore.cuda.device). The normalised source
+    cuda.jit, the CUDA helpers of simcore.backends.cuda.device). The normalised source
     is its syntax tree without docstrings (comments never reach it).
     """
     tree = ast.parse(text, path)
@@ -178,7 +178,7 @@ def build_hash(package_dir: str = PACKAGE_DIR, memo_path: str | None = None) -> 
     code-generation settings and versions (:func:`codegen_settings`: the CPU among them).
 
     A checkpoint or run file of another build is continued only after a replay
-    (:mod:`simcore.replay`) reproduces its last stored interval bit for bit.
+    (:mod:`simcore.runs.replay`) reproduces its last stored interval bit for bit.
     """
     blob = json.dumps([package_hash(package_dir, memo_path), codegen_settings(), host_cpu()], sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()

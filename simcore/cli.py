@@ -26,7 +26,7 @@ import sys
 def _load_config(path):
     import yaml
 
-    from .params import ConfigError
+    from .model.params import ConfigError
 
     if not os.path.exists(path):
         raise ConfigError("CONFIG", f"no such file: {path}")
@@ -47,7 +47,7 @@ def _load_config(path):
 
 def cmd_run(args) -> int:
     from .errors import Interrupted, SimulationError
-    from .params import ConfigError, make_params, parse_assignment
+    from .model.params import ConfigError, make_params, parse_assignment
 
     try:
         config = _load_config(args.config)
@@ -64,19 +64,19 @@ def cmd_run(args) -> int:
         if args.initial and args.continue_from:
             raise ConfigError("--continue", "a continued run starts from the run it continues: give no --initial")
         if args.initial:
-            from .initial_file import read_initial
+            from .files.initial_file import read_initial
 
             initial = read_initial(args.initial, p)
         if args.continue_from and not os.path.exists(args.continue_from):
             raise ConfigError("--continue", f"no such file: {args.continue_from}")
-        from .backends import select
-        from .runner import run
+        from .backends.registry import select
+        from .runs.runner import run
 
         select(p)
     except ConfigError as e:
         print(f"simcore: error: {e}", file=sys.stderr)
         return 2
-    from .io import write_atomic
+    from .files.io import write_atomic
 
     ckpt = out + ".ckpt" if p.checkpoint_every else None
     try:
@@ -95,7 +95,7 @@ def cmd_run(args) -> int:
     except KeyboardInterrupt:  # a second signal, or one before the run took over SIGINT
         print("simcore: interrupted; no run file written", file=sys.stderr)
         return 130
-    except OSError as e:  # simcore.files.OutputError: a full disk, while writing the run file or a checkpoint
+    except OSError as e:  # simcore.files.atomic.OutputError: a full disk, while writing the run file or a checkpoint
         print(f"simcore: error: {e}", file=sys.stderr)
         return 1
     if ckpt and os.path.exists(ckpt):
@@ -112,8 +112,8 @@ def cmd_bench(args) -> int:
 
 
 def cmd_export(args) -> int:
-    from .export import write_trajectory
-    from .params import ConfigError
+    from .files.export import write_trajectory
+    from .model.params import ConfigError
 
     try:
         out = os.path.abspath(args.out)
@@ -128,7 +128,7 @@ def cmd_export(args) -> int:
 
 
 def cmd_params(args) -> int:
-    from .paramtable import format_table, schema_text
+    from .model.paramtable import format_table, schema_text
 
     print(schema_text() if args.schema else format_table(markdown=args.markdown), end="\n" * (not args.schema))
     return 0

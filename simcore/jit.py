@@ -33,7 +33,7 @@ def cpu_func(fn):
 def cpu_inline(fn):
     """A serial CPU helper inlined into its caller's numba IR (``inline='always'``).
 
-    The phases that several fused loops share (:mod:`simcore.cpu.rows`): inlined,
+    The phases that several fused loops share (:mod:`simcore.backends.cpu.rows`): inlined,
     they compile to the same machine code as when written out in each loop.
     """
     return numba.njit(inline="always", **CPU_FUNC)(fn)

@@ -15,10 +15,10 @@ measure with these functions against this table.
     >>> cases = compare(ref, got, pos, pinned, p.h / p.a, "float32")   # [(quantity, error, tolerance, note)]
 
 States: positions (N, 3) float64 in units of the radius a, with y in
-[a, h - a] (:mod:`simcore.units`); ``pinned`` (N,) int8 is -1 on the bottom
+[a, h - a] (:mod:`simcore.model.units`); ``pinned`` (N,) int8 is -1 on the bottom
 wall (y = 1), +1 on the top wall (y = h - 1), 0 elsewhere. Every state is
 drawn from ``numpy.random.default_rng(seed)`` and has no overlap (r_ij >= 2a,
-up to the 0.1 % tolerance of :func:`simcore.initial.remove_overlaps`).
+up to the 0.1 % tolerance of :func:`simcore.model.initial.remove_overlaps`).
 """
 
 from __future__ import annotations
@@ -27,10 +27,10 @@ import math
 
 import numpy as np
 
-from .backends import create
-from .geometry import minimum_image
-from .initial import remove_overlaps
-from .units import make_consts
+from .backends.registry import create
+from .model.geometry import minimum_image
+from .model.initial import remove_overlaps
+from .model.units import make_consts
 
 # ---- the tolerances ---------------------------------------------------------------------
 
@@ -47,7 +47,7 @@ QUANTITIES = ("forces", "moments", "plate_forces", "heun_step", "heun_pinning", 
 #: pinned differently after the step; ``contacts``: pairs in one contact list
 #: and not the other, at most ``max(contacts, contacts_per_pair * pairs)``
 #: (:func:`contact_tolerance`); ``chains``: numbers of (c, chains, members,
-#: spanning, top, bottom) that differ from :mod:`simcore.measure` on the same
+#: spanning, top, bottom) that differ from :mod:`simcore.measure.metrics` on the same
 #: contact list.
 #:
 #: Where each number comes from. Three tables were merged, each quantity
@@ -141,8 +141,8 @@ def sorted_pairs(pairs):
 
 
 def chains_of(pairs, pinned):
-    """(c, n_chains, members, n_spanning, n_top, n_bottom) of contact ``pairs`` by :mod:`simcore.measure`."""
-    from .measure import chain_labels, chain_statistics
+    """(c, n_chains, members, n_spanning, n_top, n_bottom) of contact ``pairs`` by :mod:`simcore.measure.metrics`."""
+    from .measure.metrics import chain_labels, chain_statistics
 
     labels = chain_labels(pinned.shape[0], np.ascontiguousarray(pairs, np.int64))
     n_chains, members, spanning = chain_statistics(labels, pinned)

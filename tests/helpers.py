@@ -6,9 +6,9 @@ import numpy as np
 
 import simcore
 
-from simcore.cpu.backend import CPUBackend
-from simcore.params import make_params
-from simcore.units import make_consts
+from simcore.backends.cpu.backend import CPUBackend
+from simcore.model.params import make_params
+from simcore.model.units import make_consts
 
 
 def backend_for(positions_a, dtype=np.float64, pinned=None, **cfg):
@@ -23,7 +23,7 @@ def backend_for(positions_a, dtype=np.float64, pinned=None, **cfg):
 
 def random_positions(p, seed=0):
     """Random initial state of run p, in [a] (overlaps removed)."""
-    from simcore.initial import random_state
+    from simcore.model.initial import random_state
 
     return random_state(p.__class__(**{**p.as_dict(), "seed": seed}), make_consts(p, np.float64))
 

@@ -7,7 +7,7 @@ numba. O(N^2) memory, for a few hundred particles.
 import networkx as nx
 import numpy as np
 
-from simcore.geometry import minimum_image
+from simcore.model.geometry import minimum_image
 
 
 def separations(pos, h):
@@ -93,7 +93,7 @@ def pair_forces(p, pos, m, pairs=None):
     return np.where(inside[..., None], factor * (fm + fc), 0.0)
 
 
-# ---- one snapshot's contacts and chains, by brute force and networkx (simcore.snapshot's references) ----
+# ---- one snapshot's contacts and chains, by brute force and networkx (simcore.measure.snapshot's references) ----
 
 def _pair_distance2(pos, i, j, h):
     d = minimum_image(pos[i] - pos[j], h)  # x and z periodic; y is bounded by the walls

@@ -73,9 +73,9 @@ def build(data_path, families):
     import numpy as np
 
     import kernels as K
-    from simcore.cpu.kernels import _reduce_sum
-    from simcore.params import make_params
-    from simcore.units import make_consts, repulsion_inv_range
+    from simcore.backends.cpu.kernels import _reduce_sum
+    from simcore.model.params import make_params
+    from simcore.model.units import make_consts, repulsion_inv_range
 
     d = np.load(data_path)
     p = make_params({"N": int(d["pos"].shape[0])})

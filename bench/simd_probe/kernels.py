@@ -1,10 +1,10 @@
 """Pair loops over the half Verlet list in the patterns the probe compares.
 
-Every loop has the shape of the CPU backend's (simcore/cpu/kernels.py): the
+Every loop has the shape of the CPU backend's (simcore/backends/cpu/kernels.py): the
 rows are split into ``N_CHUNKS`` fixed blocks, a block runs its rows in
 order and scatters into its own buffer ``bufs[off[ch]:off[ch+1]]``
 (particle j at ``off[ch] - lo[ch] + j``), and the buffers are summed in
-block order afterwards (``simcore.cpu.kernels._reduce_sum``). Each factory
+block order afterwards (``simcore.backends.cpu.kernels._reduce_sum``). Each factory
 takes the fastmath setting (False or a set of LLVM flags) and returns a
 fresh, uncached dispatcher, so that every variant is compiled (and its
 compile time measured) on its own.
@@ -70,10 +70,10 @@ import numba
 import numpy as np
 from numba import prange
 
-from simcore.cpu import kernels as real
-from simcore.cpu.rows import N_CHUNKS, chunk_rows as _chunk_rows
-from simcore.cpu.vmath import cast_like
-from simcore.pairs import dipole_field, pair_force
+from simcore.backends.cpu import kernels as real
+from simcore.backends.cpu.rows import N_CHUNKS, chunk_rows as _chunk_rows
+from simcore.backends.cpu.vmath import cast_like
+from simcore.model.pairs import dipole_field, pair_force
 
 U = np.uint64
 STRICT = False
@@ -94,14 +94,14 @@ def rejit(family, fm):
 
 @numba.njit(inline="always", error_model="numpy")
 def _mimage(d, h, hh):
-    # simcore.pairs.periodic_fold as selects (the same values)
+    # simcore.model.pairs.periodic_fold as selects (the same values)
     return d - h if d > hh else (d + h if d < -hh else d)
 
 
 @numba.njit(inline="always", error_model="numpy")
 def _dipole_force(dx, dy, dz, mix, miy, miz, mjx, mjy, mjz, valid, c):
     """Magnetic force on i from j (Eq. 6) at separation (dx, dy, dz) = r_i - r_j; exact zeros
-    beyond R_c or where ``valid`` is False. The arithmetic of simcore.pairs.pair_force."""
+    beyond R_c or where ``valid`` is False. The arithmetic of simcore.model.pairs.pair_force."""
     r2 = dx * dx + dy * dy + dz * dz
     ok = (r2 < c.rc2) & valid
     inv_r = c.one / math.sqrt(r2 if ok else c.one)
@@ -345,7 +345,7 @@ def pforce_cluster(fm, w):
 
 
 # ---- sweep: one Jacobi sweep over the stored geometry ---------------------------------------
-# signature: that of simcore.cpu.kernels._sweep plus mrow:
+# signature: that of simcore.backends.cpu.kernels._sweep plus mrow:
 # (start, index, ux, uy, uz, ir, m_old, c, bufs, win, mrow)
 
 def sweep_plain_u(fm):
@@ -520,7 +520,7 @@ def sweep_cluster(fm, w):
 
 
 # ---- forces: the pair force over the stored geometry ----------------------------------------
-# signature: that of simcore.cpu.kernels._forces plus mrow:
+# signature: that of simcore.backends.cpu.kernels._forces plus mrow:
 # (start, index, ux, uy, uz, ir, m, c, bufs, win, rep_inv_r, mrow)
 
 def forces_plain_u(fm):
@@ -634,7 +634,7 @@ def forces_gcs(fm):
 
 
 # ---- geom: the stored geometry from positions -----------------------------------------------
-# signature: that of simcore.cpu.kernels._geometry plus mrow (fuse 0 or 1 only):
+# signature: that of simcore.backends.cpu.kernels._geometry plus mrow (fuse 0 or 1 only):
 # (pos, start, index, c, c64, ux, uy, uz, ir, fuse, m_src, bufs, win, rmin2, mrow)
 
 def geom_gcs(fm):
@@ -730,7 +730,7 @@ def geom_gcs(fm):
 
 
 # ---- far: the far pairs' field and force in one pass (multirate) ----------------------------
-# signature: that of simcore.cpu.kernels._far plus mrow:
+# signature: that of simcore.backends.cpu.kernels._far plus mrow:
 # (start, index, ux, uy, uz, ir, m, c, bufs, fbufs, win, rep_inv_r, ir_split, mrow)
 
 def far_gcs(fm):

@@ -3,7 +3,7 @@
     python bench/simd_probe/make_data.py [--N 10480] [--order cell|subcell] [--out /tmp/simd_probe/data.npz]
 
 Everything comes from simcore itself, so the probe loops see the data the
-real kernels see: random initial positions (``simcore.initial.random_state``),
+real kernels see: random initial positions (``simcore.model.initial.random_state``),
 the cell-ordered half Verlet list with skin 0.5 a and its per-block scatter
 windows (``VerletList.update``), the stored geometry (ux, uy, uz, 1/r per
 entry, zeros beyond R_c) from ``pair_geometry`` in float64 and in float32,
@@ -32,11 +32,11 @@ import time
 import numpy as np
 from numba import njit
 
-from simcore.cpu import kernels
-from simcore.cpu.neighbors import VerletList
-from simcore.initial import random_state
-from simcore.params import make_params
-from simcore.units import make_consts
+from simcore.backends.cpu import kernels
+from simcore.backends.cpu.neighbors import VerletList
+from simcore.model.initial import random_state
+from simcore.model.params import make_params
+from simcore.model.units import make_consts
 
 
 def subcell_order(pos, h, r_list):

@@ -27,9 +27,9 @@ D.get_current_device = lambda: _t.SimpleNamespace(compute_capability=(9, 0))
 
 import numpy as np
 from numba import cuda, typeof, types
-from simcore.params import make_params
-from simcore.units import make_consts
-from simcore.cuda import cells, chains, kernels, scan
+from simcore.model.params import make_params
+from simcore.model.units import make_consts
+from simcore.backends.cuda import cells, chains, kernels, scan
 
 def arr(dt, nd): return types.Array(typeof(np.dtype(dt).type(0)), nd, "C")
 p = make_params({"N": 300})

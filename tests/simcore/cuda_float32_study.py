@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from simcore.geometry import minimum_image as folded
+from simcore.model.geometry import minimum_image as folded
 
 
 def trajectory(make, steps, h):
@@ -59,10 +59,10 @@ def main(argv=None):
     ap.add_argument("--cuda", action="store_true", help="also the CUDA backend in float32")
     args = ap.parse_args(argv)
 
-    from simcore.cpu.backend import CPUBackend
-    from simcore.initial import random_state
-    from simcore.params import make_params
-    from simcore.units import make_consts
+    from simcore.backends.cpu.backend import CPUBackend
+    from simcore.model.initial import random_state
+    from simcore.model.params import make_params
+    from simcore.model.units import make_consts
 
     print(f"{'N':>7} {'h [a]':>6} {'run':>24} {'median':>9} {'p90':>9} {'lost':>7} {'traj.':>9}")
     for N in args.N:
@@ -73,7 +73,7 @@ def main(argv=None):
         ref = trajectory(lambda: CPUBackend(p, np.float64, x0.copy(), pin.copy()), args.steps, h)
         runs = {"cpu float32 (f32 positions)": lambda: CPUBackend(p, np.float32, x0.copy(), pin.copy())}
         if args.cuda:
-            from simcore.cuda.backend import CUDABackend
+            from simcore.backends.cuda.backend import CUDABackend
 
             runs["cuda float32 (f64 positions)"] = lambda: CUDABackend(p, np.float32, x0.copy(), pin.copy())
         for name, make in runs.items():

@@ -31,17 +31,17 @@ if not config.ENABLE_CUDASIM:
 from numba import cuda  # noqa: E402
 
 import simcore  # noqa: E402
-from simcore.checkpoint import pack, unpack  # noqa: E402
-from simcore.cpu.backend import CPUBackend  # noqa: E402
-from simcore.cuda.backend import CUDABackend  # noqa: E402
-from simcore.cuda.cells import DeviceNeighbourList  # noqa: E402
+from simcore.runs.checkpoint import pack, unpack  # noqa: E402
+from simcore.backends.cpu.backend import CPUBackend  # noqa: E402
+from simcore.backends.cuda.backend import CUDABackend  # noqa: E402
+from simcore.backends.cuda.cells import DeviceNeighbourList  # noqa: E402
 from simcore.errors import SimulationError  # noqa: E402
-from simcore.initial import random_state  # noqa: E402
-from simcore.geometry import minimum_image  # noqa: E402
-from simcore.measure import chain_labels, chain_statistics, force_sums, metrics, sample  # noqa: E402
-from simcore.params import make_params  # noqa: E402
+from simcore.model.initial import random_state  # noqa: E402
+from simcore.model.geometry import minimum_image  # noqa: E402
+from simcore.measure.metrics import chain_labels, chain_statistics, force_sums, metrics, sample  # noqa: E402
+from simcore.model.params import make_params  # noqa: E402
 from simcore.testing import TOL, contact_tolerance, folded, plate_force_error, rel_err, sorted_pairs  # noqa: E402
-from simcore.units import Scales, make_consts  # noqa: E402
+from simcore.model.units import Scales, make_consts  # noqa: E402
 
 F64 = TOL["float64"]
 
@@ -270,7 +270,7 @@ def test_neighbour_list_matches_brute_force(n, phi, cutoff, seed):
 @pytest.mark.parametrize("method", ["bitonic", "insertion"])
 def test_row_sort(method):
     """Both row sorts give np.sort of every row and leave the rest of the column alone."""
-    from simcore.cuda.cells import sort_list
+    from simcore.backends.cuda.cells import sort_list
 
     rng = np.random.default_rng(5)
     cnt = np.array([0, 1, 2, 3, 31, 32, 33, 64], np.int32)
@@ -286,7 +286,7 @@ def test_row_sort(method):
 
 
 def test_device_memory_per_particle():
-    from simcore.cuda.backend import bytes_per_particle
+    from simcore.backends.cuda.backend import bytes_per_particle
 
     p, pos, pinned = lattice()
     for precision in ("float32", "float64"):
@@ -307,8 +307,8 @@ def test_device_memory_per_particle():
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_chains_match_union_find(seed):
-    """Device union-find: the labels and statistics of simcore.measure on random graphs."""
-    from simcore.cuda import chains
+    """Device union-find: the labels and statistics of simcore.measure.metrics on random graphs."""
+    from simcore.backends.cuda import chains
 
     rng = np.random.default_rng(seed)
     n = 150

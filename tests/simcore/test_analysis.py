@@ -1,4 +1,4 @@
-"""simcore.analysis's time-series definitions (steady windows, strain windows, the
+"""simcore.measure.analysis's time-series definitions (steady windows, strain windows, the
 windowed peak, the chain-formation time) and power-law fits, against series
 whose answers are known in closed form."""
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from simcore.analysis import (fit_power_law, formation_time, local_exponents, steady, steady_mask, strain,
+from simcore.measure.analysis import (fit_power_law, formation_time, local_exponents, steady, steady_mask, strain,
                               strain_window_mask, windowed_peak)
 
 T = np.round(np.arange(0.0, 2.0e-3 + 1e-9, 1e-5), 12)  # 201 samples over 2 ms

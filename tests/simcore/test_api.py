@@ -12,11 +12,11 @@ import pytest
 import reference
 import simcore
 from helpers import random_positions
-from simcore.backend import Backend
+from simcore.backends.interface import Backend
 from simcore.bench import StepTimer, time_evaluations, time_steps
-from simcore.cpu.backend import CPUBackend
-from simcore.geometry import minimum_image
-from simcore.params import make_params
+from simcore.backends.cpu.backend import CPUBackend
+from simcore.model.geometry import minimum_image
+from simcore.model.params import make_params
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +100,7 @@ def _public(cls):
 
 
 def test_both_backends_implement_the_interface():
-    from simcore.cuda.backend import CUDABackend
+    from simcore.backends.cuda.backend import CUDABackend
 
     for cls in (CPUBackend, CUDABackend):
         assert issubclass(cls, Backend) and not cls.__abstractmethods__, cls
@@ -123,7 +123,7 @@ class _NoMultirate:
 
 
 def test_auto_takes_the_first_backend_that_is_available_and_supports_the_config(monkeypatch):
-    from simcore import backends
+    from simcore.backends import registry as backends
 
     monkeypatch.setattr(backends, "available", lambda name: (True, ""))  # as on a GPU machine
     monkeypatch.setattr(backends, "backend_class", lambda name: _NoMultirate if name == "cuda" else CPUBackend)
@@ -139,7 +139,7 @@ def test_auto_takes_the_first_backend_that_is_available_and_supports_the_config(
 
 
 def test_auto_records_why_cuda_is_unavailable(monkeypatch):
-    from simcore import backends
+    from simcore.backends import registry as backends
 
     monkeypatch.setattr(backends, "available", lambda name: (name == "cpu", "" if name == "cpu" else "no GPU here"))
     sel = backends.select(make_params({}))
@@ -199,7 +199,7 @@ def test_write_csv_round_trip(tmp_path):
 def test_a_step_fetches_its_contacts_once_for_sample_and_frame(monkeypatch):
     """With the topology on, a step that writes both a sample and a frame takes the contact pairs
     from the backend once, and the run's values are those of a fetch per use."""
-    from simcore import runner
+    from simcore.runs import runner
 
     cfg = {"N": 300, "t_end": 4 * 5e-8, "metrics_every": 2, "snapshot_every": 2, "topology": "on"}
     calls = []

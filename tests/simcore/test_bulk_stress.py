@@ -1,6 +1,6 @@
 """The stress a rheometer sees beside the plate: the bulk shear stress (the
 Irving-Kirkwood virial), the top plate's normal stress and the profile across
-the gap (docs/MODEL.md, "Measurements"; simcore/measure.py).
+the gap (docs/MODEL.md, "Measurements"; simcore/measure/metrics.py).
 
 The virial sigma_yx = -(1/V) sum_i y_i F_i,x, V = h^2 (h - 2a), is the pair
 virial -(1/V) sum_{i<j} y_ij F_ij,x, since F_ji = -F_ij and y has no image.
@@ -22,12 +22,12 @@ import reference
 import simcore
 from helpers import backend_for, random_positions
 from simcore.testing import rel_err
-from simcore.cpu import kernels
-from simcore.cpu.backend import CPUBackend
-from simcore.io import METRIC_ATTRS, PROFILE_ATTRS
-from simcore.measure import METRICS, PROFILE_BINS, gap_profile, gap_volume, plane_stress, sample
-from simcore.params import make_params
-from simcore.units import Scales, make_consts
+from simcore.backends.cpu import kernels
+from simcore.backends.cpu.backend import CPUBackend
+from simcore.files.io import METRIC_ATTRS, PROFILE_ATTRS
+from simcore.measure.metrics import METRICS, PROFILE_BINS, gap_profile, gap_volume, plane_stress, sample
+from simcore.model.params import make_params
+from simcore.model.units import Scales, make_consts
 
 QUICK = {"N": 300, "shear_rate": 500.0, "dt": 4.0e-7, "moment_init": "warm", "dipole_iterations": 1}
 

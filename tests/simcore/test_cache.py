@@ -62,16 +62,17 @@ def test_the_key_follows_code_not_docstrings_or_other_modules(tmp_path):
     root = package_copy(tmp_path / "pkg")
     pkg = root / "simcore"
     compiled = cache.compiled_modules(str(pkg))
-    for rel in ("jit.py", "pairs.py", "cpu/kernels.py", "cpu/integrate.py", "cpu/neighbors.py", "topology.py"):
+    for rel in ("jit.py", "model/pairs.py", "backends/cpu/kernels.py", "backends/cpu/integrate.py",
+                "backends/cpu/neighbors.py", "backends/cpu/rows.py", "measure/topology.py"):
         assert rel in compiled, rel
-    for rel in ("runner.py", "io.py", "cache.py", "cli.py", "params.py"):
+    for rel in ("runs/runner.py", "files/io.py", "cache.py", "cli.py", "model/params.py"):
         assert rel not in compiled, rel
     k0 = cache.source_hash(str(pkg))
-    edit(pkg / "pairs.py", '"""Force on particle i from j:', '"""The force on particle i from j:')
-    edit(pkg / "pairs.py", "    inv_r2 = inv_r * inv_r\n", "    inv_r2 = inv_r * inv_r  # a comment\n")
-    edit(pkg / "runner.py", "def run_key(", "def run_key_(")
+    edit(pkg / "model" / "pairs.py", '"""Force on particle i from j:', '"""The force on particle i from j:')
+    edit(pkg / "model" / "pairs.py", "    inv_r2 = inv_r * inv_r\n", "    inv_r2 = inv_r * inv_r  # a comment\n")
+    edit(pkg / "runs" / "runner.py", "def run_key(", "def run_key_(")
     assert cache.source_hash(str(pkg)) == k0  # docstrings, comments and non-compiling modules
-    edit(pkg / "pairs.py", "inv_r4 = inv_r2 * inv_r2", "inv_r4 = 2.0 * inv_r2 * inv_r2")
+    edit(pkg / "model" / "pairs.py", "inv_r4 = inv_r2 * inv_r2", "inv_r4 = 2.0 * inv_r2 * inv_r2")
     k1 = cache.source_hash(str(pkg))
     assert k1 != k0
     edit(pkg / "jit.py", 'error_model="numpy")\nCPU_FUNC', 'error_model="numpy", fastmath=True)\nCPU_FUNC')
@@ -115,7 +116,7 @@ def test_a_cache_others_can_write_is_refused(tmp_path, mode):
     shared = tmp_path / "shared"
     shared.mkdir()
     os.chmod(shared, mode)
-    code = ("import tempfile; from simcore import cache, pairs; from simcore.cpu import kernels; c = cache.active(); "
+    code = ("import tempfile; from simcore import cache; from simcore.model import pairs; from simcore.backends.cpu import kernels; c = cache.active(); "
             "print(c.private_fallback, c.path.startswith(tempfile.gettempdir()), "
             "kernels._forces._cache._cache_path.startswith(c.path))")
     res = python(root, code, SIMCORE_CACHE_DIR=shared)
@@ -177,7 +178,7 @@ def test_simcore_cache_shows_and_clears(tmp_path):
 def edited_reference(tmp_path_factory):
     """The stress of the run with the dipole force doubled, compiled with an empty cache."""
     root = package_copy(tmp_path_factory.mktemp("ref"))
-    edit(root / "simcore" / "pairs.py", "inv_r4 = inv_r2 * inv_r2", "inv_r4 = 2.0 * inv_r2 * inv_r2")
+    edit(root / "simcore" / "model" / "pairs.py", "inv_r4 = inv_r2 * inv_r2", "inv_r4 = 2.0 * inv_r2 * inv_r2")
     return float(python(root, RUN, SIMCORE_CACHE_DIR=root / "fresh").stdout)
 
 
@@ -189,7 +190,7 @@ def test_an_edit_of_a_shared_formula_takes_effect_at_the_next_run(tmp_path, edit
         {"XDG_CACHE_HOME": tmp_path / "xdg", "HOME": tmp_path}
     before = float(python(root, RUN, **extra).stdout)
     assert float(python(root, RUN, **extra).stdout) == before  # warm: loaded from the cache
-    edit(root / "simcore" / "pairs.py", "inv_r4 = inv_r2 * inv_r2", "inv_r4 = 2.0 * inv_r2 * inv_r2")
+    edit(root / "simcore" / "model" / "pairs.py", "inv_r4 = inv_r2 * inv_r2", "inv_r4 = 2.0 * inv_r2 * inv_r2")
     after = float(python(root, RUN, **extra).stdout)
     assert after != before
     assert after == edited_reference
@@ -202,7 +203,7 @@ def test_a_changed_jit_option_takes_effect_at_the_next_run(tmp_path):
     root = package_copy(tmp_path / "pkg")
     extra = {"NUMBA_CACHE_DIR": tmp_path / "numba"}
     code = RUN.replace("print(repr(float(ds.stress[-1])))", "print(ds.attrs['simcore_source_hash'])") + \
-        "\nfrom simcore.cpu.kernels import _forces; print(_forces.targetoptions.get('fastmath'))"
+        "\nfrom simcore.backends.cpu.kernels import _forces; print(_forces.targetoptions.get('fastmath'))"
     first = python(root, code, **extra).stdout.split()
     edit(root / "simcore" / "jit.py", 'CPU_KERNEL = dict(cache=True,', 'CPU_KERNEL = dict(cache=True, fastmath=True,')
     second = python(root, code, **extra).stdout.split()

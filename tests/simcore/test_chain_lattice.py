@@ -1,5 +1,5 @@
-"""The ideal chain lattice (simcore.analysis.chain_lattice_stress) against analytic limits
-derived here in SI from docs/MODEL.md, independent of simcore.pairs and the kernel units:
+"""The ideal chain lattice (simcore.measure.analysis.chain_lattice_stress) against analytic limits
+derived here in SI from docs/MODEL.md, independent of simcore.model.pairs and the kernel units:
 
 * an isolated chain of fixed dipoles: the force on its top sphere is a sum over the
   spheres below it, sum_s 1/s^4, which tends to zeta(4) = pi^4/90 for a long chain;
@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 import yaml
 
-from simcore.analysis import ChainLattice, chain_lattice_stress, point_dipole_prefactor, point_dipole_stress
-from simcore.params import make_params
+from simcore.measure.analysis import ChainLattice, chain_lattice_stress, point_dipole_prefactor, point_dipole_stress
+from simcore.model.params import make_params
 
 ZETA3 = sum(1.0 / s**3 for s in range(1, 200001)) + 1.0 / (2 * 200000.0**2)  # + the tail's integral
 ZETA4 = math.pi**4 / 90.0

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 import simcore
-from simcore.paramtable import range_text, rows, schema_text
-from simcore.params import GROUPS, SPEC, ConfigError, parameter_group, make_params
+from simcore.model.paramtable import range_text, rows, schema_text
+from simcore.model.params import GROUPS, SPEC, ConfigError, parameter_group, make_params
 
 REPO = Path(__file__).resolve().parents[2]
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())

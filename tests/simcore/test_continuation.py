@@ -1,5 +1,5 @@
 """Continuing a finished run to a later t_end gives, bit for bit, the run made that long
-from the start (simcore/continuation.py), also with the multirate far field held
+from the start (simcore/runs/continuation.py), also with the multirate far field held
 across the boundary, and refuses what it cannot continue."""
 
 import subprocess
@@ -11,7 +11,8 @@ import xarray as xr
 import yaml
 
 import simcore
-from simcore import cache, checkpoint, continuation, replay
+from simcore import cache
+from simcore.runs import checkpoint, continuation, replay
 
 # far_every 4 with 7 steps: the far field held at the boundary is 3 steps old;
 # metrics_every 3: the short run's last sample (step 7) is not on the long run's schedule
@@ -89,7 +90,7 @@ def test_a_file_without_continuation_is_refused(runs, tmp_path):
     assert not (tmp_path / "x.nc").exists()
 
 
-# ---- another build: replay, then continue or refuse (simcore/replay.py) -------------------------
+# ---- another build: replay, then continue or refuse (simcore/runs/replay.py) -------------------------
 # The real edits of the source are in tests/simcore/test_cross_build.py (slow: cold compiles); here the
 # stored build is renamed, so that this build replays its own run.
 

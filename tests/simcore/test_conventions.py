@@ -9,7 +9,7 @@ import xarray as xr
 from helpers import check_cf_file
 
 import simcore
-from simcore.io import cf_ready, write_atomic
+from simcore.files.io import cf_ready, write_atomic
 
 TINY = {"N": 300, "t_end": 10 * 5e-8, "metrics_every": 5, "snapshot_every": 5, "backend": "cpu"}
 

@@ -1,4 +1,4 @@
-"""Continuing a run across source edits (simcore/replay.py), with real edits of a copy of the
+"""Continuing a run across source edits (simcore/runs/replay.py), with real edits of a copy of the
 package: an edit that keeps every bit continues and gives the uninterrupted run; an edit that
 changes the physics by one part in 10^12 is refused, although the numerics id is unchanged.
 
@@ -34,7 +34,7 @@ def edited_copy(root: Path, kind: str) -> Path:
             if RENAME[0] in text:
                 path.write_text(text.replace(*RENAME))
     else:
-        edit(root / "simcore" / "pairs.py", *SCALE)
+        edit(root / "simcore" / "model" / "pairs.py", *SCALE)
     return root
 
 

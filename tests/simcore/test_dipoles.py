@@ -6,9 +6,9 @@ import pytest
 import reference
 import simcore
 from helpers import backend_for, first_evaluation, random_positions
-from simcore.params import make_params
+from simcore.model.params import make_params
 from simcore.testing import rel_err
-from simcore.units import Scales
+from simcore.model.units import Scales
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_cg_refuses_an_indefinite_system():
 
 def test_spectral_radius_of_two_spheres_is_analytic():
     # along the field: beta T on the pair has eigenvalues +-chi_eff/12 (y) and -+chi_eff/24 (x, z)
-    from simcore.analysis import spectral_radius
+    from simcore.measure.analysis import spectral_radius
 
     cfg = {"N": 2, "phi": 0.001}
     p = make_params(cfg)
@@ -84,7 +84,7 @@ def test_spectral_radius_of_two_spheres_is_analytic():
 
 
 def test_spectral_radius_flags_the_dense_chain():
-    from simcore.analysis import spectral_radius
+    from simcore.measure.analysis import spectral_radius
 
     pos, cfg = dense_chain()
     rho, _ = spectral_radius(cfg, pos * 3.5e-6)
@@ -92,7 +92,7 @@ def test_spectral_radius_flags_the_dense_chain():
 
 
 def test_divergence_guard_ignores_rounding_of_the_precision():
-    from simcore.guard import sweep_grew
+    from simcore.backends.guard import sweep_grew
 
     # a float32 warm start near convergence: the change moves at the rounding level of ||m|| = 3.3
     assert not sweep_grew(3.94e-9, 1.19e-7, 3.3, np.float32)

@@ -9,8 +9,8 @@ import pytest
 
 import simcore
 from helpers import backend_for, final_positions, jittered_cube, random_positions
-from simcore.cpu import kernels
-from simcore.params import make_params
+from simcore.backends.cpu import kernels
+from simcore.model.params import make_params
 
 A = 3.5e-6
 

@@ -13,8 +13,8 @@ import xarray as xr
 import yaml
 
 import simcore
-from simcore.export import chain_index
-from simcore.measure import contact_pairs
+from simcore.files.export import chain_index
+from simcore.measure.metrics import contact_pairs
 from reference import contact_pairs_brute, label_chains  # the brute-force and networkx references
 
 REPO = Path(__file__).resolve().parents[2]

@@ -1,5 +1,5 @@
 """force_convention: ``paper`` multiplies every magnetic and contact force by 4 pi
-(docs/MODEL.md, "The force convention"), through the force unit of simcore.units.
+(docs/MODEL.md, "The force convention"), through the force unit of simcore.model.units.
 
 Why ``paper`` at H0 is the dynamics of ``si`` at H0 sqrt(4 pi), exactly:
 
@@ -33,14 +33,14 @@ import reference
 import simcore
 from helpers import backend_for, first_evaluation, random_positions
 from simcore.testing import rel_err
-from simcore import timescales
-from simcore.chain_lattice import ChainLattice, point_dipole_stress
-from simcore.geometry import minimum_image
-from simcore.params import ConfigError, make_params
-from simcore.units import Scales, make_consts
+from simcore.model import timescales
+from simcore.model.chain_lattice import ChainLattice, point_dipole_stress
+from simcore.model.geometry import minimum_image
+from simcore.model.params import ConfigError, make_params
+from simcore.model.units import Scales, make_consts
 
 FOUR_PI = 4.0 * math.pi
-DT = 4.0e-7 / 13  # the quick study's dt over ceil(4 pi) (simcore.timescales.aligned_dt)
+DT = 4.0e-7 / 13  # the quick study's dt over ceil(4 pi) (simcore.model.timescales.aligned_dt)
 RUN = {"N": 300, "shear_rate": 500.0, "dt": DT, "t_end": 200 * DT, "metrics_every": 20,
        "snapshot_every": 100, "backend": "cpu"}
 STRESSES = ("stress", "stress_bottom", "stress_bulk", "stress_normal")

@@ -5,11 +5,11 @@ row, no geometry stored) gives the forces of the two passes it replaces
 import numpy as np
 import pytest
 
-from simcore.cpu import kernels
-from simcore.cpu.backend import CPUBackend
-from simcore.initial import random_state
-from simcore.params import make_params
-from simcore.units import make_consts
+from simcore.backends.cpu import kernels
+from simcore.backends.cpu.backend import CPUBackend
+from simcore.model.initial import random_state
+from simcore.model.params import make_params
+from simcore.model.units import make_consts
 
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])

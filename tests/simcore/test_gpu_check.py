@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 from simcore.bench import bench_config
-from simcore.params import make_params
+from simcore.model.params import make_params
 from simcore.testing import QUANTITIES, TOL
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -96,10 +96,10 @@ def _env():
     return env
 
 
-@pytest.mark.skipif(__import__("simcore.cuda", fromlist=["available"]).available()[0],
+@pytest.mark.skipif(__import__("simcore.backends.cuda", fromlist=["available"]).available()[0],
                     reason="a GPU is present: the check would run")
 def test_stops_early_without_a_gpu(tmp_path):
-    from simcore.cuda import available
+    from simcore.backends.cuda import available
 
     proc = subprocess.run([sys.executable, "bench/gpu_check.py", str(tmp_path), *STUDY], cwd=ROOT, env=_env(),
                           capture_output=True, text=True, timeout=300)

@@ -100,8 +100,8 @@ def cycles(graph):
 def test_the_helpers_find_a_cycle():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [{"a", "b", "c"}]
     assert cycles({"a": {"b"}, "b": set()}) == []
-    assert _resolve("simcore.cpu.backend", False, 2, "backend") == "simcore.backend"
-    assert _resolve("simcore.cuda", True, 1, "kernels") == "simcore.cuda.kernels"
+    assert _resolve("simcore.backends.cpu.backend", False, 2, "interface") == "simcore.backends.interface"
+    assert _resolve("simcore.backends.cuda", True, 1, "kernels") == "simcore.backends.cuda.kernels"
 
 
 def test_no_import_cycle_at_import_time():
@@ -115,11 +115,11 @@ def test_no_import_cycle_with_every_import():
 
 def test_the_interface_and_the_registry_are_in_no_cycle():
     graph = import_graph(top_level_only=False)
-    assert not any(m.startswith(("simcore.cpu", "simcore.cuda")) for m in graph["simcore.backend"])
-    assert graph["simcore.backend"] <= {"simcore.params"}
+    assert not any(m.startswith(("simcore.backends.cpu", "simcore.backends.cuda")) for m in graph["simcore.backends.interface"])
+    assert graph["simcore.backends.interface"] <= {"simcore.model.params"}
     for comp in cycles(graph):
-        assert not comp & {"simcore.backend", "simcore.backends"}, comp
-    assert "simcore.backends" not in graph["simcore.cpu.backend"] | graph["simcore.cuda.backend"]
+        assert not comp & {"simcore.backends.interface", "simcore.backends"}, comp
+    assert "simcore.backends" not in graph["simcore.backends.cpu.backend"] | graph["simcore.backends.cuda.backend"]
 
 
 def test_the_study_code_has_no_import_cycle():

@@ -1,6 +1,6 @@
 """The multirate far field (far_every > 1) against the all-pairs reference.
 
-The scheme (simcore/cpu/backend.py): at a far evaluation at x_0 the moments
+The scheme (simcore/backends/cpu/backend.py): at a far evaluation at x_0 the moments
 m_0 come from the whole list; the pairs closer than r_split at x_0 form the
 near set S, and the far field H_far,i = sum_{j not in S} H(r_ij(x_0); m_0,j)
 and the far force F_far,i = sum_{j not in S} F_ij(x_0, m_0) are held. A later
@@ -14,11 +14,11 @@ import pytest
 
 import reference
 from helpers import backend_for, first_evaluation, random_positions
-from simcore.cpu.backend import CPUBackend
-from simcore.measure import gap_volume, sample
-from simcore.params import ConfigError, make_params
+from simcore.backends.cpu.backend import CPUBackend
+from simcore.measure.metrics import gap_volume, sample
+from simcore.model.params import ConfigError, make_params
 from simcore.testing import rel_err
-from simcore.units import Scales
+from simcore.model.units import Scales
 
 CFG = {"N": 300, "shear_rate": 500.0, "dt": 4e-7, "far_every": 4, "r_split": 3.0}
 
@@ -118,7 +118,7 @@ def test_cg_solves_the_near_system_with_the_held_field():
     # a near evaluation solves (I - beta T_near) m = y + beta h_far: one more sweep of the
     # near list with the held field gives m back (CG once took y alone as the right-hand side
     # and could not converge)
-    from simcore.cpu import kernels
+    from simcore.backends.cpu import kernels
 
     cfg = {**CFG, "dipole_solver": "cg", "dipole_tolerance": 1e-10, "dipole_iterations": 200}
     p = make_params(cfg)

@@ -4,10 +4,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from simcore.geometry import minimum_image
-from simcore.cpu.neighbors import VerletList, build_sorted, build_verlet, scatter_windows
-from simcore.params import make_params
-from simcore.units import make_consts
+from simcore.model.geometry import minimum_image
+from simcore.backends.cpu.neighbors import VerletList, build_sorted, build_verlet, scatter_windows
+from simcore.model.params import make_params
+from simcore.model.units import make_consts
 
 
 def brute_force_pairs(pos, h, r):

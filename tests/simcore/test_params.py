@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from simcore.params import ConfigError, make_params, parse_assignment
+from simcore.model.params import ConfigError, make_params, parse_assignment
 
 
 def test_reference_numbers():

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from helpers import backend_for, first_evaluation, random_positions
-from simcore.cpu import kernels
-from simcore.params import make_params
+from simcore.backends.cpu import kernels
+from simcore.model.params import make_params
 from simcore.testing import rel_err
-from simcore.units import Scales
+from simcore.model.units import Scales
 
 DILUTE = {"N": 2, "phi": 0.001}  # a 2-particle box wider than 2 R_c
 
@@ -177,7 +177,7 @@ def test_repulsion_cutoff_changes_forces_below_1e6():
 
 def test_default_repulsion_range_is_below_float64_rounding():
     # default: the exponential is dropped where it is < 2.2e-16 of Q (r > 5.61a at k = 20)
-    from simcore.units import repulsion_inv_range
+    from simcore.model.units import repulsion_inv_range
 
     p = make_params({"N": 300})
     assert 1 / repulsion_inv_range(p, np.float64) == pytest.approx(2 * (1 + 36.04365 / 20), rel=1e-6)

@@ -1,4 +1,4 @@
-"""time_scheme rosenbrock (simcore/motion.py, simcore/cpu/implicit.py): the contact stiffness and
+"""time_scheme rosenbrock (simcore/model/motion.py, simcore/backends/cpu/implicit.py): the contact stiffness and
 its solve against a dense brute-force build, Heun's step when no pair is in contact, the second
 order of the scheme, stability where Heun fails, and the run-time guard."""
 
@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 import simcore
-import simcore.checkpoint
+import simcore.runs.checkpoint
 from helpers import final_positions, jittered_cube, random_positions
-from simcore.cpu.implicit import ContactSolver
-from simcore.motion import ROS2_GAMMA
-from simcore.params import make_params
-from simcore.units import make_consts
+from simcore.backends.cpu.implicit import ContactSolver
+from simcore.model.motion import ROS2_GAMMA
+from simcore.model.params import make_params
+from simcore.model.units import make_consts
 
 A = 3.5e-6
 
@@ -78,7 +78,7 @@ def test_the_contact_matrix_is_the_brute_force_one(cluster):
     want = dense_matrix(pos, m, pinned, c, p.implicit_range, s)
     got = np.zeros_like(want)
     eye = np.eye(3 * len(pos))
-    from simcore.cpu.implicit import _row_product
+    from simcore.backends.cpu.implicit import _row_product
 
     for col in range(3 * len(pos)):
         x = eye[col].reshape(-1, 3).copy()
@@ -169,7 +169,7 @@ def test_a_rosenbrock_run_resumes_bit_for_bit(tmp_path):
     whole = simcore.run(cfg)
     ckpt = tmp_path / "run.ckpt"
     simcore.run(dict(cfg, t_end=15 * 4 * 4e-7 / 13), checkpoint=str(ckpt))  # leaves its checkpoint at step 14
-    state, _ = simcore.checkpoint.load(str(ckpt))
+    state, _ = simcore.runs.checkpoint.load(str(ckpt))
     assert state["step"] == 14 and state["backend"]["implicit_carry"]["stage1"].shape == (300, 3)
     resumed = simcore.run(cfg, checkpoint=str(ckpt))
     assert resumed.attrs["resumed_from_step"] == 14

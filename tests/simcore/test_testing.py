@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from simcore.bench import bench_config
-from simcore.params import make_params
+from simcore.model.params import make_params
 from simcore.testing import (QUANTITIES, TOL, chain_columns, chained, chains_of, compare, contact_tolerance,
                              evaluate_and_step, failures, folded, lattice, plate_force_error, random_pinned,
                              rel_err, sorted_pairs)

@@ -1,4 +1,4 @@
-"""The contact-graph topology (simcore.topology, simcore.measure) against networkx:
+"""The contact-graph topology (simcore.measure.topology, simcore.measure.metrics) against networkx:
 branch points (degree), cycle rank (number_connected_components), load paths
 (maximum_flow_value, edge_disjoint_paths), the largest chain and the size
 histogram (connected_components), on hand-made graphs with known answers, on
@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import simcore
-from simcore.measure import contact_pairs, host_chain_counts, metrics
-from simcore.params import make_params
-from simcore.topology import (SIZE_BINS, _carrying_contacts, load_paths, reachable_max_flow, size_bin_lower,
+from simcore.measure.metrics import contact_pairs, host_chain_counts, metrics
+from simcore.model.params import make_params
+from simcore.measure.topology import (SIZE_BINS, _carrying_contacts, load_paths, reachable_max_flow, size_bin_lower,
                               size_histogram, topology)
 
 
@@ -346,13 +346,13 @@ def test_both_readings_of_L_and_the_weighted_size_match_networkx(n, n_pairs, see
 
 
 def test_a_run_without_topology_records_no_topology_and_computes_none(monkeypatch):
-    import simcore.measure
+    import simcore.measure.metrics
 
     cfg = {"N": 300, "t_end": 4e-7, "dt": 1e-7, "metrics_every": 2, "backend": "cpu"}
     on = simcore.run(cfg)
     calls = []
-    real = simcore.measure.contact_graph
-    monkeypatch.setattr(simcore.measure, "contact_graph", lambda *a: calls.append(1) or real(*a))
+    real = simcore.measure.metrics.contact_graph
+    monkeypatch.setattr(simcore.measure.metrics, "contact_graph", lambda *a: calls.append(1) or real(*a))
     off = simcore.run(dict(cfg, topology="off"))
     topo = {"n_branch_points", "n_load_paths", "largest_chain_fraction", "chain_size_weighted"}
     assert topo <= set(on.data_vars) and not topo & set(off.data_vars)

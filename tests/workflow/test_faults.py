@@ -22,13 +22,13 @@ import xarray as xr
 import yaml
 
 import simcore
-import simcore.checkpoint
-import simcore.files
-import simcore.io
-from simcore.checkpoint import load as load_checkpoint
-from simcore.files import OutputError
-from simcore.io import write_atomic
-from simcore.resources import HOST_BASE_BYTES, HOST_BYTES_PER_PARTICLE, check_memory, host_bytes
+import simcore.runs.checkpoint
+import simcore.files.atomic
+import simcore.files.io
+from simcore.runs.checkpoint import load as load_checkpoint
+from simcore.files.atomic import OutputError
+from simcore.files.io import write_atomic
+from simcore.runs.resources import HOST_BASE_BYTES, HOST_BYTES_PER_PARTICLE, check_memory, host_bytes
 from studies import common, figures, paper
 from studies.plotkit import failed_sentence
 from studies.spec import RunSpec, sweep_study
@@ -302,7 +302,7 @@ def test_a_checkpoint_is_plain_data_with_a_checksum(tmp_path):
                  "backend.moments", "backend.ref", "builds.hash", "builds.step", "replay.step", "replay.backend.pos",
                  "samples.step", "samples.stress", "frames.step"):
         assert name in names, name
-    arrays, why = simcore.checkpoint.read_arrays(str(ckpt))
+    arrays, why = simcore.runs.checkpoint.read_arrays(str(ckpt))
     assert why == ""
     arrays["backend.pos"] = arrays["backend.pos"].copy()
     arrays["backend.pos"][0, 0] += 1e-12  # one edited value
@@ -318,7 +318,7 @@ def test_a_checkpoint_of_another_backend_is_refused(tmp_path, capsys):
     simcore.run(cfg, checkpoint=str(ckpt))
     state, _ = load_checkpoint(str(ckpt))
     state["backend_name"], state["precision"] = "cuda", "float32"
-    simcore.checkpoint.save(str(ckpt), state)
+    simcore.runs.checkpoint.save(str(ckpt), state)
     capsys.readouterr()
     got = simcore.run(cfg, checkpoint=str(ckpt))
     err = capsys.readouterr().err
@@ -345,8 +345,8 @@ def _disk_full(monkeypatch, when=lambda path: True):
             raise OSError(errno.ENOSPC, "No space left on device")
         return real(fd)
 
-    monkeypatch.setattr(simcore.files, "open", fake_open, raising=False)
-    monkeypatch.setattr(simcore.files.os, "fsync", fsync)
+    monkeypatch.setattr(simcore.files.atomic, "open", fake_open, raising=False)
+    monkeypatch.setattr(simcore.files.atomic.os, "fsync", fsync)
 
 
 def _no_temporaries(folder):
@@ -372,13 +372,13 @@ def test_a_full_disk_leaves_the_previous_checkpoint(tmp_path, monkeypatch):
     ckpt = tmp_path / "run.nc.ckpt"
     cfg = dict(OK, t_end=8 * OK["dt"], checkpoint_every=2)
     saves = []
-    real = simcore.checkpoint.save
+    real = simcore.runs.checkpoint.save
 
     def counted(path, state):
         saves.append(state["step"])
         return real(path, state)
 
-    monkeypatch.setattr("simcore.runner.save_checkpoint", counted)
+    monkeypatch.setattr("simcore.runs.runner.save_checkpoint", counted)
     _disk_full(monkeypatch, when=lambda path: ".ckpt" in path and len(saves) >= 2)
     with pytest.raises(OutputError, match=rf"cannot write {ckpt}: No space left on device"):
         simcore.run(cfg, checkpoint=str(ckpt))

@@ -48,7 +48,7 @@ def test_make_site_writes_the_per_user_profile(tmp_path):
 
 
 def expected(N, n_steps, cpu):
-    """docs/profiles.md "Resources" (simcore.resources), with first_last frames (2: no extra)."""
+    """docs/profiles.md "Resources" (simcore.runs.resources), with first_last frames (2: no extra)."""
     mem = math.ceil(1.5 * (362.0 + 3.37e-3 * N))
     per_step = 4.6e-3 + 3.41e-6 * N if cpu else 1.74e-6 * N
     return mem, math.ceil((3.0 if cpu else 1.5) * n_steps * per_step / 60) + 10
@@ -93,7 +93,7 @@ def test_simulate_jobs_ask_memory_and_time_from_N():
 
 STUDIES = REPO / "workflow" / "scripts" / "studies"
 # what runs the core: a simcore run or evaluation, the timers, the spectral radius (of simcore, simcore.bench,
-# simcore.analysis), and every study function that calls one
+# simcore.measure.analysis), and every study function that calls one
 CORE = {"run", "evaluate", "StepTimer", "time_steps", "time_evaluations", "spectral_radius"}
 
 

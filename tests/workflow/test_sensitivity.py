@@ -1,4 +1,4 @@
-"""The sensitivity study: the time-step scaling (simcore.timescales), the power-law
+"""The sensitivity study: the time-step scaling (simcore.model.timescales), the power-law
 fit against synthetic power laws, the validation of config/sensitivity.yaml and a
 tiny study end to end.
 
@@ -18,7 +18,7 @@ import yaml
 from conftest import snakemake as run_snakemake
 from conftest import workdir
 import simcore
-from simcore.timescales import aligned_dt, contact_time, dt_factor, magnetic_time, scaled_dt
+from simcore.model.timescales import aligned_dt, contact_time, dt_factor, magnetic_time, scaled_dt
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = {"H0": 1.0e5, "k_rep": 20.0, "repulsion_Q": "contact", "dt": 4.0e-7}

@@ -81,7 +81,7 @@ def test_the_quick_spec():
     si = n1380.points["N~1380/shear_rate~100/force_convention~si/seed~0"]
     paper = n1380.points["N~1380/shear_rate~100/force_convention~paper/seed~0"]
     assert si["time_scheme"] == "rosenbrock" and si["dt"] == 1.6e-6 and si["metrics_every"] == 2
-    # the paper's convention: dt / 13, a sample at the same times (simcore.timescales.aligned_dt)
+    # the paper's convention: dt / 13, a sample at the same times (simcore.model.timescales.aligned_dt)
     assert paper["dt"] == pytest.approx(1.6e-6 / 13, rel=1e-15) and paper["metrics_every"] == 26
     assert si["snapshot_every"] == 1250 and si["backend"] == "auto"
     # the parameters common to every run (the aggregated datasets' attributes): dt, the sampling and

@@ -28,9 +28,9 @@ from hypothesis import strategies as st
 from conftest import snakemake as run_snakemake
 from conftest import workdir
 import simcore
-from simcore.checkpoint import load as load_checkpoint
-from simcore.params import make_params
-from simcore.geometry import minimum_image
+from simcore.runs.checkpoint import load as load_checkpoint
+from simcore.model.params import make_params
+from simcore.model.geometry import minimum_image
 
 REPO = Path(__file__).resolve().parents[2]
 

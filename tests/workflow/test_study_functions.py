@@ -1,6 +1,6 @@
 """Unit tests of the study algorithms (workflow/scripts/studies): the dt bisection,
 the stability map's verdict, steady values and time-series errors (as the
-accuracy table takes them from simcore.analysis), the steady window of the
+accuracy table takes them from simcore.measure.analysis), the steady window of the
 aggregation, the smallest pair distance, the perturbed initial state and the
 failure record of a study point."""
 
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from simcore.geometry import minimum_image
-from simcore.params import make_params
-from simcore import analysis
+from simcore.model.geometry import minimum_image
+from simcore.model.params import make_params
+from simcore.measure import analysis
 from studies import common, paper, stability
 
 SEARCH = {"dt_start": 1e-7, "dt_min": 1e-9, "dt_max": 1e-5, "bisections": 4}

@@ -5,12 +5,12 @@ import math
 import os
 
 from simcore import make_params
-from simcore.resources import host_bytes
+from simcore.runs.resources import host_bytes
 
 
 # Memory and time limits of a simulate job from N (docs/profiles.md, "Resources").
 # Memory: the estimate every run checks itself against before any work
-# (simcore.resources.host_bytes: measured bytes per particle, the frames kept),
+# (simcore.runs.resources.host_bytes: measured bytes per particle, the frames kept),
 # times a margin.
 # Seconds per step at the paper's settings, CPU backend, 2 threads, idle
 # (results/bench/cpu_bench.csv: 0.0403 s at N = 10480, 0.356 s at N = 103100):
@@ -28,7 +28,7 @@ def run_parameters(wildcards):
 
 
 def simulate_mem_mb(wildcards):
-    """MB: MEM_MARGIN x simcore.resources.host_bytes of the run."""
+    """MB: MEM_MARGIN x simcore.runs.resources.host_bytes of the run."""
     return int(math.ceil(MEM_MARGIN * host_bytes(make_params(run_parameters(wildcards))) / 1e6))
 
 

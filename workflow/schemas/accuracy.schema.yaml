@@ -4,7 +4,7 @@ description: >
   Run time against error. Every run is the paper's settings (`paper`) changed
   by one variant's `set`, in one case (N, shear rate), over a short or a long
   simulated span; errors are measured against the reference variant of the
-  same case. Model parameters are simcore's (simcore/params.py SPEC), SI units.
+  same case. Model parameters are simcore's (simcore/model/params.py SPEC), SI units.
   workflow/scripts/studies/accuracy_spec.py checks the parameter names and every run's
   complete parameter set through simcore.make_params.
 type: object

@@ -4,7 +4,7 @@ description: >
   One study: a grid of simcore runs (the Cartesian product of `sweep`, with
   `fixed` setting the other model parameters), the aggregated datasets, the
   figures and Table 1. Model parameter names, meanings, units and defaults are
-  those of simcore (simcore/params.py SPEC, docs MODEL.md); SI units
+  those of simcore (simcore/model/params.py SPEC, docs MODEL.md); SI units
   throughout. A parameter named in neither `sweep` nor `fixed` takes simcore's
   default, defined in params.schema.yaml (generated from simcore's parameter
   registry by `simcore params --schema`; simcore checks every value).
@@ -132,7 +132,7 @@ properties:
     type: boolean
     default: false
     description: >
-      with grids: each run's dt is simcore.timescales.aligned_dt(run, fixed)
+      with grids: each run's dt is simcore.model.timescales.aligned_dt(run, fixed)
       (dt / 13 under force_convention paper) and its metrics_every keeps the
       sample interval of `fixed`, as the reproduction study scales them
   figures:

@@ -4,7 +4,7 @@ description: >
   Grids of runs under both force conventions (simcore's force_convention: si
   or paper), each an ordinary study of the main pipeline
   (results/reproduction/<grid>/) with the grid's sweep over `base`. Model
-  parameters are simcore's (simcore/params.py SPEC), SI units;
+  parameters are simcore's (simcore/model/params.py SPEC), SI units;
   workflow/scripts/studies/reproduction_spec.py checks the names, every grid
   against config.schema.yaml and every run through simcore.make_params.
 type: object
@@ -19,7 +19,7 @@ properties:
     type: boolean
     default: true
     description: >
-      true: each run's dt is simcore.timescales.aligned_dt(run, base) and its
+      true: each run's dt is simcore.model.timescales.aligned_dt(run, base) and its
       metrics_every keeps the base's sample interval; false: base dt everywhere
   snapshots:
     default: first_last

@@ -4,7 +4,7 @@ description: >
   One sub-study per knob around the paper's point: every run is `base` with
   one simcore parameter (the knob) swept, over seeds; a sub-study is an
   ordinary study config (config.schema.yaml) with the knob and seed as sweep
-  dimensions. Model parameters are simcore's (simcore/params.py SPEC), SI
+  dimensions. Model parameters are simcore's (simcore/model/params.py SPEC), SI
   units; workflow/scripts/studies/sensitivity_spec.py checks the names, every
   sub-study against config.schema.yaml and every run through simcore.make_params.
 type: object
@@ -24,7 +24,7 @@ properties:
   scale_dt:
     type: boolean
     description: >
-      true: each run's dt is simcore.timescales.scaled_dt(run, base) and its
+      true: each run's dt is simcore.model.timescales.scaled_dt(run, base) and its
       metrics_every keeps the base's sample interval; false: base dt everywhere
   knobs:
     type: object

@@ -4,7 +4,7 @@ description: >
   The largest stable time step of each setting (the Cartesian product of
   `settings`, each run the `base` physics otherwise), found by bisection on
   dt; and the spectral radius of C_p T on chain states and close-packed
-  clusters. Model parameters are simcore's (simcore/params.py SPEC), SI units;
+  clusters. Model parameters are simcore's (simcore/model/params.py SPEC), SI units;
   workflow/scripts/studies/stability_spec.py checks the names and every setting through
   simcore.make_params.
 type: object
@@ -55,7 +55,7 @@ properties:
         exclusiveMinimum: 0
         description: >
           [s] when given, dt_start, dt_min and dt_max are multiples of this time step aligned to
-          the setting (simcore.timescales.aligned_dt: divided by 13 under force_convention paper)
+          the setting (simcore.model.timescales.aligned_dt: divided by 13 under force_convention paper)
   schemes:
     type: object
     additionalProperties: false

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from simcore.files import atomic_output
+from simcore.files.atomic import atomic_output
 from studies import catalog
 from studies.common import setup_log
 from studies.paper import aggregate

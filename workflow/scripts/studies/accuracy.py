@@ -12,7 +12,7 @@ import numpy as np
 import xarray as xr
 
 import simcore
-from simcore.analysis import distances, spectral_radius
+from simcore.measure.analysis import distances, spectral_radius
 from simcore.bench import StepTimer, machine_name, time_evaluations
 
 from .common import atomic_output, failure_error, read_csv, write_csv, write_text

@@ -30,7 +30,7 @@ from types import SimpleNamespace
 import numpy as np
 import xarray as xr
 
-from simcore import analysis
+from simcore.measure import analysis
 
 from .common import read_csv, write_csv, write_text
 

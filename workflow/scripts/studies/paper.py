@@ -39,8 +39,9 @@ import xarray as xr
 import yaml
 
 import simcore
-from simcore import METRIC_INFO, METRICS, PINNED_FLAGS, analysis, cf_ready, contact_pairs, label_chains
-from simcore.analysis import TIME_QUANTUM
+from simcore import METRIC_INFO, METRICS, PINNED_FLAGS, cf_ready, contact_pairs, label_chains
+from simcore.measure import analysis
+from simcore.measure.analysis import TIME_QUANTUM
 
 from .common import (atomic_output, failure_error, perturbed_initial, read_csv, remove_checkpoint, run_point,
                      write_csv, write_text)
@@ -48,7 +49,7 @@ from .common import (atomic_output, failure_error, perturbed_initial, read_csv, 
 STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "L_all_over_L0",
           "n_chains", "n_spanning", "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction",
           "chain_size_weighted")  # those a run records (topology: off records no topology)
-WINDOWED_PEAKS = ("stress", "stress_bulk")  # the largest mean over a strain window (simcore.analysis)
+WINDOWED_PEAKS = ("stress", "stress_bulk")  # the largest mean over a strain window (simcore.measure.analysis)
 PEAK_STRAIN = 0.05  # the window's width [strain]
 SNAPSHOT_VARS = ("chain_count", "chain_particles")  # on (frame, chain_size) in the run file
 PROFILE_VARS = ("gap_y", "gap_y_lower", "gap_y_upper", "profile_particles", "profile_velocity_x",
@@ -91,10 +92,10 @@ def simulate(run, threads, out_run, out_params, log=None):
 
 
 def trajectory(run_path, out_path, log):
-    """The run's frames as an AMBER NetCDF trajectory (:func:`simcore.export.write_trajectory`);
+    """The run's frames as an AMBER NetCDF trajectory (:func:`simcore.files.export.write_trajectory`);
     for a failed run, a netCDF file with no frames whose attributes say why
     (``failed = 1``, ``error``). Returns the number of frames."""
-    from simcore.export import write_trajectory
+    from simcore.files.export import write_trajectory
 
     with xr.open_dataset(run_path, engine="netcdf4") as ds:
         attrs = dict(ds.attrs)
@@ -161,11 +162,11 @@ def run_summary(ts, attrs, steady_fraction):
 
     The steady window is the last whole units of strain when the run holds
     at least 1/``steady_fraction`` of them, else the last ``steady_fraction``
-    of its span (:func:`simcore.analysis.strain_window_mask`); the windowed
+    of its span (:func:`simcore.measure.analysis.strain_window_mask`); the windowed
     peak is the largest mean over a strain window of :data:`PEAK_STRAIN`
-    (:func:`simcore.analysis.windowed_peak`), the sample peak the largest
+    (:func:`simcore.measure.analysis.windowed_peak`), the sample peak the largest
     single sample; the chain-formation time is
-    :func:`simcore.analysis.formation_time` of c/c0.
+    :func:`simcore.measure.analysis.formation_time` of c/c0.
     """
     t = ts["time"].values
     rate = float(attrs.get("shear_rate", 0.0))

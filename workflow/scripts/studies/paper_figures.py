@@ -215,7 +215,7 @@ def fig8(ds):
         "Dotted, in each line's colour, in both panels: the yield stress of an ideal lattice of straight "
         "single-width chains of touching spheres spanning the gap, at the study's φ and H0, with converged "
         "mutual moments, the model's dipole and contact forces within R_c, tilted by an affine shear and "
-        "maximised over the strain (simcore.analysis.chain_lattice_stress): " + "; ".join(lattice_notes) + ".",
+        "maximised over the strain (simcore.measure.analysis.chain_lattice_stress): " + "; ".join(lattice_notes) + ".",
         "Dash-dotted grey: the classical point-dipole scaling τ = (9/8) ζ(3) g_max β² φ μ0 H0² = "
         "1.236 β² φ μ0 H0² (β = χ_eff/3; infinite chains of fixed point dipoles, every pair along the "
         "chain, no repulsion, affine tilt, g = cos⁴θ sinθ (5 cos²θ − 1) maximal at θ = 0.371, strain 0.389): "

@@ -173,7 +173,7 @@ def theory_config(ds, sel):
 
 @functools.lru_cache(maxsize=None)
 def _theory(items):
-    from simcore.analysis import chain_lattice_stress, point_dipole_stress
+    from simcore.measure.analysis import chain_lattice_stress, point_dipole_stress
 
     cfg = dict(items)
     lattice = chain_lattice_stress(cfg)
@@ -182,7 +182,7 @@ def _theory(items):
 
 
 def theory(ds, sel):
-    """The ideal chain lattice of a line (:func:`simcore.analysis.chain_lattice_stress`'s dict)
+    """The ideal chain lattice of a line (:func:`simcore.measure.analysis.chain_lattice_stress`'s dict)
     with ``point_dipole_stress`` [Pa] added."""
     return _theory(tuple(sorted(theory_config(ds, sel).items())))
 

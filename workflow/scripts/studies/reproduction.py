@@ -12,8 +12,8 @@ measured).
 Every number comes from the datasets; the tolerances are those of the
 study's definition (CLAIMS). Steady values are the summaries' (the last
 whole units of strain, or the last half of a shorter run); the peak is the
-largest mean over a strain window of 0.05 (simcore.analysis.windowed_peak);
-the chain-formation time is simcore.analysis.formation_time of c/c0.
+largest mean over a strain window of 0.05 (simcore.measure.analysis.windowed_peak);
+the chain-formation time is simcore.measure.analysis.formation_time of c/c0.
 """
 
 from __future__ import annotations

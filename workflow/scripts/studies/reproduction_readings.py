@@ -140,7 +140,7 @@ def _rest_plateau_time(ts, sel, level=0.9):
 def formation_readings(systems, data, formation_grids=()):
     """Every reading of the chain-formation time, per system (grid, N) at 500 1/s and, for the
     formation grids, at 0 and 500 1/s: the seeds' mean ± sd per convention, and what it favours."""
-    from simcore.analysis import formation_time
+    from simcore.measure.analysis import formation_time
 
     common = (
         ("c/c0: 90 % of its rise to its 0.4 ms value (the verdict's)",

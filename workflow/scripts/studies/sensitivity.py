@@ -28,8 +28,8 @@ import xarray as xr  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from simcore import SPEC, make_params  # noqa: E402
-from simcore.analysis import fit_power_law, local_exponents  # noqa: E402
-from simcore.timescales import aligned_dt  # noqa: E402
+from simcore.measure.analysis import fit_power_law, local_exponents  # noqa: E402
+from simcore.model.timescales import aligned_dt  # noqa: E402
 
 from .common import read_csv, write_csv, write_text  # noqa: E402
 from .plotkit import save_figure  # noqa: E402
@@ -131,7 +131,7 @@ def _f(v, fmt):
 def render_table(rows, paper_peak, where):
     lines = ["# Sensitivity study: every run", "",
              f"The base: {where}; every other run changes one knob (and N where the knob's name says so), dt "
-             "scaled per run (simcore.timescales.aligned_dt). steady = mean over the steady window; rel = relative "
+             "scaled per run (simcore.model.timescales.aligned_dt). steady = mean over the steady window; rel = relative "
              f"to the mean of the base seeds. The paper's peak stress: {paper_peak / 1e3:g} kPa.", "",
              "| knob | value | N | seed | dt [s] | steps | span [ms] | peak stress [kPa] | peak at [ms] "
              "| steady stress [kPa] | c/c0 | L/L0 | spanning | peak rel | c/c0 rel | L/L0 rel |",
@@ -223,7 +223,7 @@ def knob_figure(rows, parameter, paper_peak, where, out):
     fig.suptitle(f"sensitivity to {parameter} ({where})", fontsize=10)
     fig.tight_layout()
     caption = (f"Sensitivity to {parameter} around the paper's point ({where}; dt scaled per run, "
-               f"simcore.timescales.aligned_dt). Left: peak (largest sample) and steady (mean over the steady "
+               f"simcore.model.timescales.aligned_dt). Left: peak (largest sample) and steady (mean over the steady "
                f"window) top-plate stress, the paper's "
                f"{paper_peak / 1e3:g} kPa dotted; middle: steady c/c0; right: steady L/L0. Points: mean over "
                f"seeds, error bars the standard deviation over seeds where there are several; grey bands: the "

@@ -4,7 +4,7 @@ per knob around the paper's point, each an ordinary study of the main pipeline
 (``sensitivity/base``), and the largest stable dt of the base per repulsion_Q
 (``sensitivity/stability``, a search part).
 
-A run's time step is ``simcore.timescales.aligned_dt(run, base)`` (when
+A run's time step is ``simcore.model.timescales.aligned_dt(run, base)`` (when
 ``scale_dt``), with metrics_every scaled so that every run samples at the
 base's times (:func:`scaled_parameters`, which the reproduction study
 shares). A run whose complete parameters equal an earlier part's (the base
@@ -16,7 +16,7 @@ from __future__ import annotations
 import itertools
 
 from simcore import ConfigError, make_params
-from simcore.timescales import aligned_dt
+from simcore.model.timescales import aligned_dt
 
 from .spec import StudySpec, expand_sweep, point_name, share_runs, snapshot_every
 from .validate import check_names, check_schema, fail, parameter_value

@@ -12,7 +12,7 @@ is symmetric; the error shrinks by rho per sweep). States:
   the field, and the fcc, hcp, bct (the chain lattice of MR fluids) and
   simple-cubic sites within a radius of a site.
 
-Per state: rho (power iteration, simcore.analysis.spectral_radius), the
+Per state: rho (power iteration, simcore.measure.analysis.spectral_radius), the
 lowest and highest eigenvalue of C_p T (an independent sparse build, scipy
 eigsh), the
 guard check (Jacobi to a relative change of 1e-10 in at most ``sweeps``
@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 import simcore  # noqa: E402
-from simcore.analysis import cluster_state, minimum_image, spectral_radius  # noqa: E402
+from simcore.measure.analysis import cluster_state, minimum_image, spectral_radius  # noqa: E402
 
 from .common import failure_error, read_csv, write_csv, write_text  # noqa: E402
 from .plotkit import save_figure  # noqa: E402

@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 import simcore  # noqa: E402
-from simcore.timescales import aligned_dt  # noqa: E402
+from simcore.model.timescales import aligned_dt  # noqa: E402
 
 from .common import failure_error, read_csv, run_point, write_csv, write_text  # noqa: E402
 from .plotkit import save_figure  # noqa: E402
@@ -111,7 +111,7 @@ def search_dt(is_stable, search):
 
 def dt_unit(base, search_cfg):
     """The unit [s] of the search's dt values: 1 s, or with ``dt_unit`` the quick study's time step
-    aligned to the setting (:func:`simcore.timescales.aligned_dt`: ``dt_unit`` under force_convention
+    aligned to the setting (:func:`simcore.model.timescales.aligned_dt`: ``dt_unit`` under force_convention
     si, dt_unit / 13 under paper), so that a value is a multiple of the quick study's step."""
     if not search_cfg.get("dt_unit"):
         return 1.0

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from simcore import analysis  # noqa: E402
+from simcore.measure import analysis  # noqa: E402
 
 from .plotkit import (LINESTYLES, Layout, describe, first_of_facets, join, nearest_rate, over_seeds,  # noqa: E402
                       spread_sentence, study_sentence, theory, theory_config)
@@ -75,7 +75,7 @@ def topology(ds):
                              f"{lattice['force_per_chain'] / p.F0:.3g} F0 each at its yield")
         branch, _, _ = over_seeds(run["n_branch_points"] / p.N)
         axes[3].plot(branch["time"].values * 1e3, branch.values, color=style["color"], linestyle=":", lw=1.1)
-        # the steady window's force per path, for the caption (the summary's window: simcore.analysis)
+        # the steady window's force per path, for the caption (the summary's window: simcore.measure.analysis)
         mask, units_of_strain = analysis.strain_window_mask(run["time"].values, rate, fraction)
         window = run.isel(time=np.flatnonzero(mask))
         paths = window["n_load_paths"].where(window["n_load_paths"] > 0)
