@@ -363,19 +363,28 @@ def entries(root: str | None = None) -> list:
     return sorted(out, key=lambda e: e["last_used"])
 
 
-def _in_use(path: str) -> bool:
-    """True when a process holds the directory's lock (it has loaded or compiles into it)."""
+def _try_lock(path: str) -> tuple:
+    """(fd, in_use): the directory's lock taken exclusively without waiting, as an open fd;
+    or fd None, with in_use True when a process holds the lock (False when the lock file
+    cannot be opened)."""
     try:
         fd = os.open(os.path.join(path, LOCK), os.O_RDWR | os.O_CREAT, 0o600)
     except OSError:
-        return False
+        return None, False
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
-        return True
-    finally:
         os.close(fd)
-    return False
+        return None, True
+    return fd, False
+
+
+def _in_use(path: str) -> bool:
+    """True when a process holds the directory's lock (it has loaded or compiles into it)."""
+    fd, in_use = _try_lock(path)
+    if fd is not None:
+        os.close(fd)
+    return in_use
 
 
 def remove(path: str) -> bool:
@@ -384,14 +393,8 @@ def remove(path: str) -> bool:
     The exclusive lock taken for the check is held while the directory is
     renamed aside, so no process can start using it in between.
     """
-    try:
-        fd = os.open(os.path.join(path, LOCK), os.O_RDWR | os.O_CREAT, 0o600)
-    except OSError:
-        return False
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        os.close(fd)
+    fd, _ = _try_lock(path)
+    if fd is None:
         return False
     try:
         trash = os.path.join(os.path.dirname(path), f".trash-{os.path.basename(path)}-{os.getpid()}")
