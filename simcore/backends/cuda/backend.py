@@ -13,7 +13,8 @@ divergence guard of the CPU backend (:mod:`simcore.backends.guard`); Jacobi swee
 until the change falls below ``dipole_tolerance`` (the host reads each
 sweep's norms); or conjugate gradients (``dipole_solver: cg``), the dot
 products summed per block on the device and over the blocks on the host in
-a fixed order. Each stops and reports as :mod:`simcore.backends.cpu.dipoles` does.
+a fixed order. Both algorithms are the CPU's (:mod:`simcore.backends.solvers`), over
+this backend's kernels.
 
 Multirate far field (``far_every > 1``), the scheme of the CPU backend
 (:mod:`simcore.backends.cpu.backend`): every ``far_every`` steps a *far evaluation*
@@ -32,7 +33,7 @@ from the list's reference positions (flagged by the corrector).
 import numpy as np
 from numba import cuda
 
-from .. import guard
+from .. import guard, solvers
 from ..interface import Backend
 from ...model.params import ConfigError
 from ...model.units import make_consts, repulsion_inv_range
@@ -162,63 +163,74 @@ class CUDABackend(Backend):
         return float(np.sqrt(d2)), float(np.sqrt(m2))
 
     def _jacobi_to_tolerance(self, pos):
-        """Sweeps until the change is below dipole_tolerance times ||m||, as :func:`simcore.backends.cpu.dipoles.jacobi`
-        (whose first sweep, fused into the geometry pass, is not tested against the tolerance)."""
+        """Sweeps until the change is below dipole_tolerance times ||m||
+        (:func:`simcore.backends.solvers.jacobi`; the first sweep, as the CPU's fused into
+        the geometry pass, is not tested against the tolerance)."""
         p = self.p
-        tol = p.dipole_tolerance
-        src = start = self._sweep_start()
-        last = size = 0.0
-        for k in range(p.dipole_iterations):
-            dst = next(b for b in self.buf if b is not src and b is not start)
-            self._sweep(pos, src, dst, self.report, SWEEP + 2 * k)
+        state = {"src": self._sweep_start(), "k": 0}
+        start = state["src"]
+
+        def one_sweep():
+            k = state["k"]
+            dst = next(b for b in self.buf if b is not state["src"] and b is not start)
+            self._sweep(pos, state["src"], dst, self.report, SWEEP + 2 * k)
             self.sweeps += 1
-            delta, size = self._sweep_norms(k)
-            if k > 0 and guard.sweep_grew(last, delta, size, self.dtype):
-                raise guard.diverging_sweeps(self.step_index, self._diverging_particle(pos, k + 1), last, delta,
-                                             k + 1)
-            src, last = dst, delta
-            if k > 0 and delta <= tol * size:
-                return src
-        raise guard.tolerance_not_reached(self.step_index, tol, p.dipole_iterations, last, size)
+            state["src"], state["k"] = dst, k + 1
+            return self._sweep_norms(k)
+
+        done, last, size = 0, None, None
+        if p.dipole_iterations > 0:
+            (last, size), done = one_sweep(), 1
+        solvers.jacobi(one_sweep, p.dipole_iterations, p.dipole_tolerance, True, self.step_index, self.dtype,
+                       lambda sweeps: self._diverging_particle(pos, sweeps), done, last, size)
+        return state["src"]
 
     def _dot_partials(self):
         """The sum of the CG kernels' per-block partial sums (float64, fixed order)."""
         return float(np.sum(self.cg_work["partial"].copy_to_host()))
 
     def _conjugate_gradients(self, pos):
-        """(I - beta T) m = y + beta h_held by conjugate gradients, as :func:`simcore.backends.cpu.dipoles.cg`."""
+        """(I - beta T) m = y + beta h_held by conjugate gradients (:func:`simcore.backends.solvers.conjugate_gradients`,
+        no preconditioner, as :func:`simcore.backends.cpu.dipoles.cg`)."""
         p, k, n = self.p, self.k, self.n
         if self.cg_work is None:
             self.cg_work = {name: cuda.device_array((n, 3), self.dtype) for name in ("r", "d", "q", "b")}
             self.cg_work["partial"] = cuda.device_array(grid(n), np.float64)
+            y = self.cold.copy_to_host()
+            self.cg_work["y2"] = float(np.sum(y.astype(np.float64) * y))  # ||y||^2, as on the CPU
         w = self.cg_work
-        r, d, q, b, partial = w["r"], w["d"], w["q"], w["b"], w["partial"]
+        r, d, q, b = w["r"], w["d"], w["q"], w["b"]
         blocks = grid(n)
         h_held, _, held = self._held()
         k.cg_rhs[blocks, BLOCK](h_held, held, self.c, b)
-        start = self._sweep_start()
-        x = next(buf for buf in self.buf if buf is not start)
-        x.copy_to_device(start)
-        self._sweep(pos, x, d, self.sweep_report, SWEEP)  # d = sweep(x), then r = d = b - A x
-        k.cg_start[blocks, BLOCK](x, d, r, d, partial)
-        rr = self._dot_partials()
-        ynorm = float(np.sqrt(n))  # ||y||, y = (0, 1, 0) per particle
-        products = 1
-        while np.sqrt(rr) > p.dipole_tolerance * ynorm:
-            if products >= max(p.dipole_iterations, 1):
-                raise guard.cg_not_reached(self.step_index, p.dipole_tolerance, products, np.sqrt(rr) / ynorm)
+        start_m = self._sweep_start()
+        x = next(buf for buf in self.buf if buf is not start_m)
+        x.copy_to_device(start_m)
+
+        def start():
+            self._sweep(pos, x, d, self.sweep_report, SWEEP)  # d = sweep(x), then r = d = b - A x
+            k.cg_start[blocks, BLOCK](x, d, r, d, w["partial"])
+            rr = self._dot_partials()
+            return rr, rr, w["y2"]
+
+        def product(beta):
+            if beta:
+                k.cg_direction[blocks, BLOCK](d, r, beta)  # d = beta d + r
             self._sweep(pos, d, q, self.sweep_report, SWEEP)
-            k.cg_product[blocks, BLOCK](d, q, b, q, partial)  # q = A d
-            products += 1
-            dq = self._dot_partials()
-            if dq <= 0:
-                raise guard.not_positive_definite(self.step_index)
-            alpha = rr / dq
-            k.cg_update[blocks, BLOCK](x, r, d, q, alpha, partial)
-            rr_new = self._dot_partials()
-            k.cg_direction[blocks, BLOCK](d, r, rr_new / rr)
-            rr = rr_new
-        self.sweeps += products
+            k.cg_product[blocks, BLOCK](d, q, b, q, w["partial"])  # q = A d
+            return self._dot_partials()
+
+        def update(alpha):
+            k.cg_update[blocks, BLOCK](x, r, d, q, alpha, w["partial"])
+            rr = self._dot_partials()
+            return rr, rr
+
+        tol, step = p.dipole_tolerance, self.step_index
+        iterations = solvers.conjugate_gradients(
+            start, product, update, tol, max(p.dipole_iterations, 1) - 1, step,
+            not_reached=lambda done, residual: guard.cg_not_reached(step, tol, done + 1, residual),
+            not_definite=lambda: guard.not_positive_definite(step))
+        self.sweeps += iterations + 1
         return x
 
     def _moments(self, pos):
