@@ -3,6 +3,7 @@
 #   snakemake --cores 2                                   the quick study (config/config.yaml)
 #   snakemake --configfile config/paper.yaml --profile workflow/profiles/slurm
 #   snakemake figures --cores 1 --config from_datasets=True   figures and tables only
+#   snakemake trajectories --cores 2                     every run's frames for OVITO (AMBER NetCDF)
 #   snakemake accuracy | stability | sensitivity | reproduction --cores 2   a side study
 #
 # See docs/pipeline.md.
@@ -45,7 +46,18 @@ rule all:
         table_files(),
         main_verdict_files(),
         f"{RESULTS}/config.yaml",
-        [] if FROM_DATASETS else trajectory_files(),
+
+
+# The runs' frames as AMBER NetCDF trajectories for OVITO and MDAnalysis, on request
+# (`snakemake trajectories`): no figure or table reads them, so `all` does not make them.
+if not FROM_DATASETS:
+
+    localrules:
+        trajectories,
+
+    rule trajectories:
+        input:
+            trajectory_files(),
 
 
 # With from_datasets, no rule that runs simcore or reads raw runs is defined: the

@@ -62,3 +62,6 @@ bench:                      # Table 1: dedicated short timing jobs
   steps: 20
   repeats: 5
   backend: cpu
+  # float32 pair arithmetic, as the paper's GTX 480 ran and as the runs above use: the
+  # timing jobs then load the runs' compiled kernels instead of compiling float64 ones
+  precision: float32

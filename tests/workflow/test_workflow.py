@@ -47,7 +47,7 @@ def job_counts(output: str) -> dict:
 @pytest.fixture(scope="module")
 def tiny_study(tmp_path_factory):
     wd = workdir(tmp_path_factory.mktemp("tiny"), TINY)
-    snakemake(wd, "--cores", "2", "--configfile", "study.yaml")
+    snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "all", "trajectories")
     return wd / "results" / "tiny"
 
 
@@ -301,7 +301,10 @@ def test_side_study_configs_are_read_only_when_asked_for(tmp_path):
         edit(cfg[name])
         path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     out = snakemake(wd, "-n")
-    assert job_counts(out.stdout)["simulate"] == 22  # the quick study's two grids
+    counts = job_counts(out.stdout)
+    assert counts["simulate"] == 22  # the quick study's two grids
+    assert "trajectory" not in counts  # on request only
+    assert job_counts(snakemake(wd, "-n", "trajectories").stdout)["trajectory"] == 22
     bad = snakemake(wd, "-n", "sensitivity", check=False)
     assert bad.returncode != 0
     assert ("config/sensitivity.yaml: sensitivity: base.H00: not a simcore parameter (did you mean H0?)"
