@@ -622,6 +622,32 @@ def test_runner_records_cuda_and_matches_cpu():
     assert ds_auto.attrs["backend"] == "cuda" and ds_auto.attrs["precision"] == "float32"
 
 
+def test_contacts_are_searched_once_per_step(monkeypatch):
+    """With ``topology: off`` a step's sample (chain counts, on the device) and its frame (the
+    contact pairs of the size histogram) share one contact search; each step searches anew."""
+    import simcore.backends.cuda.backend as cuda_backend
+
+    p, pos, pinned = lattice()
+    s = Scales(p)
+    launches = []
+    real = cuda_backend.contact_count
+
+    class Counting:
+        def __getitem__(self, launch):
+            launches.append(launch)
+            return real[launch]
+
+    monkeypatch.setattr(cuda_backend, "contact_count", Counting())
+    cfg = {"N": p.N, "phi": p.phi, "shear_rate": p.shear_rate, "t_end": 2 * p.dt, "metrics_every": 1,
+           "snapshot_every": 1, "topology": "off", "precision": "float64"}
+    ds_gpu = simcore.run({**cfg, "backend": "cuda"}, (pos * s.length, pinned), progress=False)
+    assert ds_gpu.sizes["frame"] == 3 and ds_gpu.sizes["time"] == 3
+    assert len(launches) == 3  # steps 0, 1, 2; 6 when the frame searched again
+    ds_cpu = simcore.run({**cfg, "backend": "cpu"}, (pos * s.length, pinned), progress=False)
+    for name in ("c", "n_chains", "chain_count", "chain_particles"):
+        np.testing.assert_array_equal(ds_gpu[name].values, ds_cpu[name].values, err_msg=name)
+
+
 @pytest.mark.parametrize("cfg", [{}, {"dipole_model": "fixed"}, {"moment_init": "warm"}])
 def test_evaluate_matches_cpu(cfg):
     """simcore.evaluate on the cuda backend: the same SI evaluation as on the cpu."""

@@ -117,6 +117,7 @@ class CUDABackend(Backend):
         self.step_index = 0
         self.sweeps = 0
         self._stale = True  # x_n left the skin of the current list (or there is none)
+        self._contacts_total = None  # contact_out[:total] holds the pairs of x_n (None: not yet this step)
         self._stale_pred = False
         self._version = 0
         self._host = None
@@ -358,6 +359,7 @@ class CUDABackend(Backend):
     def begin_step(self):
         """First evaluation at x_n: moments, forces (3, N) on the device, v1 and the
         predictor x~ for :meth:`finish_step`."""
+        self._contacts_total = None
         if self.multirate and not self._far_due():
             m1 = self._evaluate(self.pos, self._near_rows(), self._launch_predict(self._near_rows()))
         else:
@@ -375,6 +377,7 @@ class CUDABackend(Backend):
         """Second evaluation at x~, corrector and pinning: x_n -> x_{n+1}; with
         ``time_scheme: rosenbrock`` the ROS2 stages of :mod:`simcore.model.motion` instead
         (:meth:`_rosenbrock_finish`)."""
+        self._contacts_total = None
         if self.implicit is not None:
             return self._rosenbrock_finish()
         if self.multirate:
@@ -460,7 +463,13 @@ class CUDABackend(Backend):
             self._stale = False
 
     def _contacts_on_device(self):
-        """Write the contact pairs of x_n to ``contact_out[:total]`` (rows ascending); returns total."""
+        """Write the contact pairs of x_n to ``contact_out[:total]`` (rows ascending); returns total.
+
+        Once per step: a step's sample (chain counts) and frame (contact pairs) share the pairs,
+        as the CPU backend's cache does.
+        """
+        if self._contacts_total is not None:
+            return self._contacts_total
         self._current_list(contacts_only=True)
         n = self.n
         contact_count[grid(n), BLOCK](self.pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.contact_counts)
@@ -470,6 +479,7 @@ class CUDABackend(Backend):
             self.contact_out = cuda.device_array((int(total * 1.2) + 16, 2), np.int32)
         contact_write[grid(n), BLOCK](self.pos, self.nl.nbr, self.nl.n_nbr, self.cg, self.contact_offsets,
                                       self.contact_out)
+        self._contacts_total = total
         return total
 
     def contact_pairs(self):
