@@ -296,7 +296,7 @@ def test_aggregation_carries_the_topology_and_the_size_distribution(tiny_run, tm
     (frame_time, chain_size), steady means of the topology, CF conventions kept."""
     import logging
 
-    from studies.paper import aggregate
+    from studies.runs import aggregate
     from studies.spec import sweep_study
     from helpers import check_cf_file
 

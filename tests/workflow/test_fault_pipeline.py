@@ -88,7 +88,7 @@ def reference(tmp_path_factory):
 
 def test_a_failed_point_does_not_stop_the_study(tmp_path):
     wd = workdir(tmp_path, FAILING)
-    proc = snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "all", "trajectories")  # exit 0, or it raises
+    proc = snakemake(wd, "all", "trajectories", "--cores", "2", "--configfile", "study.yaml")  # exit 0, or it raises
     res = wd / "results" / "faulty"
     tail = proc.stderr[-3000:]
     assert "WARNING: 1 of 2 runs of study faulty FAILED" in tail, tail

@@ -29,7 +29,7 @@ from simcore.runs.checkpoint import load as load_checkpoint
 from simcore.files.atomic import OutputError
 from simcore.files.io import write_atomic
 from simcore.runs.resources import HOST_BASE_BYTES, HOST_BYTES_PER_PARTICLE, check_memory, host_bytes
-from studies import common, figures, paper
+from studies import common, figures, paper, runs
 from studies.plotkit import failed_sentence
 from studies.spec import RunSpec, sweep_study
 
@@ -67,7 +67,7 @@ SPEC = sweep_study("faults", "test", {"N": [300], "shear_rate": [200.0, 500.0]},
 
 
 def simulate(cfg, rate, path, params_path):
-    paper.simulate(RunSpec("faults", f"N~300/shear_rate~{rate:g}", dict(cfg, shear_rate=rate)), 1, path, params_path)
+    runs.simulate(RunSpec("faults", f"N~300/shear_rate~{rate:g}", dict(cfg, shear_rate=rate)), 1, path, params_path)
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +84,7 @@ def two_runs(tmp_path_factory):
 
 def aggregate(paths, out_dir, log=None):
     out = {"timeseries": str(out_dir / "timeseries.nc"), "summary": str(out_dir / "summary.nc")}
-    paper.aggregate(SPEC, paths, out, log or Log())
+    runs.aggregate(SPEC, paths, out, log or Log())
     return out
 
 
@@ -134,10 +134,10 @@ def test_final_state_and_trajectory_of_a_failed_run(two_runs, tmp_path):
     assert final.attrs["point"] == "N~300/shear_rate~200"
     assert final.attrs["skipped_failed_runs"] == "N~300/shear_rate~500"
     assert "Not shown, failed: N~300/shear_rate~500" in failed_sentence(final)
-    assert paper.trajectory(two_runs[1], str(tmp_path / "traj.nc"), log) == 0
+    assert runs.trajectory(two_runs[1], str(tmp_path / "traj.nc"), log) == 0
     note = xr.open_dataset(tmp_path / "traj.nc")
     assert note.attrs["failed"] == 1 and note.attrs["error"].startswith("step 0")
-    assert paper.trajectory(two_runs[0], str(tmp_path / "traj_ok.nc"), log) == 2
+    assert runs.trajectory(two_runs[0], str(tmp_path / "traj_ok.nc"), log) == 2
 
 
 def test_every_run_failed_stops_the_aggregation(two_runs, tmp_path):

@@ -14,7 +14,7 @@ import xarray as xr
 from simcore.model.geometry import minimum_image
 from simcore.model.params import make_params
 from simcore.measure import analysis
-from studies import common, paper, stability
+from studies import common, runs, stability
 
 SEARCH = {"dt_start": 1e-7, "dt_min": 1e-9, "dt_max": 1e-5, "bisections": 4}
 
@@ -84,9 +84,9 @@ def test_time_series_error():
 
 def _series(stress, t):
     data = {m: ("time", stress if m.startswith("stress") else np.arange(float(t.size)), {"units": "1"})
-            for m in paper.STEADY}
+            for m in runs.STEADY}
     data["stress_carrier"] = ((), 0.0, {"units": "Pa"})
-    for m in paper.PROFILE_VARS:
+    for m in runs.PROFILE_VARS:
         data[m] = (("gap_bin",), np.zeros(3), {"units": "1"})
     return xr.Dataset(data, coords={"time": t})
 
@@ -96,7 +96,7 @@ def test_run_summary_window_and_peak():
     stress = np.array([0, 5, 9, 4, 3, 2, 3, 4, 3, 2, 3], float)
     ts = _series(stress, t)
     attrs = {"seconds_per_step": 0.1, "h": 1e-4, "L0": 14.0, "c0": 1300.0, "shear_rate": 500.0}
-    out = paper.run_summary(ts, attrs, steady_fraction=0.5)
+    out = runs.run_summary(ts, attrs, steady_fraction=0.5)
     assert float(out["steady_start"]) == pytest.approx(5e-4)  # strain 0.5: no whole unit, the last half
     assert int(out["steady_samples"]) == 6 and int(out["steady_strain_units"]) == 0  # t = 0.5 ... 1 ms
     assert float(out["stress_steady"]) == pytest.approx(np.mean(stress[5:]))
@@ -111,7 +111,7 @@ def test_run_summary_window_and_peak():
 def test_run_summary_averages_whole_units_of_strain():
     t = np.round(np.arange(0, 31) * 1e-4, 12)  # 3 ms at 1000 1/s: strain 3
     stress = np.arange(31.0)
-    out = paper.run_summary(_series(stress, t), {"seconds_per_step": 0.1, "h": 1e-4, "L0": 14.0, "c0": 1300.0,
+    out = runs.run_summary(_series(stress, t), {"seconds_per_step": 0.1, "h": 1e-4, "L0": 14.0, "c0": 1300.0,
                                                   "shear_rate": 1000.0}, steady_fraction=0.5)
     assert int(out["steady_strain_units"]) == 1  # floor(0.5 x 3): the last unit, 2 ... 3 ms
     assert float(out["steady_start"]) == pytest.approx(2e-3)

@@ -47,7 +47,7 @@ def job_counts(output: str) -> dict:
 @pytest.fixture(scope="module")
 def tiny_study(tmp_path_factory):
     wd = workdir(tmp_path_factory.mktemp("tiny"), TINY)
-    snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "all", "trajectories")
+    snakemake(wd, "all", "trajectories", "--cores", "2", "--configfile", "study.yaml")
     return wd / "results" / "tiny"
 
 

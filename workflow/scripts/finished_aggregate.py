@@ -5,7 +5,7 @@
 For a long study that is still running (the reproduction study's grids take hours): the
 aggregate rule needs every run, this takes the runs on disk. It drops values of the
 swept dimensions, fewest runs lost first, until every remaining point has its run file,
-then writes OUT_DIR/summary.nc and OUT_DIR/timeseries.nc (studies.paper.aggregate, as
+then writes OUT_DIR/summary.nc and OUT_DIR/timeseries.nc (studies.runs.aggregate, as
 the rule does) and prints which values it kept. The datasets' ``partial_of`` attribute
 names the full sweep when runs are missing (with every run there the datasets are the
 aggregate rule's). Exits 1 when no run of the study has finished.
@@ -25,7 +25,7 @@ import xarray as xr
 from simcore.files.atomic import atomic_output
 from studies import catalog
 from studies.common import setup_log
-from studies.paper import aggregate
+from studies.runs import aggregate
 
 
 def spec_of(name, root):

@@ -1,4 +1,4 @@
-"""Rule simulate: one simcore run of a study (studies.paper.simulate, the run's
+"""Rule simulate: one simcore run of a study (studies.runs.simulate, the run's
 studies.spec.RunSpec), on GPU devices of its own when the job holds gpu slots
 (gpu_slot.claim)."""
 
@@ -6,7 +6,7 @@ import os
 
 from gpu_slot import claim
 from studies.common import rule_log
-from studies.paper import simulate
+from studies.runs import simulate
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
 log = rule_log(sm)

@@ -1,8 +1,8 @@
-"""Rule trajectory: a run file -> its AMBER NetCDF trajectory (studies.paper.trajectory:
+"""Rule trajectory: a run file -> its AMBER NetCDF trajectory (studies.runs.trajectory:
 simcore.files.export.write_trajectory; a file without frames for a failed run)."""
 
 from studies.common import rule_log
-from studies.paper import trajectory
+from studies.runs import trajectory
 
 sm = snakemake  # noqa: F821 - provided by Snakemake
 log = rule_log(sm)

@@ -11,8 +11,8 @@ Specs (what a study is, built once from its validated config; no plotting):
 The studies (each function takes its study's spec where it needs one):
 
 * :mod:`.common` - logging, running one study point;
-* :mod:`.paper` - every study's runs -> datasets, Fig. 3's state, Table 1;
-* :mod:`.chains` - contact pairs and chains of one frame (networkx), for Fig. 3;
+* :mod:`.runs` - every study's runs -> datasets (the one reader of run files), trajectories;
+* :mod:`.paper` - Fig. 3's state, Table 1;
 * :mod:`.accuracy`, :mod:`.accuracy_table`, :mod:`.accuracy_figures` - run time against error;
 * :mod:`.stability`, :mod:`.spectral` - the largest stable dt, the spectral radius of C_p T;
 * :mod:`.sensitivity` - the knobs' table, power laws and figures;
