@@ -71,6 +71,6 @@ bench:
   steps: 20
   repeats: 5
   backend: cpu
-  precision: null
+  precision: float32
 sweep: {}
 backend: auto
