@@ -31,6 +31,7 @@ from .model.geometry import minimum_image  # noqa: E402
 from .files.atomic import atomic_output, read_csv, write_csv, write_text  # noqa: E402
 from .measure.metrics import METRICS, METRIC_INFO  # noqa: E402
 from .files.io import PINNED_FLAGS, cf_ready, write_atomic  # noqa: E402
+from .files.export import write_trajectory  # noqa: E402
 from .measure.snapshot import contact_pairs, label_chains, min_gap  # noqa: E402
 from .model.timescales import aligned_dt  # noqa: E402
 from .model.params import SPEC, ConfigError, Param, Params, make_params, parameter_group  # noqa: E402
@@ -59,4 +60,4 @@ def random_state(config):
 __all__ = ["run", "evaluate", "Evaluation", "make_params", "Params", "Param", "parameter_group", "SPEC", "METRICS", "ConfigError",
            "SimulationError", "random_state", "minimum_image", "atomic_output", "write_csv", "write_text",
            "read_csv", "__version__", "NUMERICS_ID", "METRIC_INFO", "PINNED_FLAGS", "cf_ready", "write_atomic",
-           "contact_pairs", "label_chains", "min_gap", "aligned_dt"]
+           "contact_pairs", "label_chains", "min_gap", "aligned_dt", "write_trajectory"]

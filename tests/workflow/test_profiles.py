@@ -178,7 +178,7 @@ def named(profile):
 def test_the_static_scan_finds_the_rules_that_run_simcore():
     assert core_rules() == {"simulate", "bench", "stability_search", "stability_spectral", "accuracy_timing",
                             "accuracy_solvers", "accuracy_collect"}
-    assert ("paper", "simulate") in core_functions() and ("paper", "aggregate") not in core_functions()
+    assert ("runs", "simulate") in core_functions() and ("runs", "aggregate") not in core_functions()
 
 
 def test_every_rule_that_runs_simcore_is_in_every_profile(tmp_path):

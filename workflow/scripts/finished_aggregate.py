@@ -22,7 +22,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from simcore.files.atomic import atomic_output
+from simcore import write_atomic
 from studies import catalog
 from studies.common import setup_log
 from studies.runs import aggregate
@@ -59,8 +59,7 @@ def mark_partial(paths, full):
         with xr.open_dataset(path) as ds:
             ds = ds.load()
         ds.attrs["partial_of"] = full
-        with atomic_output(path) as tmp:
-            ds.to_netcdf(tmp, engine="netcdf4")
+        write_atomic(ds, path)
 
 
 def main(argv=None):

@@ -1,5 +1,5 @@
 """Rule trajectory: a run file -> its AMBER NetCDF trajectory (studies.runs.trajectory:
-simcore.files.export.write_trajectory; a file without frames for a failed run)."""
+simcore.write_trajectory; a file without frames for a failed run)."""
 
 from studies.common import rule_log
 from studies.runs import trajectory

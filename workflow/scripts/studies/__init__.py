@@ -25,5 +25,6 @@ Figures: :mod:`.plotkit` (layout, styles, caption sentences, writing a figure),
 Each rule of workflow/rules/ has one short entry script in workflow/scripts/
 that unpacks ``snakemake`` and calls one function here. Everything from
 simcore comes through its public API (``simcore``, ``simcore.measure.analysis``,
-``simcore.bench``, ``simcore.model.timescales``).
+``simcore.bench``, ``simcore.model.timescales``; the rules' ``simcore.runs.resources``),
+as tests/workflow/test_public_api.py checks.
 """

@@ -12,10 +12,11 @@ import numpy as np
 import xarray as xr
 
 import simcore
+from simcore import write_atomic
 from simcore.measure.analysis import distances, spectral_radius
 from simcore.bench import StepTimer, machine_name, time_evaluations
 
-from .common import atomic_output, failure_error, read_csv, write_csv, write_text
+from .common import failure_error, read_csv, write_csv, write_text
 from .accuracy_spec import time_scale
 from .spec import point_name
 
@@ -189,8 +190,7 @@ def collect(spec, run_paths, out_path, log):
     out = xr.Dataset(data, coords=coords)
     out.attrs.update(reference=ref_name, cutoff_reference=cutref, chaos_variant=chaos, sample_every=every,
                      trajectory_time=t_traj, steady_fraction=steady_fraction)
-    with atomic_output(out_path) as tmp:
-        out.to_netcdf(tmp, engine="netcdf4")
+    write_atomic(out, out_path)
 
 
 # ---- timings -> timing.csv -----------------------------------------------------------

@@ -5,9 +5,9 @@ their datasets are every study's (:mod:`.runs`)."""
 import numpy as np
 import xarray as xr
 
-from simcore import PINNED_FLAGS, cf_ready, contact_pairs, label_chains
+from simcore import PINNED_FLAGS, contact_pairs, label_chains, write_atomic
 
-from .common import atomic_output, read_csv, write_csv
+from .common import read_csv, write_csv
 from .runs import failure_message
 
 # ---- Fig. 3's state ------------------------------------------------------------
@@ -87,8 +87,7 @@ def final_state(spec, paths, out_path, log):
     out.attrs["skipped_failed_runs"] = " ".join(skipped)
     for key, value in coords.items():
         out.attrs[f"sweep_{key}"] = value
-    with atomic_output(out_path) as tmp:
-        cf_ready(out).to_netcdf(tmp, engine="netcdf4")
+    write_atomic(out, out_path)
 
 
 # ---- Table 1 --------------------------------------------------------------------

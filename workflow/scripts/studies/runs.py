@@ -39,12 +39,11 @@ import xarray as xr
 import yaml
 
 import simcore
-from simcore import METRIC_INFO, METRICS, cf_ready
+from simcore import METRIC_INFO, METRICS, write_atomic, write_trajectory
 from simcore.measure import analysis
 from simcore.measure.analysis import TIME_QUANTUM
 
-from .common import (atomic_output, failure_error, perturbed_initial, remove_checkpoint, run_point,
-                     write_text)
+from .common import failure_error, perturbed_initial, remove_checkpoint, run_point, write_text
 
 STEADY = ("stress", "stress_bottom", "stress_bulk", "stress_normal", "c_over_c0", "L_over_L0", "L_all_over_L0",
           "n_chains", "n_spanning", "n_branch_points", "cycle_rank", "n_load_paths", "largest_chain_fraction",
@@ -86,17 +85,14 @@ def simulate(run, threads, out_run, out_params, log=None):
         ds = ds.isel(frame=np.flatnonzero(keep))
     if run.perturb and not ds.attrs["failed"]:
         ds.attrs["perturb"] = float(run.perturb)
-    with atomic_output(out_run) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
+    write_atomic(ds, out_run)
     remove_checkpoint(ckpt)
 
 
 def trajectory(run_path, out_path, log):
-    """The run's frames as an AMBER NetCDF trajectory (:func:`simcore.files.export.write_trajectory`);
+    """The run's frames as an AMBER NetCDF trajectory (:func:`simcore.write_trajectory`);
     for a failed run, a netCDF file with no frames whose attributes say why
     (``failed = 1``, ``error``). Returns the number of frames."""
-    from simcore.files.export import write_trajectory
-
     with xr.open_dataset(run_path, engine="netcdf4") as ds:
         attrs = dict(ds.attrs)
     if not attrs.get("failed"):
@@ -104,8 +100,7 @@ def trajectory(run_path, out_path, log):
     log.error("%s; no trajectory", failure_message(run_path, attrs))
     note = xr.Dataset(attrs={"title": "no trajectory: the run failed", "failed": 1,
                              "error": str(failure_error(attrs)), "run": str(run_path)})
-    with atomic_output(out_path) as tmp:
-        note.to_netcdf(tmp, engine="netcdf4")
+    write_atomic(note, out_path)
     return 0
 
 
@@ -347,5 +342,4 @@ def aggregate(spec, run_paths, out, log):
                 raise ValueError(f"{name}: variable {var} has no units")
         log.info("%s: dims %s", name, dict(ds.sizes))
     for name, ds in (("timeseries", timeseries), ("summary", summary)):
-        with atomic_output(out[name]) as tmp:
-            cf_ready(ds).to_netcdf(tmp, engine="netcdf4")
+        write_atomic(ds, out[name])
