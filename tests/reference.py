@@ -15,6 +15,18 @@ def separations(pos, h):
     return minimum_image(pos[:, None, :] - pos[None, :, :], h)
 
 
+def pair_geometry(p, pos, pairs=None):
+    """(d, r, u, inside) of every pair: d (N, N, 3) [m] minimum image, r (N, N) [m] inf on
+    the diagonal, u = d / r, inside (N, N) bool: r < R_c (and ``pairs`` where given)."""
+    d = separations(pos, p.h)
+    r = np.linalg.norm(d, axis=-1)
+    np.fill_diagonal(r, np.inf)
+    inside = r < p.cutoff * p.a
+    if pairs is not None:
+        inside &= pairs
+    return d, r, d / r[..., None], inside
+
+
 def moments(p, pos, sweeps, m_start=None, pairs=None, held_field=0.0):
     """Jacobi sweeps of m_i = C_p (H0 y + held_i + sum_{r_ij < R_c} H(r_ij; m_j)) [A m^2].
 
@@ -22,13 +34,7 @@ def moments(p, pos, sweeps, m_start=None, pairs=None, held_field=0.0):
     multirate near list); ``held_field`` (N, 3) [A/m]: a field added at each i.
     """
     n = len(pos)
-    d = separations(pos, p.h)
-    r = np.linalg.norm(d, axis=-1)
-    np.fill_diagonal(r, np.inf)
-    inside = r < p.cutoff * p.a
-    if pairs is not None:
-        inside &= pairs
-    u = d / r[..., None]
+    _, r, u, inside = pair_geometry(p, pos, pairs)
     m = np.tile([0.0, p.m0, 0.0], (n, 1)) if m_start is None else m_start.copy()
     if p.dipole_model == "fixed":
         return m
@@ -42,11 +48,7 @@ def moments(p, pos, sweeps, m_start=None, pairs=None, held_field=0.0):
 
 def field(p, pos, m, pairs):
     """sum_j H(r_ij; m_j) (N, 3) [A/m] over the pairs ``pairs`` (N, N) bool inside R_c."""
-    d = separations(pos, p.h)
-    r = np.linalg.norm(d, axis=-1)
-    np.fill_diagonal(r, np.inf)
-    inside = (r < p.cutoff * p.a) & pairs
-    u = d / r[..., None]
+    _, r, u, inside = pair_geometry(p, pos, pairs)
     mu = np.einsum("ijk,jk->ij", u, m)
     h = (3 * mu[..., None] * u - m[None, :, :]) / (4 * np.pi * r[..., None] ** 3)
     return np.where(inside[..., None], h, 0.0).sum(axis=1)
@@ -71,13 +73,7 @@ def pair_forces(p, pos, m, pairs=None):
     """F_ij (N, N, 3) [N]: the force on i from j (Eq. 6 plus the contact exponential)
     inside R_c, zero on the diagonal and outside; ``pairs`` as in :func:`forces`.
     Under force_convention paper every term carries 4 pi."""
-    d = separations(pos, p.h)
-    r = np.linalg.norm(d, axis=-1)
-    np.fill_diagonal(r, np.inf)
-    inside = r < p.cutoff * p.a
-    if pairs is not None:
-        inside &= pairs
-    u = d / r[..., None]
+    _, r, u, inside = pair_geometry(p, pos, pairs)
     mi = m[:, None, :]
     mj = m[None, :, :]
     mi_u = (mi * u).sum(-1)[..., None]
