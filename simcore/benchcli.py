@@ -87,15 +87,23 @@ def main_cpu(args) -> int:
               f"peak RSS {r['peak_rss_mb']:.0f} MB",
               file=sys.stderr, flush=True)
     print(f"machine: {name}")
-    print(f"{'N':>8} {'h [mm]':>7} {'s/step':>10} {'pairs/s':>10} {'GTX480 s/step':>14} {'ratio':>7}")
-    for r in rows:
-        paper = r["paper_gtx480_s"]
-        ratio = f"{paper / r['seconds_per_step']:.2f}" if paper else "-"
-        print(f"{r['N']:>8} {r['h_mm']:>7.4f} {r['seconds_per_step']:>10.4g} {r['pairs_per_second']:>10.3g} "
-              f"{paper if paper else '-':>14} {ratio:>7}")
+    _print_table(rows, ("GTX480 s/step", 14), ("ratio", 7), "{:.2f}")
     if args.out:
         write_csv(args.out, rows)
     return 0
+
+
+def _print_table(rows, paper_col, ratio_col, ratio_fmt):
+    """The closing table of a bench: N, h [mm], s/step, pairs/s, the paper's GTX 480 s/step and
+    its ratio to ours. ``paper_col``, ``ratio_col``: (heading, width); ``ratio_fmt`` formats
+    paper / ours ('-' where the paper gives no time)."""
+    (paper_head, pw), (ratio_head, rw) = paper_col, ratio_col
+    print(f"{'N':>8} {'h [mm]':>7} {'s/step':>10} {'pairs/s':>10} {paper_head:>{pw}} {ratio_head:>{rw}}")
+    for r in rows:
+        paper = r["paper_gtx480_s"]
+        ratio = ratio_fmt.format(paper / r["seconds_per_step"]) if paper else "-"
+        print(f"{r['N']:>8} {r['h_mm']:>7.4f} {r['seconds_per_step']:>10.4g} {r['pairs_per_second']:>10.3g} "
+              f"{paper if paper else '-':>{pw}} {ratio:>{rw}}")
 
 
 def check_cuda(N, precisions=("float64", "float32")):
@@ -170,12 +178,8 @@ def main_cuda(args) -> int:
               f"sample {host_s * 1e3:.1f} ms with host chains, {device_s * 1e3:.1f} ms on the device", flush=True)
         del be
 
-    print(f"\n{'N':>8} {'h [mm]':>7} {'s/step':>10} {'pairs/s':>10} {'GTX 480 s/step':>15} {'speed-up':>9}")
-    for r in rows:
-        paper = r["paper_gtx480_s"]
-        up = f"{r['speedup_vs_gtx480']:.1f}x" if paper else "-"
-        print(f"{r['N']:>8} {r['h_mm']:>7.4f} {r['seconds_per_step']:>10.4g} {r['pairs_per_second']:>10.3g} "
-              f"{paper if paper else '-':>15} {up:>9}")
+    print()
+    _print_table(rows, ("GTX 480 s/step", 15), ("speed-up", 9), "{:.1f}x")
     out = args.out or f"cuda_{_slug(name)}.csv"
     write_csv(out, rows)
     print(f"wrote {out}")

@@ -48,12 +48,21 @@ import math
 
 import numpy as np
 
-from ..jit import cpu_func
+from ..jit import cpu_func, cpu_inline
 from .pairs import dipole_field, pair_force
 from .params import Params, make_params
 from .units import Scales, make_consts
 
 ZETA3 = 1.2020569031595942
+
+
+@cpu_inline
+def _image_separation(pos, k, j, offsets, o):
+    """r = pos[k] - (pos[j] + offsets[o]) [a] and r^2: sphere k from image o of sphere j."""
+    rx = pos[k, 0] - pos[j, 0] - offsets[o, 0]
+    ry = pos[k, 1] - pos[j, 1] - offsets[o, 1]
+    rz = pos[k, 2] - pos[j, 2] - offsets[o, 2]
+    return rx, ry, rz, rx * rx + ry * ry + rz * rz
 
 
 @cpu_func
@@ -64,10 +73,7 @@ def _moment_matrix(pos, offsets, c):
     for k in range(n):
         for j in range(n):
             for o in range(offsets.shape[0]):
-                rx = pos[k, 0] - pos[j, 0] - offsets[o, 0]
-                ry = pos[k, 1] - pos[j, 1] - offsets[o, 1]
-                rz = pos[k, 2] - pos[j, 2] - offsets[o, 2]
-                r2 = rx * rx + ry * ry + rz * rz
+                rx, ry, rz, r2 = _image_separation(pos, k, j, offsets, o)
                 if r2 == 0.0 or r2 >= c.rc2:
                     continue
                 inv_r = 1.0 / math.sqrt(r2)
@@ -87,10 +93,7 @@ def _force_on(k, pos, m, offsets, c):
     f = np.zeros(3)
     for j in range(pos.shape[0]):
         for o in range(offsets.shape[0]):
-            rx = pos[k, 0] - pos[j, 0] - offsets[o, 0]
-            ry = pos[k, 1] - pos[j, 1] - offsets[o, 1]
-            rz = pos[k, 2] - pos[j, 2] - offsets[o, 2]
-            r2 = rx * rx + ry * ry + rz * rz
+            rx, ry, rz, r2 = _image_separation(pos, k, j, offsets, o)
             if r2 == 0.0 or r2 >= c.rc2:
                 continue
             r = math.sqrt(r2)

@@ -133,3 +133,20 @@ def test_the_papers_method_is_judged_on_its_stress_its_plateau_and_c_at_2_ms():
         assert r["c/c0 at 0.2 ms: within"] == ("no" if r["force_convention"] == "paper" else "yes")
     paper = next(r for r in rows if r["force_convention"] == "paper")
     assert paper["c/c0 at 0.2 ms"] == "1.25 ± 0" and paper["c/c0 at 0.2 ms, quick settings"] == "1.2 ± 0"
+
+
+def test_the_rise_and_settling_times_of_an_exponential_approach():
+    """x = 1 - exp(-t / tau) over 20 tau: its plateau (the last half's mean) is 1 to 2e-9, so
+    it reaches 90 % of it, and stays within 10 % of it from then on, at tau ln 10, to the
+    sample spacing; fewer than 4 finite samples, or a plateau that is not positive, give NaN."""
+    from studies import reproduction_readings as rr
+
+    tau, dt = 1e-4, 1e-6
+    t = np.arange(0.0, 20 * tau + dt / 2, dt)
+    x = 1.0 - np.exp(-t / tau)
+    x[5] = np.nan  # a missing sample is skipped
+    for reading in (rr.time_to_fraction, rr.settle_time):
+        assert abs(reading(t, x) - tau * np.log(10.0)) <= dt
+        assert np.isnan(reading(t[:3], x[:3]))
+    assert np.isnan(rr.time_to_fraction(t, -x))
+    assert rr.settle_time(t, np.ones_like(t)) == 0.0

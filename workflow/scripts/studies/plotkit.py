@@ -200,6 +200,17 @@ def first_of_facets(ds, lay):
 FIXED_METADATA = {"png": {}, "pdf": {"CreationDate": None}}
 
 
+def label_cells(ax, grid, text, fontsize):
+    """Write ``text(i, j, value)`` on every finite cell of the heat map ``grid`` (rows, cols)
+    drawn on ``ax``: white on the cells below the grid's geometric mid-value, black above."""
+    mid = np.sqrt(np.nanmin(grid) * np.nanmax(grid))
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            if np.isfinite(grid[i, j]):
+                ax.text(j, i, text(i, j, grid[i, j]), ha="center", va="center", fontsize=fontsize,
+                        color="w" if grid[i, j] < mid else "k")
+
+
 def save_figure(fig, out, caption, **savefig):
     """Write ``fig`` to ``out["png"]`` (150 dpi) and ``out["pdf"]``, ``caption`` to
     ``out["caption"]``, atomically, and close the figure. ``savefig``: extra

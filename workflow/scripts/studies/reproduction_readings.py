@@ -50,15 +50,21 @@ def fmt(mean, sd=math.nan, scale=1.0, digits=3):
 
 # ---- readings of a series -----------------------------------------------------------------
 
-def time_to_fraction(t, x, level=0.9):
-    """The first time x reaches ``level`` of its plateau (its mean over the run's last half),
-    counted from the start; NaN when it never does or the plateau is not positive."""
+def late_mean(t, x):
+    """(t, x) without x's non-finite samples, and x's mean over the run's last half (NaN with
+    fewer than 4 finite samples)."""
     t, x = np.asarray(t), np.asarray(x, np.float64)
     ok = np.isfinite(x)
     t, x = t[ok], x[ok]
     if t.size < 4:
-        return math.nan
-    plateau = float(np.mean(x[t >= 0.5 * t[-1]]))
+        return t, x, math.nan
+    return t, x, float(np.mean(x[t >= 0.5 * t[-1]]))
+
+
+def time_to_fraction(t, x, level=0.9):
+    """The first time x reaches ``level`` of its plateau (its mean over the run's last half),
+    counted from the start; NaN when it never does or the plateau is not positive."""
+    t, x, plateau = late_mean(t, x)
     if not plateau > 0:
         return math.nan
     hit = np.flatnonzero(x >= level * plateau)
@@ -67,12 +73,9 @@ def time_to_fraction(t, x, level=0.9):
 
 def settle_time(t, x, band=0.10):
     """The first time after which x stays within ``band`` of its mean over the run's last half."""
-    t, x = np.asarray(t), np.asarray(x, np.float64)
-    ok = np.isfinite(x)
-    t, x = t[ok], x[ok]
-    if t.size < 4:
+    t, x, final = late_mean(t, x)
+    if not math.isfinite(final):
         return math.nan
-    final = float(np.mean(x[t >= 0.5 * t[-1]]))
     outside = np.flatnonzero(np.abs(x - final) > band * abs(final))
     if not outside.size:
         return float(t[0])

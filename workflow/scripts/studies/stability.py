@@ -32,7 +32,7 @@ import simcore  # noqa: E402
 from simcore.model.timescales import aligned_dt  # noqa: E402
 
 from .common import failure_error, read_csv, run_point, write_csv, write_text  # noqa: E402
-from .plotkit import save_figure  # noqa: E402
+from .plotkit import label_cells, save_figure  # noqa: E402
 
 PAPER_DT = 5.0e-8  # [s] the paper's time step, the map's unit
 TRIAL_COLUMNS = ("dt", "stable", "reason", "min_gap", "fail_step", "steps", "c_over_c0_end", "L_over_L0_end",
@@ -172,6 +172,21 @@ def summarise(rows, keys, paper_dt, multiples=False):
     return out
 
 
+def table_rows(table, keys, heads, cells, failed="why dt_unstable failed"):
+    """The Markdown header, rule and rows of a stability table: the columns ``keys``, then
+    ``heads`` with the strings ``cells(r)``, then the smallest gap and c/c0 at dt_stable
+    (right-aligned) and the failure at dt_unstable (headed ``failed``, left-aligned)."""
+    heads = list(heads) + ["min r/2a at dt_stable", "c/c0 at t_end", failed]
+    out = ["| " + " | ".join(keys) + " | " + " | ".join(heads) + " |",
+           "| " + " | ".join("---" for _ in keys) + " | " + " | ".join(["---:"] * (len(heads) - 1) + ["---"])
+           + " |"]
+    for r in table:
+        row = cells(r) + [f"{r['min_gap_at_dt_stable']:.3f}", f"{r['c_over_c0_end_at_dt_stable']:.3f}",
+                          r["failure_at_dt_unstable"][:140]]
+        out.append("| " + " | ".join(str(r[k]) for k in keys) + " | " + " | ".join(row) + " |")
+    return out
+
+
 def render(table, keys, search):
     lines = [
         "# Stability map: the largest stable time step",
@@ -183,15 +198,9 @@ def render(table, keys, search):
         "[dt_stable, dt_unstable]. Dipoles: fixed = the fixed model; mutual3 = the paper's 3 Jacobi sweeps "
         "from the cold start; warm2 = 2 Jacobi sweeps from the previous evaluation's moments.",
         "",
-        "| " + " | ".join(keys) + " | dt_stable [s] | dt_unstable [s] | dt_stable / 5e-8 s | min r/2a at dt_stable "
-        "| c/c0 at t_end | why dt_unstable failed |",
-        "| " + " | ".join("---" for _ in keys) + " | ---: | ---: | ---: | ---: | ---: | --- |",
     ]
-    for r in table:
-        lines.append("| " + " | ".join(str(r[k]) for k in keys)
-                     + f" | {r['dt_stable']:.3g} | {r['dt_unstable']:.3g} | {r['dt_stable_over_paper']:.1f} "
-                     f"| {r['min_gap_at_dt_stable']:.3f} | {r['c_over_c0_end_at_dt_stable']:.3f} "
-                     f"| {r['failure_at_dt_unstable'][:140]} |")
+    lines += table_rows(table, keys, ["dt_stable [s]", "dt_unstable [s]", "dt_stable / 5e-8 s"], lambda r: [
+        f"{r['dt_stable']:.3g}", f"{r['dt_unstable']:.3g}", f"{r['dt_stable_over_paper']:.1f}"])
     ok = [r["dt_stable"] for r in table if np.isfinite(r["dt_stable"])]
     if ok:
         worst = min(table, key=lambda r: r["dt_stable"])
@@ -213,11 +222,7 @@ def figure(table, keys, out, paper_dt, search):
         grid[row_vals.index(tuple(r[k] for k in rows_keys)), col_vals.index(tuple(r[k] for k in col_keys))] = r["dt_stable"]
     fig, ax = plt.subplots(figsize=(1.5 * len(col_vals) + 2.5, 0.9 * len(row_vals) + 2))
     im = ax.imshow(grid, cmap="viridis", norm=LogNorm(vmin=np.nanmin(grid), vmax=np.nanmax(grid)), aspect="auto")
-    for i in range(grid.shape[0]):
-        for j in range(grid.shape[1]):
-            if np.isfinite(grid[i, j]):
-                ax.text(j, i, f"{grid[i, j]:.2g} s\n({grid[i, j] / paper_dt:.0f}x)", ha="center", va="center",
-                        fontsize=7, color="w" if grid[i, j] < np.sqrt(np.nanmin(grid) * np.nanmax(grid)) else "k")
+    label_cells(ax, grid, lambda i, j, v: f"{v:.2g} s\n({v / paper_dt:.0f}x)", fontsize=7)
     ax.set_xticks(range(len(col_vals)))
     ax.set_xticklabels(["\n".join(f"{k}={v}" for k, v in zip(col_keys, c)) for c in col_vals], fontsize=7)
     ax.set_yticks(range(len(row_vals)))
@@ -284,15 +289,10 @@ def render_schemes(table, keys, search):
         f"table.md (no SimulationError, all values finite, min r_ij / 2a >= {search['min_gap']}). The search "
         f"stops at {search['dt_max']:g} units: a setting stable there has its limit above it.",
         "",
-        "| " + " | ".join(keys) + " | largest stable [units] | smallest unstable [units] | dt_stable [s] "
-        "| min r/2a at dt_stable | c/c0 at t_end | why the smallest unstable failed |",
-        "| " + " | ".join("---" for _ in keys) + " | ---: | ---: | ---: | ---: | ---: | --- |",
     ]
-    for r in table:
-        lines.append("| " + " | ".join(str(r[k]) for k in keys)
-                     + f" | {r['multiple_stable']:.3g} | {r['multiple_unstable']:.3g} | {r['dt_stable']:.3g} "
-                     f"| {r['min_gap_at_dt_stable']:.3f} | {r['c_over_c0_end_at_dt_stable']:.3f} "
-                     f"| {r['failure_at_dt_unstable'][:140]} |")
+    lines += table_rows(table, keys, ["largest stable [units]", "smallest unstable [units]", "dt_stable [s]"],
+                        lambda r: [f"{r['multiple_stable']:.3g}", f"{r['multiple_unstable']:.3g}",
+                                   f"{r['dt_stable']:.3g}"], failed="why the smallest unstable failed")
     return "\n".join(lines) + "\n"
 
 
@@ -309,11 +309,7 @@ def figure_schemes(table, keys, out, search):
     fig, ax = plt.subplots(figsize=(1.6 * len(rates) + 3, 0.8 * len(row_vals) + 1.8))
     im = ax.imshow(grid, cmap="viridis", norm=LogNorm(vmin=max(np.nanmin(grid), 0.1), vmax=np.nanmax(grid)),
                    aspect="auto")
-    for i in range(grid.shape[0]):
-        for j in range(grid.shape[1]):
-            if np.isfinite(grid[i, j]):
-                ax.text(j, i, f"{'>= ' if capped[i, j] else ''}{grid[i, j]:.3g}x", ha="center", va="center",
-                        fontsize=8, color="w" if grid[i, j] < np.sqrt(np.nanmin(grid) * np.nanmax(grid)) else "k")
+    label_cells(ax, grid, lambda i, j, v: f"{'>= ' if capped[i, j] else ''}{v:.3g}x", fontsize=8)
     ax.set_xticks(range(len(rates)))
     ax.set_xticklabels([f"{g} 1/s" for g in rates], fontsize=8)
     ax.set_yticks(range(len(row_vals)))
