@@ -19,7 +19,7 @@ import numpy as np
 from numba import cuda, float64
 
 from .device import BLOCK, device, formulas, grid, kernel
-from .kernels import block_partial, displacement2, BAD_POS, FAR_DUE, REBUILD
+from .kernels import block_partial, displacement2, finish_step, get3, put3
 
 separation = formulas.separation
 contact_stiffness = formulas.contact_stiffness
@@ -27,7 +27,6 @@ contact_coupling = formulas.contact_coupling
 sym3_inverse = formulas.sym3_inverse
 predict = formulas.predict
 correct = formulas.correct
-pin = formulas.pin
 
 
 @kernel
@@ -36,9 +35,7 @@ def contact_rows(pos, nbr, n_nbr, m, cg, range2, row_j, row_w, n_row, row_max):
     i = cuda.grid(1)
     if i < pos.shape[0]:
         cap = row_j.shape[0]
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
+        xi, yi, zi = get3(pos, i)
         cnt = 0
         for k in range(n_nbr[i]):
             j = nbr[k, i]
@@ -62,9 +59,7 @@ def contact_rows(pos, nbr, n_nbr, m, cg, range2, row_j, row_w, n_row, row_max):
 @device
 def row_product(x, i, row_j, row_w, n_row, s):
     """((I + s K) x)_i for a free particle i."""
-    ax = x[i, 0]
-    ay = x[i, 1]
-    az = x[i, 2]
+    ax, ay, az = get3(x, i)
     tx = 0.0
     ty = 0.0
     tz = 0.0
@@ -107,13 +102,8 @@ def block_inverses(row_w, n_row, s, out):
             a11 += s * gy * gy
             a12 += s * gy * gz
             a22 += s * gz * gz
-        b0, b1, b2, b3, b4, b5 = sym3_inverse(a00, a01, a02, a11, a12, a22)
-        out[i, 0] = b0
-        out[i, 1] = b1
-        out[i, 2] = b2
-        out[i, 3] = b3
-        out[i, 4] = b4
-        out[i, 5] = b5
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = sym3_inverse(
+            a00, a01, a02, a11, a12, a22)
 
 
 @kernel
@@ -150,12 +140,8 @@ def cg_start(b, x, row_j, row_w, n_row, pinned, s, minv, r, z, d, q, partial_rz,
             ry = b[i, 1] - py
             rw = b[i, 2] - pz
             zx, zy, zw = precondition(minv, i, rx, ry, rw)
-            r[i, 0] = rx
-            r[i, 1] = ry
-            r[i, 2] = rw
-            z[i, 0] = zx
-            z[i, 1] = zy
-            z[i, 2] = zw
+            put3(r, i, rx, ry, rw)
+            put3(z, i, zx, zy, zw)
             rz = rx * zx + ry * zy + rw * zw
             rr = rx * rx + ry * ry + rw * rw
             bb = b[i, 0] * b[i, 0] + b[i, 1] * b[i, 1] + b[i, 2] * b[i, 2]
@@ -204,9 +190,7 @@ def cg_update(x, r, z, d, q, alpha, minv, pinned, partial_rz, partial_rr):
             x[i, a] += alpha * d[i, a]
             r[i, a] -= alpha * q[i, a]
         zx, zy, zw = precondition(minv, i, r[i, 0], r[i, 1], r[i, 2])
-        z[i, 0] = zx
-        z[i, 1] = zy
-        z[i, 2] = zw
+        put3(z, i, zx, zy, zw)
         rz = r[i, 0] * zx + r[i, 1] * zy + r[i, 2] * zw
         rr = r[i, 0] * r[i, 0] + r[i, 1] * r[i, 1] + r[i, 2] * r[i, 2]
     block_partial(sa, rz, partial_rz)
@@ -229,9 +213,7 @@ def stage_predict(pos, k1, cg, x_pred, ref, lim2, flag):
     i = cuda.grid(1)
     if i < pos.shape[0]:
         px, py, pz = predict(pos[i, 0], pos[i, 1], pos[i, 2], k1[i, 0], k1[i, 1], k1[i, 2], cg)
-        x_pred[i, 0] = px
-        x_pred[i, 1] = py
-        x_pred[i, 2] = pz
+        put3(x_pred, i, px, py, pz)
         if displacement2(px, py, pz, ref, i, cg) > lim2:
             flag[0] = 1
 
@@ -243,19 +225,7 @@ def stage_correct(pos, k1, k2, pinned, cg, pos_new, pinned_new, ref, lim2, repor
     if i < pos.shape[0]:
         x, y, z = correct(pos[i, 0], pos[i, 1], pos[i, 2], 3.0 * k1[i, 0], 3.0 * k1[i, 1], 3.0 * k1[i, 2],
                           k2[i, 0], k2[i, 1], k2[i, 2], cg)
-        y, p = pin(y, pinned[i], cg)
-        pinned_new[i] = p
-        pos_new[i, 0] = x
-        pos_new[i, 1] = y
-        pos_new[i, 2] = z
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-            cuda.atomic.min(report, BAD_POS, np.float64(i))
-        else:
-            d2 = displacement2(x, y, z, ref, i, cg)
-            if d2 > lim2:
-                report[REBUILD] = 1.0
-            if held and d2 > far_lim2:
-                report[FAR_DUE] = 1.0
+        finish_step(i, x, y, z, pinned, cg, pos_new, pinned_new, ref, lim2, report, held, far_lim2)
 
 
 class ContactSolver:

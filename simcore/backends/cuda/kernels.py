@@ -126,6 +126,54 @@ def block_partial(sa, a, partial):
 
 
 @device
+def get3(a, i):
+    """(a[i, 0], a[i, 1], a[i, 2]): row i of an (N, 3) array."""
+    return a[i, 0], a[i, 1], a[i, 2]
+
+
+@device
+def held3(a, i, held, zero):
+    """Row i of ``a`` (N, 3) when ``held`` is 1, else (zero, zero, zero): a held far term."""
+    if held:
+        return a[i, 0], a[i, 1], a[i, 2]
+    return zero, zero, zero
+
+
+@device
+def put3(a, i, x, y, z):
+    """a[i] = (x, y, z) for an (N, 3) array."""
+    a[i, 0] = x
+    a[i, 1] = y
+    a[i, 2] = z
+
+
+@device
+def put3_col(a, i, x, y, z):
+    """a[:, i] = (x, y, z) for a (3, N) array (per-component storage)."""
+    a[0, i] = x
+    a[1, i] = y
+    a[2, i] = z
+
+
+@device
+def finish_step(i, x, y, z, pinned, cg, pos_new, pinned_new, ref, lim2, report, held, far_lim2):
+    """The end of a step for particle i at the corrected (x, y, z) [a]: wall pinning, the new
+    position and flag, and the report's BAD_POS, REBUILD and FAR_DUE (``held`` and moved more
+    than sqrt(far_lim2) from ``ref``)."""
+    y, p = pin(y, pinned[i], cg)
+    pinned_new[i] = p
+    put3(pos_new, i, x, y, z)
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        cuda.atomic.min(report, BAD_POS, np.float64(i))
+    else:
+        d2 = displacement2(x, y, z, ref, i, cg)
+        if d2 > lim2:
+            report[REBUILD] = 1.0
+        if held and d2 > far_lim2:
+            report[FAR_DUE] = 1.0
+
+
+@device
 def displacement2(x, y, z, ref, i, cg):
     """|(x, y, z) - ref[i]|^2 [a^2] (minimum image)."""
     dx, dy, dz = separation(x, y, z, ref[i, 0], ref[i, 1], ref[i, 2], cg)
@@ -197,16 +245,8 @@ def for_precision(name):
         d2 = 0.0
         m2 = 0.0
         if i < pos.shape[0]:
-            hx = c.zero
-            hy = c.zero
-            hz = c.zero
-            if held:
-                hx = h_held[i, 0]
-                hy = h_held[i, 1]
-                hz = h_held[i, 2]
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
+            hx, hy, hz = held3(h_held, i, held, c.zero)
+            xi, yi, zi = get3(pos, i)
             for k in range(n_nbr[i]):
                 j = nbr[k, i]
                 dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
@@ -217,9 +257,7 @@ def for_precision(name):
                     hy += fy
                     hz += fz
             mx, my, mz = moment_from_field(hx, hy, hz, c)
-            m_new[i, 0] = mx
-            m_new[i, 1] = my
-            m_new[i, 2] = mz
+            put3(m_new, i, mx, my, mz)
             ex = np.float64(mx - m_old[i, 0])
             ey = np.float64(my - m_old[i, 1])
             ez = np.float64(mz - m_old[i, 2])
@@ -235,17 +273,9 @@ def for_precision(name):
         The contact exponential acts where 1/r > ``rep_inv_r`` (0: all of R_c);
         beyond, :func:`simcore.model.pairs.contact_exp` gives 0, as on the CPU (``repulsion_cutoff``).
         """
-        fx = c.zero
-        fy = c.zero
-        fz = c.zero
-        if held:
-            fx = f_held[i, 0]
-            fy = f_held[i, 1]
-            fz = f_held[i, 2]
+        fx, fy, fz = held3(f_held, i, held, c.zero)
         best = c.rc2
-        mix = m[i, 0]
-        miy = m[i, 1]
-        miz = m[i, 2]
+        mix, miy, miz = get3(m, i)
         for k in range(n_nbr[i]):
             j = nbr[k, i]
             dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
@@ -277,22 +307,14 @@ def for_precision(name):
         """
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
+            xi, yi, zi = get3(pos, i)
             fx, fy, fz, best = force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
-            force[0, i] = fx
-            force[1, i] = fy
-            force[2, i] = fz
+            put3_col(force, i, fx, fy, fz)
             check_force(i, fx, fy, fz, best, c, report)
             vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
-            vel[0, i] = vx
-            vel[1, i] = vy
-            vel[2, i] = vz
+            put3_col(vel, i, vx, vy, vz)
             px, py, pz = predict(xi, yi, zi, vx, vy, vz, cg)
-            x_pred[i, 0] = px
-            x_pred[i, 1] = py
-            x_pred[i, 2] = pz
+            put3(x_pred, i, px, py, pz)
             if displacement2(px, py, pz, ref, i, cg) > lim2:
                 report[REBUILD] = 1.0
 
@@ -308,26 +330,12 @@ def for_precision(name):
         """
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            xi = x_pred[i, 0]
-            yi = x_pred[i, 1]
-            zi = x_pred[i, 2]
+            xi, yi, zi = get3(x_pred, i)
             fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
             check_force(i, fx, fy, fz, best, c, report)
             vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
             x, y, z = correct(pos[i, 0], pos[i, 1], pos[i, 2], vel[0, i], vel[1, i], vel[2, i], vx, vy, vz, cg)
-            y, p = pin(y, pinned[i], cg)
-            pinned_new[i] = p
-            pos_new[i, 0] = x
-            pos_new[i, 1] = y
-            pos_new[i, 2] = z
-            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-                cuda.atomic.min(report, BAD_POS, np.float64(i))
-            else:
-                d2 = displacement2(x, y, z, ref, i, cg)
-                if d2 > lim2:
-                    report[REBUILD] = 1.0
-                if held and d2 > far_lim2:
-                    report[FAR_DUE] = 1.0
+            finish_step(i, x, y, z, pinned, cg, pos_new, pinned_new, ref, lim2, report, held, far_lim2)
 
     @kernel
     def forces_rhs(x_pred, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, k1, report, f_held, held, rhs):
@@ -335,9 +343,7 @@ def for_precision(name):
         side of its second stage, rhs = V(x~) - 2 k1 ((N, 3) float64, :mod:`simcore.model.motion`)."""
         i = cuda.grid(1)
         if i < x_pred.shape[0]:
-            xi = x_pred[i, 0]
-            yi = x_pred[i, 1]
-            zi = x_pred[i, 2]
+            xi, yi, zi = get3(x_pred, i)
             fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
             check_force(i, fx, fy, fz, best, c, report)
             vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
@@ -364,12 +370,8 @@ def for_precision(name):
             fx = c.zero
             fy = c.zero
             fz = c.zero
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
-            mix = m[i, 0]
-            miy = m[i, 1]
-            miz = m[i, 2]
+            xi, yi, zi = get3(pos, i)
+            mix, miy, miz = get3(m, i)
             cnt = 0
             for k in range(n_nbr[i]):
                 j = nbr[k, i]
@@ -381,9 +383,7 @@ def for_precision(name):
                             near[cnt, i] = j
                         cnt += 1
                         continue
-                    mjx = m[j, 0]
-                    mjy = m[j, 1]
-                    mjz = m[j, 2]
+                    mjx, mjy, mjz = get3(m, j)
                     ex, ey, ez = dipole_field(mjx, mjy, mjz, ux, uy, uz, inv_r, c)
                     hx += ex
                     hy += ey
@@ -393,12 +393,8 @@ def for_precision(name):
                     fx += gx
                     fy += gy
                     fz += gz
-            h_far[i, 0] = hx
-            h_far[i, 1] = hy
-            h_far[i, 2] = hz
-            f_far[i, 0] = fx
-            f_far[i, 1] = fy
-            f_far[i, 2] = fz
+            put3(h_far, i, hx, hy, hz)
+            put3(f_far, i, fx, fy, fz)
             n_near[i] = cnt
             cuda.atomic.max(row_max, 0, cnt)
 
@@ -408,13 +404,7 @@ def for_precision(name):
         """b = y + beta h_held [m0] (y when ``held`` is 0): the right-hand side."""
         i = cuda.grid(1)
         if i < b.shape[0]:
-            hx = c.zero
-            hy = c.zero
-            hz = c.zero
-            if held:
-                hx = h_held[i, 0]
-                hy = h_held[i, 1]
-                hz = h_held[i, 2]
+            hx, hy, hz = held3(h_held, i, held, c.zero)
             b[i, 0], b[i, 1], b[i, 2] = moment_from_field(hx, hy, hz, c)
 
     @kernel
@@ -474,9 +464,7 @@ def for_precision(name):
         (first in ascending j on ties; inf and -1 without one). For error reports."""
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
+            xi, yi, zi = get3(pos, i)
             best = c.inf
             jb = -1
             for k in range(n_nbr[i]):
@@ -494,9 +482,7 @@ def for_precision(name):
         """total[0] += number of pairs j > i with r_ij < R_c (for benchmarks)."""
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
+            xi, yi, zi = get3(pos, i)
             cnt = 0
             for k in range(n_nbr[i]):
                 j = nbr[k, i]
@@ -518,9 +504,7 @@ def contact_count(pos, nbr, n_nbr, cg, counts):
     """counts[i] = number of j > i in row i that are in contact (float64 ``cg``)."""
     i = cuda.grid(1)
     if i < pos.shape[0]:
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
+        xi, yi, zi = get3(pos, i)
         cnt = 0
         for k in range(n_nbr[i]):
             j = nbr[k, i]
@@ -534,9 +518,7 @@ def contact_write(pos, nbr, n_nbr, cg, offsets, out):
     """out[offsets[i] + q] = (i, j) for i's contacts j > i, ascending j."""
     i = cuda.grid(1)
     if i < pos.shape[0]:
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
+        xi, yi, zi = get3(pos, i)
         q = offsets[i]
         for k in range(n_nbr[i]):
             j = nbr[k, i]
