@@ -29,7 +29,7 @@ import numpy as np
 from numba import cuda, typeof, types
 from simcore.model.params import make_params
 from simcore.model.units import make_consts
-from simcore.backends.cuda import cells, chains, kernels, scan
+from simcore.backends.cuda import cells, chains, implicit, kernels, scan
 
 def arr(dt, nd): return types.Array(typeof(np.dtype(dt).type(0)), nd, "C")
 p = make_params({"N": 300})
@@ -51,6 +51,24 @@ todo = [
     (chains.count_roots, (I32, I8, I32, I8, I8, F64)),
     (chains.chain_sums, (I32, I8, I8, F64)),
 ]
+P64 = arr(np.float64, 2)
+todo += [  # the implicit contact stage (time_scheme rosenbrock): float64 whatever the precision
+    (implicit.contact_rows, (P64, arr(np.int32, 2), I32, arr(np.float32, 2), cg, types.float64, arr(np.int32, 2),
+                             arr(np.float64, 3), I32, I32)),
+    (implicit.block_inverses, (arr(np.float64, 3), I32, types.float64, P64)),
+    (implicit.start_x, (P64, P64, I8, types.int64, P64)),
+    (implicit.keep_carry, (P64, P64, P64)),
+    (implicit.cg_start, (P64, P64, arr(np.int32, 2), arr(np.float64, 3), I32, I8, types.float64, P64,
+                         P64, P64, P64, P64, F64, F64, F64)),
+    (implicit.cg_product, (P64, P64, P64, types.float64, arr(np.int32, 2), arr(np.float64, 3), I32, I8,
+                           types.float64, F64)),
+    (implicit.cg_update, (P64, P64, P64, P64, P64, types.float64, P64, I8, F64, F64)),
+    (implicit.velocity_rows, (P64, P64)),
+    (implicit.stage_predict, (P64, P64, cg, P64, P64, types.float64, I32)),
+    (implicit.stage_correct, (P64, P64, P64, I8, cg, P64, I8, P64, types.float64, F64, types.int64,
+                              types.float64)),
+    (kernels.bulk_sums, (arr(np.float32, 2), P64, I8, F64, types.int64)),
+]
 todo += [
     (kernels.contact_count, (arr(np.float64, 2), arr(np.int32, 2), I32, cg, I32)),
     (kernels.contact_write, (arr(np.float64, 2), arr(np.int32, 2), I32, cg, I32, arr(np.int32, 2))),
@@ -66,6 +84,7 @@ for prec in ("float32", "float64"):
         (k.dipole_sweep, (P2, M2, M2, NB, I32, cg, c, F64, I64, M2, I64)),
         (k.forces_predict, (P2, M2, NB, I32, R, I8, cg, c, F2, P2, P2, P2, F, F64, M2, I64)),
         (k.forces_correct, (P2, M2, NB, I32, R, P2, P2, I8, cg, c, P2, I8, P2, F, F64, M2, I64, F)),
+        (k.forces_rhs, (P2, M2, NB, I32, R, I8, cg, c, P2, F64, M2, I64, P2)),
         (k.far_split, (P2, M2, NB, I32, R, R, cg, c, M2, M2, NB, I32, I32)),
         (k.cg_rhs, (M2, I64, c, M2)),
         (k.cg_start, (M2, M2, M2, M2, F64)),
