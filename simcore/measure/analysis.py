@@ -1,5 +1,5 @@
 """Diagnostics on a state, for the studies: the spectral radius of the dipole
-iteration, lattice clusters, the box geometry, and the stress of an ideal
+iteration and the ends of C_p T's spectrum, lattice clusters, the box geometry, and the stress of an ideal
 chain lattice with the classical point-dipole scaling (:mod:`simcore.model.chain_lattice`).
 
 Jacobi sweeps m <- y + beta T m converge only when the spectral radius
@@ -50,6 +50,41 @@ def spectral_radius(config, positions, iterations=300, seed=0, tol=1e-6):
             return rho, k
         rho_old = rho
     return rho, iterations
+
+
+def dipole_eigenvalues(config, positions):
+    """(lambda_min, lambda_max) of C_p T for positions (N, 3) [m] of run ``config``: a sparse
+    build of the matrix independent of the backends' sweeps (their check), dimensionless.
+
+    In units of a: (C_p T)_ij = beta (3 u u^T - I) / r^3 for 0 < r_ij < R_c, the pairs from
+    scipy's periodic k-d tree (minimum image in x and z; y in a box of 4h, so never folded),
+    beta = chi_eff / 3; the two ends of the spectrum by scipy's eigsh (Lanczos, tol 1e-8).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import eigsh
+    from scipy.spatial import cKDTree
+
+    p = config if isinstance(config, Params) else make_params(config)
+    pos = np.asarray(positions, np.float64) / p.a
+    h = p.h / p.a
+    pts = pos.copy()
+    pts[:, [0, 2]] = np.mod(pts[:, [0, 2]], h)
+    pts[:, [0, 2]] = np.where(pts[:, [0, 2]] >= h, 0.0, pts[:, [0, 2]])
+    pts[:, 1] = np.clip(pts[:, 1], 0.0, 4.0 * h * (1 - 1e-12))
+    pairs = cKDTree(pts, boxsize=[h, 4.0 * h, h]).query_pairs(p.cutoff, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = minimum_image(pts[i] - pts[j], h)
+    r = np.linalg.norm(d, axis=1)
+    u = d / r[:, None]
+    block = p.chi_eff / 3.0 * (3.0 * u[:, :, None] * u[:, None, :] - np.eye(3)) / r[:, None, None] ** 3
+    rows = (3 * i[:, None, None] + np.arange(3)[None, :, None]).repeat(3, axis=2)
+    cols = (3 * j[:, None, None] + np.arange(3)[None, None, :]).repeat(3, axis=1)
+    n = 3 * p.N
+    upper = coo_matrix((block.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n)).tocsr()
+    mat = upper + upper.T
+    lo = eigsh(mat, k=1, which="SA", return_eigenvectors=False, tol=1e-8)[0]
+    hi = eigsh(mat, k=1, which="LA", return_eigenvectors=False, tol=1e-8)[0]
+    return float(lo), float(hi)
 
 
 LATTICES = ("chain", "sc", "fcc", "hcp", "bct")
@@ -107,7 +142,7 @@ def cluster_state(lattice, radius, size, physics):
     return prm, pos + p.h / 2.0
 
 
-__all__ = ["spectral_radius", "lattice_sites", "cluster_state", "minimum_image", "distances", "LATTICES",
+__all__ = ["spectral_radius", "dipole_eigenvalues", "lattice_sites", "cluster_state", "minimum_image", "distances", "LATTICES",
            "ChainLattice", "chain_lattice_stress", "point_dipole_stress", "point_dipole_prefactor",
            "TIME_QUANTUM", "steady_mask", "steady", "strain", "strain_window_mask", "windowed_peak",
            "formation_time", "fit_power_law", "local_exponents", "series_error"]

@@ -100,3 +100,30 @@ def test_fit_with_two_values_has_no_uncertainty_and_bad_input_is_refused():
         fit_power_law([2.0, 2.0], [1.0, 3.0])
     with pytest.raises(ValueError, match="positive"):
         fit_power_law([1.0, 2.0, 3.0], [1.0, -1.0, 2.0])
+
+
+@pytest.mark.parametrize("N", [2, 200])
+def test_the_ends_of_the_dipole_spectrum_match_a_dense_build(N):
+    """dipole_eigenvalues (sparse, k-d tree pairs, Lanczos) against numpy's eigvalsh of the dense
+    C_p T built from tests/reference.py's all-pairs geometry: C_p T_ij = (chi_eff / 3) a^3
+    (3 u u^T - I) / r^3 inside R_c; two touching spheres along the field give -chi_eff / 12
+    and chi_eff / 12 in closed form (the pair's eigenvalues, as in test_dipoles.py)."""
+    from reference import pair_geometry
+    from simcore.measure.analysis import dipole_eigenvalues
+    from simcore.model.params import make_params
+    from simcore.testing import random_pinned
+
+    cfg = {"N": N, "phi": 0.001 if N == 2 else 0.2}
+    p = make_params(cfg)
+    if N == 2:
+        pos = np.array([[p.h / 2, p.h / 2 - p.a, p.h / 2], [p.h / 2, p.h / 2 + p.a, p.h / 2]])
+    else:
+        pos = random_pinned(p)[0] * p.a
+    _, r, u, inside = pair_geometry(p, pos)
+    blocks = (3 * u[..., :, None] * u[..., None, :] - np.eye(3)) * (p.a / r)[..., None, None] ** 3
+    dense = np.where(inside[..., None, None], p.chi_eff / 3 * blocks, 0.0).transpose(0, 2, 1, 3).reshape(3 * N, 3 * N)
+    want = np.linalg.eigvalsh(dense)
+    lo, hi = dipole_eigenvalues(cfg, pos)
+    assert lo == pytest.approx(want[0], rel=1e-6) and hi == pytest.approx(want[-1], rel=1e-6)
+    if N == 2:
+        assert lo == pytest.approx(-p.chi_eff / 12, rel=1e-9) and hi == pytest.approx(p.chi_eff / 12, rel=1e-9)

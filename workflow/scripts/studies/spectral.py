@@ -13,8 +13,8 @@ is symmetric; the error shrinks by rho per sweep). States:
   simple-cubic sites within a radius of a site.
 
 Per state: rho (power iteration, simcore.measure.analysis.spectral_radius), the
-lowest and highest eigenvalue of C_p T (an independent sparse build, scipy
-eigsh), the
+lowest and highest eigenvalue of C_p T (an independent sparse build,
+simcore.measure.analysis.dipole_eigenvalues), the
 guard check (Jacobi to a relative change of 1e-10 in at most ``sweeps``
 sweeps, and CG to a residual of 1e-10: sweeps/products used or simcore's
 error message), and the rms moment error of the paper's 3 sweeps against the
@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 import simcore  # noqa: E402
-from simcore.measure.analysis import cluster_state, minimum_image, spectral_radius  # noqa: E402
+from simcore.measure.analysis import cluster_state, dipole_eigenvalues, spectral_radius  # noqa: E402
 
 from .common import failure_error, read_csv, write_csv, write_text  # noqa: E402
 from .plotkit import save_figure  # noqa: E402
@@ -71,42 +71,9 @@ def guard(prm, pos_m, sweeps):
     return out["jacobi"], out["cg"], err3
 
 
-def extreme_eigenvalues(prm, pos_m):
-    """(lambda_min, lambda_max) of C_p T, an independent sparse build of the matrix.
-
-    In units of a: (beta T)_ij = beta (3 u u^T - I) / r^3 for 0 < r_ij < R_c
-    (minimum image in x and z), beta = chi_eff / 3; scipy's eigsh (Lanczos).
-    """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.linalg import eigsh
-    from scipy.spatial import cKDTree
-
-    p = simcore.make_params(prm)
-    pos = pos_m / p.a
-    h = p.h / p.a
-    pts = pos.copy()
-    pts[:, [0, 2]] = np.mod(pts[:, [0, 2]], h)
-    pts[:, [0, 2]] = np.where(pts[:, [0, 2]] >= h, 0.0, pts[:, [0, 2]])
-    pts[:, 1] = np.clip(pts[:, 1], 0.0, 4.0 * h * (1 - 1e-12))
-    pairs = cKDTree(pts, boxsize=[h, 4.0 * h, h]).query_pairs(p.cutoff, output_type="ndarray")
-    i, j = pairs[:, 0], pairs[:, 1]
-    d = minimum_image(pts[i] - pts[j], h)
-    r = np.linalg.norm(d, axis=1)
-    u = d / r[:, None]
-    block = p.chi_eff / 3.0 * (3.0 * u[:, :, None] * u[:, None, :] - np.eye(3)) / r[:, None, None] ** 3
-    rows = (3 * i[:, None, None] + np.arange(3)[None, :, None]).repeat(3, axis=2)
-    cols = (3 * j[:, None, None] + np.arange(3)[None, None, :]).repeat(3, axis=1)
-    n = 3 * p.N
-    upper = coo_matrix((block.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n)).tocsr()
-    mat = upper + upper.T
-    lo = eigsh(mat, k=1, which="SA", return_eigenvectors=False, tol=1e-8)[0]
-    hi = eigsh(mat, k=1, which="LA", return_eigenvectors=False, tol=1e-8)[0]
-    return float(lo), float(hi)
-
-
 def measure(name, kind, prm, pos_m, sweeps, log):
     rho, iters = spectral_radius(prm, pos_m, iterations=2000, tol=1e-7)
-    lam_min, lam_max = extreme_eigenvalues(prm, pos_m)
+    lam_min, lam_max = dipole_eigenvalues(prm, pos_m)
     jac, cg, err3 = guard(prm, pos_m, sweeps)
     log.info("%s: N=%d rho=%.4f (%d iterations), eigenvalues in [%.4f, %.4f]; jacobi: %s; cg: %s",
              name, prm["N"], rho, iters, lam_min, lam_max, jac, cg)
