@@ -25,25 +25,12 @@ import argparse
 import statistics
 import time
 
-import networkx as nx
 import numpy as np
 import xarray as xr
 
 from simcore.measure.metrics import contact_pairs
 from simcore.measure.topology import reachable_max_flow, topology
-
-
-def nx_load_paths(n, pairs, pinned):
-    d = nx.DiGraph()
-    d.add_nodes_from(range(n))
-    for i, j in pairs.tolist():
-        d.add_edge(i, j, capacity=1)
-        d.add_edge(j, i, capacity=1)
-    for i in np.nonzero(pinned > 0)[0].tolist():
-        d.add_edge("s", i)
-    for i in np.nonzero(pinned < 0)[0].tolist():
-        d.add_edge(i, "t")
-    return int(nx.maximum_flow_value(d, "s", "t"))
+from simcore.testing import networkx_load_paths
 
 
 def median_time(fn, repeats):
@@ -92,7 +79,7 @@ def main():
     print(f"core topology (degrees, components, max flow): {t_core:.4g} s")
     print(f"the max flow alone without the reduction to carrying contacts: {t_full:.4g} s")
     if not args.no_networkx:
-        t_nx, paths = median_time(lambda: nx_load_paths(n, pairs, pinned), args.repeats)
+        t_nx, paths = median_time(lambda: networkx_load_paths(n, pairs, pinned), args.repeats)
         if paths != topo[2]:
             raise SystemExit(f"load paths differ: core {topo[2]}, networkx {paths}")
         print(f"networkx maximum_flow_value: {t_nx:.4g} s ({t_nx / t_core:.0f}x the core)")

@@ -316,3 +316,26 @@ def lattice(p, seed=0):
     pos[:, 0] %= h
     pos[:, 2] %= h
     return pos, np.zeros(n, np.int8)
+
+
+# ---- networkx references of the topology metrics -----------------------------------------
+
+def networkx_load_paths(n, pairs, pinned):
+    """The number of load paths by networkx's max flow, the reference of
+    :func:`simcore.measure.topology.reachable_max_flow`: ``n`` particles, contact ``pairs``
+    (M, 2), ``pinned`` (N,) int8. Each contact is an arc both ways of capacity 1; a source
+    links every top-pinned particle and every bottom-pinned one links a sink, without a
+    capacity attribute, which networkx treats as unbounded."""
+    import networkx as nx
+
+    d = nx.DiGraph()
+    d.add_nodes_from(range(n))
+    d.add_nodes_from(["s", "t"])
+    for i, j in np.asarray(pairs).reshape(-1, 2).tolist():
+        d.add_edge(i, j, capacity=1)
+        d.add_edge(j, i, capacity=1)
+    for i in np.nonzero(pinned > 0)[0].tolist():
+        d.add_edge("s", i)
+    for i in np.nonzero(pinned < 0)[0].tolist():
+        d.add_edge(i, "t")
+    return int(nx.maximum_flow_value(d, "s", "t"))

@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import simcore
+from simcore.testing import networkx_load_paths
 from simcore.measure.metrics import contact_pairs, host_chain_counts, metrics
 from simcore.model.params import make_params
 from simcore.measure.topology import (SIZE_BINS, _carrying_contacts, load_paths, reachable_max_flow, size_bin_lower,
@@ -24,29 +25,13 @@ def graph(n, pairs):
     return g
 
 
-def nx_load_paths(n, pairs, pinned):
-    """Max flow with networkx: arcs both ways of capacity 1 per contact; the source and
-    sink links carry no capacity attribute, which networkx treats as unbounded."""
-    d = nx.DiGraph()
-    d.add_nodes_from(range(n))
-    d.add_nodes_from(["s", "t"])
-    for i, j in np.asarray(pairs).reshape(-1, 2).tolist():
-        d.add_edge(i, j, capacity=1)
-        d.add_edge(j, i, capacity=1)
-    for i in np.nonzero(pinned > 0)[0].tolist():
-        d.add_edge("s", i)
-    for i in np.nonzero(pinned < 0)[0].tolist():
-        d.add_edge(i, "t")
-    return int(nx.maximum_flow_value(d, "s", "t"))
-
-
 def nx_reference(n, pairs, pinned):
     """(n_branch_points, cycle_rank, n_load_paths, largest_chain) by networkx."""
     g = graph(n, pairs)
     branch = sum(1 for _, deg in g.degree() if deg >= 3)
     cycle_rank = g.number_of_edges() - g.number_of_nodes() + nx.number_connected_components(g)
     largest = max(len(c) for c in nx.connected_components(g))
-    return branch, cycle_rank, nx_load_paths(n, pairs, pinned), largest if largest >= 2 else 0
+    return branch, cycle_rank, networkx_load_paths(n, pairs, pinned), largest if largest >= 2 else 0
 
 
 def core(n, pairs, pinned):
@@ -145,7 +130,7 @@ def test_load_paths_on_a_large_lattice():
     pinned = np.zeros(900, np.int8)
     for (row, col), k in index.items():
         pinned[k] = 1 if row == 0 else (-1 if row == 29 else 0)
-    assert load_paths(900, pairs, pinned) == 30 == nx_load_paths(900, pairs, pinned)
+    assert load_paths(900, pairs, pinned) == 30 == networkx_load_paths(900, pairs, pinned)
 
 
 def subdivide(n, pairs, rng, longest=4):
@@ -185,7 +170,7 @@ def test_the_carrying_contacts_by_hand(name):
     pinned = pinning(n, pins)
     got = _carrying_contacts(n, np.asarray(pairs, np.int64).reshape(-1, 2), pinned)
     assert sorted_pairs(got) == sorted(want)
-    assert load_paths(n, np.asarray(pairs, np.int64).reshape(-1, 2), pinned) == nx_load_paths(n, pairs, pinned)
+    assert load_paths(n, np.asarray(pairs, np.int64).reshape(-1, 2), pinned) == networkx_load_paths(n, pairs, pinned)
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -205,8 +190,8 @@ def test_runs_of_two_contact_particles_carry_what_one_contact_carries(seed):
         m = max(m, max(sub[-1]) + 1)
     sub_pinned = np.concatenate([pinned, np.zeros(m - n, np.int8)])
     sub = np.array(sorted_pairs(sub), np.int64)
-    want = nx_load_paths(n, pairs, pinned)
-    assert load_paths(m, sub, sub_pinned) == want == nx_load_paths(m, sub, sub_pinned)
+    want = networkx_load_paths(n, pairs, pinned)
+    assert load_paths(m, sub, sub_pinned) == want == networkx_load_paths(m, sub, sub_pinned)
     assert reachable_max_flow(m, sub, sub_pinned) == want  # the same search without the reduction
 
 
@@ -219,7 +204,7 @@ def test_load_paths_on_a_random_contact_graph():
     pairs = contact_pairs(pos, h, 2.2)
     pinned = np.where(pos[:, 1] > h - 3.0, 1, np.where(pos[:, 1] < 3.0, -1, 0)).astype(np.int8)
     got = load_paths(len(pos), pairs, pinned)
-    assert got == nx_load_paths(len(pos), pairs, pinned)
+    assert got == networkx_load_paths(len(pos), pairs, pinned)
     assert got > 0
 
 
