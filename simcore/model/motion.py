@@ -80,6 +80,72 @@ def sym3_inverse(a00, a01, a02, a11, a12, a22):
             (a01 * a02 - a00 * a12) * inv_det, (a00 * a11 - a01 * a01) * inv_det)
 
 
+# ---- the rows of the implicit stage's preconditioned CG (float64 (N, 3) vectors) ----------
+# One free particle i per call; both backends run the iteration's passes over these, with
+# p = ((I + s K) x)_i from their own contact rows, and add the returned dot-product terms in
+# their fixed orders (simcore.backends.solvers.conjugate_gradients drives them).
+
+@shared
+def block_add(a00, a01, a02, a11, a12, a22, s, gx, gy, gz):
+    """(a + s g g^T) as its six entries: one contact's term of a particle's diagonal block of
+    I + s K (start from the identity, 1, 0, 0, 1, 0, 1; invert with :func:`sym3_inverse`)."""
+    return (a00 + s * gx * gx, a01 + s * gx * gy, a02 + s * gx * gz,
+            a11 + s * gy * gy, a12 + s * gy * gz, a22 + s * gz * gz)
+
+
+@shared
+def block_jacobi(minv, i, rx, ry, rz):
+    """z_i = M_i r_i, M_i (the six entries of ``minv[i]``, :func:`sym3_inverse`) the inverse of
+    particle i's diagonal block of I + s K."""
+    return (minv[i, 0] * rx + minv[i, 1] * ry + minv[i, 2] * rz,
+            minv[i, 1] * rx + minv[i, 3] * ry + minv[i, 4] * rz,
+            minv[i, 2] * rx + minv[i, 4] * ry + minv[i, 5] * rz)
+
+
+@shared
+def residual_row(b, i, px, py, pz, minv, r, z):
+    """r_i = b_i - p_i and z_i = M_i r_i, written to ``r`` and ``z``; returns particle i's
+    terms (r.z, r.r, b.b)."""
+    rx = b[i, 0] - px
+    ry = b[i, 1] - py
+    rw = b[i, 2] - pz
+    zx, zy, zw = block_jacobi(minv, i, rx, ry, rw)
+    r[i, 0] = rx
+    r[i, 1] = ry
+    r[i, 2] = rw
+    z[i, 0] = zx
+    z[i, 1] = zy
+    z[i, 2] = zw
+    return (rx * zx + ry * zy + rw * zw, rx * rx + ry * ry + rw * rw,
+            b[i, 0] * b[i, 0] + b[i, 1] * b[i, 1] + b[i, 2] * b[i, 2])
+
+
+@shared
+def direction_row(z, d, q, i, beta, px, py, pz):
+    """d_i = z_i + beta d_i and q_i = p_i + beta q_i (p = (I + s K) z, so q = (I + s K) d);
+    returns the term d_i . q_i."""
+    d[i, 0] = z[i, 0] + beta * d[i, 0]
+    d[i, 1] = z[i, 1] + beta * d[i, 1]
+    d[i, 2] = z[i, 2] + beta * d[i, 2]
+    q[i, 0] = px + beta * q[i, 0]
+    q[i, 1] = py + beta * q[i, 1]
+    q[i, 2] = pz + beta * q[i, 2]
+    return d[i, 0] * q[i, 0] + d[i, 1] * q[i, 1] + d[i, 2] * q[i, 2]
+
+
+@shared
+def update_row(x, r, z, d, q, i, alpha, minv):
+    """x_i += alpha d_i, r_i -= alpha q_i, z_i = M_i r_i; returns the terms (r.z, r.r)."""
+    for a in range(3):
+        x[i, a] += alpha * d[i, a]
+        r[i, a] -= alpha * q[i, a]
+    zx, zy, zw = block_jacobi(minv, i, r[i, 0], r[i, 1], r[i, 2])
+    z[i, 0] = zx
+    z[i, 1] = zy
+    z[i, 2] = zw
+    return r[i, 0] * zx + r[i, 1] * zy + r[i, 2] * zw, r[i, 0] * r[i, 0] + r[i, 1] * r[i, 1] + r[i, 2] * r[i, 2]
+
+
 @shared
 def predict(x, y, z, vx, vy, vz, c):
     """Heun predictor x~ = x_n + dt v1, wrapped in x and z [a]."""

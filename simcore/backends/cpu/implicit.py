@@ -58,12 +58,8 @@ def weigh(pos, m, c64, range2, s, row_start, row_j, row_g, minv):
     are those of rows filled from the half pairs."""
     n = pos.shape[0]
     for i in prange(n):
-        a00 = 1.0
-        a01 = 0.0
-        a02 = 0.0
-        a11 = 1.0
-        a12 = 0.0
-        a22 = 1.0
+        a00 = a11 = a22 = 1.0  # the identity
+        a01 = a02 = a12 = 0.0
         for e in range(row_start[i], row_start[i + 1]):
             j = row_j[e]
             dx, dy, dz = separation(pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2], c64)
@@ -81,12 +77,7 @@ def weigh(pos, m, c64, range2, s, row_start, row_j, row_g, minv):
             row_g[e, 0] = gx
             row_g[e, 1] = gy
             row_g[e, 2] = gz
-            a00 += s * gx * gx
-            a01 += s * gx * gy
-            a02 += s * gx * gz
-            a11 += s * gy * gy
-            a12 += s * gy * gz
-            a22 += s * gz * gz
+            a00, a01, a02, a11, a12, a22 = motion.block_add(a00, a01, a02, a11, a12, a22, s, gx, gy, gz)
         b = motion.sym3_inverse(a00, a01, a02, a11, a12, a22)
         for k in range(6):
             minv[i, k] = b[k]
@@ -151,14 +142,6 @@ def _row_product(x, i, row_start, row_j, row_w, s):
     return ax + s * tx, ay + s * ty, az + s * tz
 
 
-@shared
-def _precondition(m, i, rx, ry, rz):
-    """z_i = M_i r_i, M_i (six entries of ``m[i]``) the inverse of particle i's diagonal block."""
-    return (m[i, 0] * rx + m[i, 1] * ry + m[i, 2] * rz,
-            m[i, 1] * rx + m[i, 3] * ry + m[i, 4] * rz,
-            m[i, 2] * rx + m[i, 4] * ry + m[i, 5] * rz)
-
-
 @cpu_func
 def _total(partial):
     """The sum of the chunks' partial sums, in chunk order."""
@@ -186,19 +169,10 @@ def cg_start(b, x0, x, row_start, row_j, row_w, pinned, s, minv, r, z, d, q, par
         for i in range(k * CHUNK, min(n, (k + 1) * CHUNK)):
             if pinned[i] == 0:
                 px, py, pz = _row_product(x, i, row_start, row_j, row_w, s)
-                rx = b[i, 0] - px
-                ry = b[i, 1] - py
-                rw = b[i, 2] - pz
-                zx, zy, zw = _precondition(minv, i, rx, ry, rw)
-                r[i, 0] = rx
-                r[i, 1] = ry
-                r[i, 2] = rw
-                z[i, 0] = zx
-                z[i, 1] = zy
-                z[i, 2] = zw
-                rz += rx * zx + ry * zy + rw * zw
-                rr += rx * rx + ry * ry + rw * rw
-                bb += b[i, 0] * b[i, 0] + b[i, 1] * b[i, 1] + b[i, 2] * b[i, 2]
+                t_rz, t_rr, t_bb = motion.residual_row(b, i, px, py, pz, minv, r, z)
+                rz += t_rz
+                rr += t_rr
+                bb += t_bb
             else:
                 for a in range(3):
                     r[i, a] = 0.0
@@ -220,13 +194,7 @@ def cg_product(z, d, q, beta, row_start, row_j, row_w, pinned, s, partial):
             if pinned[i] == 0:
                 px, py, pz = _row_product(z, i, row_start, row_j, row_w, s)
                 # z is 0 on the pinned rows, so their terms drop out as d's do
-                d[i, 0] = z[i, 0] + beta * d[i, 0]
-                d[i, 1] = z[i, 1] + beta * d[i, 1]
-                d[i, 2] = z[i, 2] + beta * d[i, 2]
-                q[i, 0] = px + beta * q[i, 0]
-                q[i, 1] = py + beta * q[i, 1]
-                q[i, 2] = pz + beta * q[i, 2]
-                acc += d[i, 0] * q[i, 0] + d[i, 1] * q[i, 1] + d[i, 2] * q[i, 2]
+                acc += motion.direction_row(z, d, q, i, beta, px, py, pz)
             else:
                 for a in range(3):
                     d[i, a] = 0.0
@@ -244,15 +212,9 @@ def cg_update(x, r, z, d, q, alpha, minv, pinned, partial_rz, partial_rr):
         rr = 0.0
         for i in range(k * CHUNK, min(n, (k + 1) * CHUNK)):
             if pinned[i] == 0:
-                for a in range(3):
-                    x[i, a] += alpha * d[i, a]
-                    r[i, a] -= alpha * q[i, a]
-                zx, zy, zw = _precondition(minv, i, r[i, 0], r[i, 1], r[i, 2])
-                z[i, 0] = zx
-                z[i, 1] = zy
-                z[i, 2] = zw
-                rz += r[i, 0] * zx + r[i, 1] * zy + r[i, 2] * zw
-                rr += r[i, 0] * r[i, 0] + r[i, 1] * r[i, 1] + r[i, 2] * r[i, 2]
+                t_rz, t_rr = motion.update_row(x, r, z, d, q, i, alpha, minv)
+                rz += t_rz
+                rr += t_rr
         partial_rz[k] = rz
         partial_rr[k] = rr
     return _total(partial_rz), _total(partial_rr)

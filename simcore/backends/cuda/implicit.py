@@ -25,6 +25,10 @@ separation = formulas.separation
 contact_stiffness = formulas.contact_stiffness
 contact_coupling = formulas.contact_coupling
 sym3_inverse = formulas.sym3_inverse
+block_add = formulas.block_add
+residual_row = formulas.residual_row
+direction_row = formulas.direction_row
+update_row = formulas.update_row
 predict = formulas.predict
 correct = formulas.correct
 
@@ -73,35 +77,16 @@ def row_product(x, i, row_j, row_w, n_row, s):
     return ax + s * tx, ay + s * ty, az + s * tz
 
 
-@device
-def precondition(m, i, rx, ry, rz):
-    """z_i = M_i r_i, M_i (six entries of ``m[i]``) the inverse of particle i's diagonal block."""
-    return (m[i, 0] * rx + m[i, 1] * ry + m[i, 2] * rz,
-            m[i, 1] * rx + m[i, 3] * ry + m[i, 4] * rz,
-            m[i, 2] * rx + m[i, 4] * ry + m[i, 5] * rz)
-
-
 @kernel
 def block_inverses(row_w, n_row, s, out):
     """out[i] = the six entries of (I + s sum_e g_e g_e^T)^-1 over row i (the preconditioner)."""
     i = cuda.grid(1)
     if i < out.shape[0]:
-        a00 = 1.0
-        a01 = 0.0
-        a02 = 0.0
-        a11 = 1.0
-        a12 = 0.0
-        a22 = 1.0
+        a00 = a11 = a22 = 1.0  # the identity
+        a01 = a02 = a12 = 0.0
         for e in range(n_row[i]):
-            gx = row_w[0, e, i]
-            gy = row_w[1, e, i]
-            gz = row_w[2, e, i]
-            a00 += s * gx * gx
-            a01 += s * gx * gy
-            a02 += s * gx * gz
-            a11 += s * gy * gy
-            a12 += s * gy * gz
-            a22 += s * gz * gz
+            a00, a01, a02, a11, a12, a22 = block_add(a00, a01, a02, a11, a12, a22, s,
+                                                     row_w[0, e, i], row_w[1, e, i], row_w[2, e, i])
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = sym3_inverse(
             a00, a01, a02, a11, a12, a22)
 
@@ -136,15 +121,7 @@ def cg_start(b, x, row_j, row_w, n_row, pinned, s, minv, r, z, d, q, partial_rz,
     if i < x.shape[0]:
         if pinned[i] == 0:
             px, py, pz = row_product(x, i, row_j, row_w, n_row, s)
-            rx = b[i, 0] - px
-            ry = b[i, 1] - py
-            rw = b[i, 2] - pz
-            zx, zy, zw = precondition(minv, i, rx, ry, rw)
-            put3(r, i, rx, ry, rw)
-            put3(z, i, zx, zy, zw)
-            rz = rx * zx + ry * zy + rw * zw
-            rr = rx * rx + ry * ry + rw * rw
-            bb = b[i, 0] * b[i, 0] + b[i, 1] * b[i, 1] + b[i, 2] * b[i, 2]
+            rz, rr, bb = residual_row(b, i, px, py, pz, minv, r, z)
         else:
             for a in range(3):
                 r[i, a] = 0.0
@@ -168,13 +145,7 @@ def cg_product(z, d, q, beta, row_j, row_w, n_row, pinned, s, partial):
     acc = 0.0
     if i < z.shape[0] and pinned[i] == 0:
         px, py, pz = row_product(z, i, row_j, row_w, n_row, s)
-        d[i, 0] = z[i, 0] + beta * d[i, 0]
-        d[i, 1] = z[i, 1] + beta * d[i, 1]
-        d[i, 2] = z[i, 2] + beta * d[i, 2]
-        q[i, 0] = px + beta * q[i, 0]
-        q[i, 1] = py + beta * q[i, 1]
-        q[i, 2] = pz + beta * q[i, 2]
-        acc = d[i, 0] * q[i, 0] + d[i, 1] * q[i, 1] + d[i, 2] * q[i, 2]
+        acc = direction_row(z, d, q, i, beta, px, py, pz)
     block_partial(sa, acc, partial)
 
 
@@ -186,13 +157,7 @@ def cg_update(x, r, z, d, q, alpha, minv, pinned, partial_rz, partial_rr):
     rz = 0.0
     rr = 0.0
     if i < x.shape[0] and pinned[i] == 0:
-        for a in range(3):
-            x[i, a] += alpha * d[i, a]
-            r[i, a] -= alpha * q[i, a]
-        zx, zy, zw = precondition(minv, i, r[i, 0], r[i, 1], r[i, 2])
-        put3(z, i, zx, zy, zw)
-        rz = r[i, 0] * zx + r[i, 1] * zy + r[i, 2] * zw
-        rr = r[i, 0] * r[i, 0] + r[i, 1] * r[i, 1] + r[i, 2] * r[i, 2]
+        rz, rr = update_row(x, r, z, d, q, i, alpha, minv)
     block_partial(sa, rz, partial_rz)
     cuda.syncthreads()
     block_partial(sa, rr, partial_rr)
