@@ -11,6 +11,7 @@ Each kernel is compiled with the argument types the backend launches it with.
 """
 import sys
 import types as _t
+from pathlib import Path
 
 try:
     from numba.cuda.cudadrv import nvrtc, nvvm
@@ -29,7 +30,10 @@ import numpy as np
 from numba import cuda, typeof, types
 from simcore.model.params import make_params
 from simcore.model.units import make_consts
+import simcore
 from simcore.backends.cuda import cells, chains, implicit, kernels, scan
+
+print(f"simcore from {Path(simcore.__file__).parent}")
 
 def arr(dt, nd): return types.Array(typeof(np.dtype(dt).type(0)), nd, "C")
 p = make_params({"N": 300})
