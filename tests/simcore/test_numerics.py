@@ -39,6 +39,14 @@ def test_the_numerics_id_has_a_changelog_entry():
     assert simcore.NUMERICS_ID in TABLE
 
 
+def checkout_env():
+    """The environment of a child interpreter that imports this checkout's simcore: its
+    working directory (tests/simcore) starts sys.path, so the repository goes on PYTHONPATH,
+    or the child would run whichever simcore is installed."""
+    root = str(HERE.parents[1])
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")])))
+
+
 GOLDEN_IN_A_NEW_PROCESS = ("import simcore; from golden_trajectory import CONFIG, golden_hash; "
                            "print(golden_hash(simcore.run(CONFIG)))")
 
@@ -60,8 +68,8 @@ def test_the_golden_trajectory_matches_this_numerics_id(golden):
     if cpu in recorded:
         assert got == recorded_hashes(recorded[cpu])
         return
-    res = subprocess.run([sys.executable, "-c", GOLDEN_IN_A_NEW_PROCESS], cwd=HERE, capture_output=True, text=True,
-                         timeout=900)
+    res = subprocess.run([sys.executable, "-c", GOLDEN_IN_A_NEW_PROCESS], cwd=HERE, env=checkout_env(),
+                         capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == got["heun"]
     print(f"no golden hash of numerics {simcore.NUMERICS_ID} recorded for CPU {cpu}: record "
@@ -72,7 +80,7 @@ def test_the_golden_trajectory_matches_this_numerics_id(golden):
 def test_a_cache_load_gives_the_bits_of_a_fresh_compile(tmp_path):
     """The same hash in a process that compiled the kernels and in one that loaded them
     from the cache (a non-inlined fastmath helper once bound differently in the two)."""
-    env = dict(os.environ, SIMCORE_CACHE_DIR=str(tmp_path / "c"))
+    env = dict(checkout_env(), SIMCORE_CACHE_DIR=str(tmp_path / "c"))
     code = "import simcore; from golden_trajectory import CONFIG, golden_hash; print(golden_hash(simcore.run(CONFIG)))"
     out = [subprocess.run([sys.executable, "-c", code], cwd=HERE, env=env, capture_output=True, text=True,
                           timeout=900) for _ in range(2)]
