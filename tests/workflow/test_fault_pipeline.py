@@ -29,12 +29,14 @@ FAILING = {
     "fixed": {"t_end": 1.0e-4, "metrics_every": 10, "backend": "cpu"},
     "bench": BENCH,
 }
-# two runs of 1500 steps, checkpoints every 100: long enough to be killed in the middle
+# two runs of 12000 steps, checkpoints every 500: long enough to be killed while both run. Both
+# checkpoints must exist at once, and the two jobs start a few seconds apart (Python, numba,
+# the cache); 1500 steps took 0.85 s on a Zen 5, too short a window there.
 LONG = {
     "study": "long",
     "sweep": {"N": [300], "shear_rate": [200, 500]},
-    "fixed": {"t_end": 1500 * 4.0e-7, "dt": 4.0e-7, "moment_init": "warm", "dipole_iterations": 1,
-              "metrics_every": 10, "checkpoint_every": 100, "backend": "cpu"},
+    "fixed": {"t_end": 12000 * 4.0e-7, "dt": 4.0e-7, "moment_init": "warm", "dipole_iterations": 1,
+              "metrics_every": 50, "checkpoint_every": 500, "backend": "cpu"},
     "bench": BENCH,
 }
 POINTS = ("N~300/shear_rate~200", "N~300/shear_rate~500")
@@ -136,7 +138,7 @@ def test_kill_9_then_the_readme_recovery_resumes_and_equals_an_uninterrupted_run
     snakemake(wd, "--unlock", "--configfile", "study.yaml")
     snakemake(wd, "--cores", "2", "--configfile", "study.yaml", "--rerun-incomplete")
     steps = resumed_steps(res)
-    assert all(s > 0 for s in steps.values()), steps  # less work than a fresh run: 1500 - step steps each
+    assert all(s > 0 for s in steps.values()), steps  # less work than a fresh run: 12000 - step steps each
     for p in POINTS:
         with xr.open_dataset(res / "runs" / p / "run.nc") as run:
             assert run.attrs["resumed_from_step"] == steps[p]
