@@ -17,7 +17,7 @@ run's float64 :class:`simcore.model.units.Consts`, whatever the precision of the
 ``time_scheme: rosenbrock`` replaces the two Heun stages by the two stages of
 the Rosenbrock-W method ROS2 (Verwer, Spee, Blom and Hundsdorfer, SIAM J.
 Sci. Comput. 20, 1999), with W the contact repulsion's Jacobian along each
-pair axis (:func:`contact_coupling`), at x_n and the step's first moments:
+pair axis (:func:`coupling_add`), at x_n and the step's first moments:
 
     (I - g dt W) k1 = v1 = V(x_n)
     x~      = wrap(x_n + dt k1)
@@ -56,15 +56,19 @@ ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # the L-stable choice of ROS2's gamma
 
 
 @shared
-def contact_coupling(gx, gy, gz, dx, dy, dz):
-    """g (g . d) = kappa (u . d) u: one pair's term of -W d, W the contact stiffness along u [F_u / a].
+def coupling_add(tx, ty, tz, gx, gy, gz, ax, ay, az, x, j):
+    """(tx, ty, tz) + g (g . d), d = (ax, ay, az) - x[j]: adds one pair's term
+    g (g . d) = kappa (u . d) u of -W d, W the contact stiffness along u [F_u / a].
 
     ``g`` = sqrt(kappa) u, u the pair's unit vector and kappa its
-    :func:`simcore.model.pairs.contact_stiffness`; ``d`` = d_i - d_j the difference of the two
-    particles' entries of the vector W acts on.
+    :func:`simcore.model.pairs.contact_stiffness`; (ax, ay, az) is particle i's entry of the
+    vector W acts on, ``x`` (N, 3) that vector, j the pair's other particle.
     """
+    dx = ax - x[j, 0]
+    dy = ay - x[j, 1]
+    dz = az - x[j, 2]
     t = gx * dx + gy * dy + gz * dz
-    return t * gx, t * gy, t * gz
+    return tx + t * gx, ty + t * gy, tz + t * gz
 
 
 @shared

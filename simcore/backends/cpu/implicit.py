@@ -129,16 +129,9 @@ def _row_product(x, i, row_start, row_j, row_w, s):
     ax = x[i, 0]
     ay = x[i, 1]
     az = x[i, 2]
-    tx = 0.0
-    ty = 0.0
-    tz = 0.0
+    tx = ty = tz = 0.0
     for e in range(row_start[i], row_start[i + 1]):
-        j = row_j[e]
-        cx, cy, cz = motion.contact_coupling(row_w[e, 0], row_w[e, 1], row_w[e, 2],
-                                             ax - x[j, 0], ay - x[j, 1], az - x[j, 2])
-        tx += cx
-        ty += cy
-        tz += cz
+        tx, ty, tz = motion.coupling_add(tx, ty, tz, row_w[e, 0], row_w[e, 1], row_w[e, 2], ax, ay, az, x, row_j[e])
     return ax + s * tx, ay + s * ty, az + s * tz
 
 

@@ -63,8 +63,6 @@ def union_pairs(pairs, n_pairs, parent):
 @kernel
 def count_roots(parent, pinned, size, top, bottom, out):
     """size[root] += 1 per particle; top/bottom[root] = 1 for pinned members; pinned counts."""
-    sa = cuda.shared.array(BLOCK, float64)
-    sb = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
     t = 0.0
     b = 0.0
@@ -77,14 +75,12 @@ def count_roots(parent, pinned, size, top, bottom, out):
         elif pinned[i] < 0:
             bottom[r] = 1
             b = 1.0
-    block_add2(sa, sb, t, b, out, PINNED_TOP)
+    block_add2(t, b, out, PINNED_TOP)
 
 
 @kernel
 def chain_sums(size, top, bottom, out):
     """out[N_CHAINS], out[MEMBERS], out[SPANNING] += over roots of components with >= 2 particles."""
-    sa = cuda.shared.array(BLOCK, float64)
-    sb = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
     chain = 0.0
     members = 0.0
@@ -94,8 +90,8 @@ def chain_sums(size, top, bottom, out):
         members = float64(size[i])
         if top[i] != 0 and bottom[i] != 0:
             spans = 1.0
-    block_add2(sa, sb, chain, members, out, N_CHAINS)
-    block_add2(sa, sb, spans, 0.0, out, SPANNING)
+    block_add2(chain, members, out, N_CHAINS)
+    block_add2(spans, 0.0, out, SPANNING)
 
 
 def statistics(pairs, total, pinned, parent, size, top, bottom, out):

@@ -74,7 +74,7 @@ def _rebind(fn, table):
 SHARED = (
     (pairs, ("periodic_fold", "wrap", "separation", "in_contact", "unit_separation", "dipole_field",
              "moment_from_field", "far_pair", "contact_exp", "pair_force_e", "contact_stiffness")),
-    (motion, ("velocity", "predict", "correct", "pin", "contact_coupling", "sym3_inverse", "block_add",
+    (motion, ("velocity", "predict", "correct", "pin", "coupling_add", "sym3_inverse", "block_add",
               "block_jacobi", "residual_row", "direction_row", "update_row")),
 )
 

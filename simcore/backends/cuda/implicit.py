@@ -16,14 +16,14 @@ once per step, as on the CPU.
 import math
 
 import numpy as np
-from numba import cuda, float64
+from numba import cuda
 
 from .device import BLOCK, device, formulas, grid, kernel
 from .kernels import block_partial, displacement2, finish_step, get3, put3
 
 separation = formulas.separation
 contact_stiffness = formulas.contact_stiffness
-contact_coupling = formulas.contact_coupling
+coupling_add = formulas.coupling_add
 sym3_inverse = formulas.sym3_inverse
 block_add = formulas.block_add
 residual_row = formulas.residual_row
@@ -64,16 +64,10 @@ def contact_rows(pos, nbr, n_nbr, m, cg, range2, row_j, row_w, n_row, row_max):
 def row_product(x, i, row_j, row_w, n_row, s):
     """((I + s K) x)_i for a free particle i."""
     ax, ay, az = get3(x, i)
-    tx = 0.0
-    ty = 0.0
-    tz = 0.0
+    tx = ty = tz = 0.0
     for e in range(n_row[i]):
-        j = row_j[e, i]
-        cx, cy, cz = contact_coupling(row_w[0, e, i], row_w[1, e, i], row_w[2, e, i],
-                                      ax - x[j, 0], ay - x[j, 1], az - x[j, 2])
-        tx += cx
-        ty += cy
-        tz += cz
+        tx, ty, tz = coupling_add(tx, ty, tz, row_w[0, e, i], row_w[1, e, i], row_w[2, e, i], ax, ay, az, x,
+                                  row_j[e, i])
     return ax + s * tx, ay + s * ty, az + s * tz
 
 
@@ -113,7 +107,6 @@ def keep_carry(x, b, carry):
 def cg_start(b, x, row_j, row_w, n_row, pinned, s, minv, r, z, d, q, partial_rz, partial_rr, partial_bb):
     """r = b - (I + s K) x and z = M r on the free particles (0 on the pinned ones), d = q = 0;
     per block the partial sums of r.z, r.r and b.b over the free particles."""
-    sa = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
     rz = 0.0
     rr = 0.0
@@ -129,38 +122,36 @@ def cg_start(b, x, row_j, row_w, n_row, pinned, s, minv, r, z, d, q, partial_rz,
         for a in range(3):
             d[i, a] = 0.0
             q[i, a] = 0.0
-    block_partial(sa, rz, partial_rz)
+    block_partial(rz, partial_rz)
     cuda.syncthreads()
-    block_partial(sa, rr, partial_rr)
+    block_partial(rr, partial_rr)
     cuda.syncthreads()
-    block_partial(sa, bb, partial_bb)
+    block_partial(bb, partial_bb)
 
 
 @kernel
 def cg_product(z, d, q, beta, row_j, row_w, n_row, pinned, s, partial):
     """d = z + beta d and q = (I + s K) d, as (I + s K) z + beta q, on the free particles;
     per block the partial sum of d.q."""
-    sa = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
     acc = 0.0
     if i < z.shape[0] and pinned[i] == 0:
         px, py, pz = row_product(z, i, row_j, row_w, n_row, s)
         acc = direction_row(z, d, q, i, beta, px, py, pz)
-    block_partial(sa, acc, partial)
+    block_partial(acc, partial)
 
 
 @kernel
 def cg_update(x, r, z, d, q, alpha, minv, pinned, partial_rz, partial_rr):
     """x += alpha d, r -= alpha q, z = M r; per block the partial sums of r.z and r.r."""
-    sa = cuda.shared.array(BLOCK, float64)
     i = cuda.grid(1)
     rz = 0.0
     rr = 0.0
     if i < x.shape[0] and pinned[i] == 0:
         rz, rr = update_row(x, r, z, d, q, i, alpha, minv)
-    block_partial(sa, rz, partial_rz)
+    block_partial(rz, partial_rz)
     cuda.syncthreads()
-    block_partial(sa, rr, partial_rr)
+    block_partial(rr, partial_rr)
 
 
 @kernel

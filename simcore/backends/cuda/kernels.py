@@ -83,44 +83,52 @@ def reset_report(report, n):
 
 
 @device
-def block_add2(sa, sb, a, b, out, k):
-    """out[k] += sum of a and out[k + 1] += sum of b over the thread block.
-
-    Tree reduction in the shared arrays ``sa``, ``sb`` (one float64 per
-    thread; blockDim.x a power of two), then one atomic add per block. Every
-    thread of the block must call it.
-    """
-    t = cuda.threadIdx.x
-    sa[t] = a
-    sb[t] = b
+def tree_sum(sa, sb, t, both):
+    """sa[0] = the sum of the shared array ``sa`` (one float64 per thread) over the thread block,
+    and sb[0] that of ``sb`` when ``both``, by a tree in a fixed order (blockDim.x a power of
+    two). Every thread of the block calls it, after writing its own entries; the arrays are
+    overwritten."""
     cuda.syncthreads()
     s = cuda.blockDim.x // 2
     while s > 0:
         if t < s:
             sa[t] += sa[t + s]
-            sb[t] += sb[t + s]
+            if both:
+                sb[t] += sb[t + s]
         cuda.syncthreads()
         s //= 2
+
+
+@device
+def block_add2(a, b, out, k):
+    """out[k] += sum of a and out[k + 1] += sum of b over the thread block.
+
+    Tree sums (:func:`tree_sum`) in two shared arrays of REDUCE_BLOCK float64
+    (blockDim.x <= REDUCE_BLOCK; every call in a kernel uses the same two),
+    then one atomic add per block. Every thread of the block must call it.
+    """
+    sa = cuda.shared.array(REDUCE_BLOCK, float64)
+    sb = cuda.shared.array(REDUCE_BLOCK, float64)
+    t = cuda.threadIdx.x
+    sa[t] = a
+    sb[t] = b
+    tree_sum(sa, sb, t, True)
     if t == 0:
         cuda.atomic.add(out, k, sa[0])
         cuda.atomic.add(out, k + 1, sb[0])
 
 
 @device
-def block_partial(sa, a, partial):
-    """partial[blockIdx.x] = sum of a over the thread block (tree reduction, no atomics).
+def block_partial(a, partial):
+    """partial[blockIdx.x] = sum of a over the thread block (:func:`tree_sum` in a shared array
+    of REDUCE_BLOCK float64, blockDim.x <= REDUCE_BLOCK; no atomics).
 
-    Every thread of the block must call it; blockDim.x a power of two.
+    Every thread of the block must call it.
     """
+    sa = cuda.shared.array(REDUCE_BLOCK, float64)
     t = cuda.threadIdx.x
     sa[t] = a
-    cuda.syncthreads()
-    s = cuda.blockDim.x // 2
-    while s > 0:
-        if t < s:
-            sa[t] += sa[t + s]
-        cuda.syncthreads()
-        s //= 2
+    tree_sum(sa, sa, t, False)
     if t == 0:
         partial[cuda.blockIdx.x] = sa[0]
 
@@ -186,8 +194,6 @@ def plate_sums(force, pinned, out):
 
     ``force`` (3, N); launch with REDUCE_BLOCK threads per block; ``out`` (2,) zeroed first.
     """
-    sa = cuda.shared.array(REDUCE_BLOCK, float64)
-    sb = cuda.shared.array(REDUCE_BLOCK, float64)
     i = cuda.grid(1)
     a = 0.0
     b = 0.0
@@ -197,7 +203,7 @@ def plate_sums(force, pinned, out):
             a = np.float64(force[0, i])
         elif p < 0:
             b = np.float64(force[0, i])
-    block_add2(sa, sb, a, b, out, 0)
+    block_add2(a, b, out, 0)
 
 
 @kernel
@@ -208,8 +214,6 @@ def bulk_sums(force, pos, pinned, out, k):
     ``force`` (3, N), ``pos`` (N, 3); launch with REDUCE_BLOCK threads per block;
     ``out[k:k + 2]`` zeroed first.
     """
-    sa = cuda.shared.array(REDUCE_BLOCK, float64)
-    sb = cuda.shared.array(REDUCE_BLOCK, float64)
     i = cuda.grid(1)
     a = 0.0
     b = 0.0
@@ -217,7 +221,7 @@ def bulk_sums(force, pos, pinned, out, k):
         a = pos[i, 1] * np.float64(force[0, i])
         if pinned[i] > 0:
             b = np.float64(force[1, i])
-    block_add2(sa, sb, a, b, out, k)
+    block_add2(a, b, out, k)
 
 
 @functools.lru_cache(maxsize=None)
@@ -231,6 +235,15 @@ def for_precision(name):
         dx, dy, dz = separation(xi, yi, zi, pos[j, 0], pos[j, 1], pos[j, 2], cg)
         return real(dx), real(dy), real(dz)
 
+    @device
+    def neighbour(k, i, nbr, xi, yi, zi, pos, cg, c):
+        """Entry k of i's row: j, the unit vector u = (r_i - r_j) / r, 1/r [1/a] and r^2 [a^2]
+        (the separation from :func:`rel`)."""
+        j = nbr[k, i]
+        dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
+        ux, uy, uz, inv_r, r2 = unit_separation(dx, dy, dz, c)
+        return j, ux, uy, uz, inv_r, r2
+
     @kernel
     def dipole_sweep(pos, m_old, m_new, nbr, n_nbr, cg, c, report, k_slot, h_held, held):
         """One Jacobi sweep of Eq. 12: m_i = y + beta (h_held_i + sum_j H(r_ij; m_j^old)) [m0].
@@ -239,8 +252,6 @@ def for_precision(name):
         Adds sum |m_new - m_old|^2 and sum |m_new|^2 to report[k_slot], report[k_slot + 1].
         Launch with BLOCK threads per block.
         """
-        sa = cuda.shared.array(BLOCK, float64)
-        sb = cuda.shared.array(BLOCK, float64)
         i = cuda.grid(1)
         d2 = 0.0
         m2 = 0.0
@@ -248,9 +259,7 @@ def for_precision(name):
             hx, hy, hz = held3(h_held, i, held, c.zero)
             xi, yi, zi = get3(pos, i)
             for k in range(n_nbr[i]):
-                j = nbr[k, i]
-                dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-                ux, uy, uz, inv_r, r2 = unit_separation(dx, dy, dz, c)
+                j, ux, uy, uz, inv_r, r2 = neighbour(k, i, nbr, xi, yi, zi, pos, cg, c)
                 if r2 < c.rc2:
                     fx, fy, fz = dipole_field(m_old[j, 0], m_old[j, 1], m_old[j, 2], ux, uy, uz, inv_r, c)
                     hx += fx
@@ -263,7 +272,7 @@ def for_precision(name):
             ez = np.float64(mz - m_old[i, 2])
             d2 = ex * ex + ey * ey + ez * ez
             m2 = np.float64(mx) * mx + np.float64(my) * my + np.float64(mz) * mz
-        block_add2(sa, sb, d2, m2, report, k_slot)
+        block_add2(d2, m2, report, k_slot)
 
     @device
     def force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held):
@@ -277,9 +286,7 @@ def for_precision(name):
         best = c.rc2
         mix, miy, miz = get3(m, i)
         for k in range(n_nbr[i]):
-            j = nbr[k, i]
-            dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-            ux, uy, uz, inv_r, r2 = unit_separation(dx, dy, dz, c)
+            j, ux, uy, uz, inv_r, r2 = neighbour(k, i, nbr, xi, yi, zi, pos, cg, c)
             if r2 < c.rc2:
                 gx, gy, gz = pair_force_e(mix, miy, miz, m[j, 0], m[j, 1], m[j, 2], ux, uy, uz, inv_r,
                                           contact_exp(inv_r, rep_inv_r, c), c)
@@ -297,6 +304,18 @@ def for_precision(name):
         if best < c.one:
             cuda.atomic.min(report, CLOSE, np.float64(i))
 
+    @device
+    def stage_velocity(i, x_eval, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, report, f_held, held):
+        """The velocity of particle i at the stage positions ``x_eval`` (N, 3) [a]: its position,
+        the force on it (+ the held far force) checked into ``report`` (BAD_FORCE, CLOSE), and
+        V = the drag velocity of that force (:func:`simcore.model.motion.velocity`).
+        Returns (x, y, z, F_x, F_y, F_z, v_x, v_y, v_z)."""
+        xi, yi, zi = get3(x_eval, i)
+        fx, fy, fz, best = force_on(i, xi, yi, zi, x_eval, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
+        check_force(i, fx, fy, fz, best, c, report)
+        vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
+        return xi, yi, zi, fx, fy, fz, vx, vy, vz
+
     @kernel
     def forces_predict(pos, m, nbr, n_nbr, rep_inv_r, pinned, cg, c, force, vel, x_pred, ref, lim2, report,
                        f_held, held):
@@ -307,11 +326,9 @@ def for_precision(name):
         """
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            xi, yi, zi = get3(pos, i)
-            fx, fy, fz, best = force_on(i, xi, yi, zi, pos, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
+            xi, yi, zi, fx, fy, fz, vx, vy, vz = stage_velocity(i, pos, m, nbr, n_nbr, rep_inv_r, pinned, cg, c,
+                                                                report, f_held, held)
             put3_col(force, i, fx, fy, fz)
-            check_force(i, fx, fy, fz, best, c, report)
-            vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
             put3_col(vel, i, vx, vy, vz)
             px, py, pz = predict(xi, yi, zi, vx, vy, vz, cg)
             put3(x_pred, i, px, py, pz)
@@ -330,10 +347,8 @@ def for_precision(name):
         """
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            xi, yi, zi = get3(x_pred, i)
-            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
-            check_force(i, fx, fy, fz, best, c, report)
-            vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
+            _, _, _, _, _, _, vx, vy, vz = stage_velocity(i, x_pred, m, nbr, n_nbr, rep_inv_r, pinned, cg, c,
+                                                          report, f_held, held)
             x, y, z = correct(pos[i, 0], pos[i, 1], pos[i, 2], vel[0, i], vel[1, i], vel[2, i], vx, vy, vz, cg)
             finish_step(i, x, y, z, pinned, cg, pos_new, pinned_new, ref, lim2, report, held, far_lim2)
 
@@ -343,10 +358,8 @@ def for_precision(name):
         side of its second stage, rhs = V(x~) - 2 k1 ((N, 3) float64, :mod:`simcore.model.motion`)."""
         i = cuda.grid(1)
         if i < x_pred.shape[0]:
-            xi, yi, zi = get3(x_pred, i)
-            fx, fy, fz, best = force_on(i, xi, yi, zi, x_pred, m, nbr, n_nbr, rep_inv_r, cg, c, f_held, held)
-            check_force(i, fx, fy, fz, best, c, report)
-            vx, vy, vz = velocity(pinned[i], yi, fx, fy, fz, cg)
+            _, _, _, _, _, _, vx, vy, vz = stage_velocity(i, x_pred, m, nbr, n_nbr, rep_inv_r, pinned, cg, c,
+                                                          report, f_held, held)
             rhs[i, 0] = vx - 2.0 * k1[i, 0]
             rhs[i, 1] = vy - 2.0 * k1[i, 1]
             rhs[i, 2] = vz - 2.0 * k1[i, 2]
@@ -374,9 +387,7 @@ def for_precision(name):
             mix, miy, miz = get3(m, i)
             cnt = 0
             for k in range(n_nbr[i]):
-                j = nbr[k, i]
-                dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-                ux, uy, uz, inv_r, r2 = unit_separation(dx, dy, dz, c)
+                j, ux, uy, uz, inv_r, r2 = neighbour(k, i, nbr, xi, yi, zi, pos, cg, c)
                 if r2 < c.rc2:
                     if not far_pair(inv_r, ir_split):
                         if cnt < cap:
@@ -407,47 +418,58 @@ def for_precision(name):
             hx, hy, hz = held3(h_held, i, held, c.zero)
             b[i, 0], b[i, 1], b[i, 2] = moment_from_field(hx, hy, hz, c)
 
+    @device
+    def start_row(x, s, r, d, i):
+        """r_i = d_i = s_i - x_i; returns r_i.r_i (float64)."""
+        a = 0.0
+        for k in range(3):
+            v = s[i, k] - x[i, k]
+            r[i, k] = v
+            d[i, k] = v
+            a += np.float64(v) * v
+        return a
+
+    @device
+    def product_row(d, s, b, q, i):
+        """q_i = d_i + b_i - s_i; returns d_i.q_i (float64)."""
+        a = 0.0
+        for k in range(3):
+            v = d[i, k] + b[i, k] - s[i, k]
+            q[i, k] = v
+            a += np.float64(d[i, k]) * v
+        return a
+
+    @device
+    def update_row(x, r, d, q, al, i):
+        """x_i += al d_i, r_i -= al q_i; returns r_i.r_i (float64)."""
+        a = 0.0
+        for k in range(3):
+            x[i, k] += al * d[i, k]
+            v = r[i, k] - al * q[i, k]
+            r[i, k] = v
+            a += np.float64(v) * v
+        return a
+
     @kernel
     def cg_start(x, s, r, d, partial):
         """r = d = s - x (= b - A x for s = sweep(x)); partial[block] = sum r.r (float64)."""
-        sa = cuda.shared.array(BLOCK, float64)
         i = cuda.grid(1)
-        a = 0.0
-        if i < x.shape[0]:
-            for k in range(3):
-                v = s[i, k] - x[i, k]
-                r[i, k] = v
-                d[i, k] = v
-                a += np.float64(v) * v
-        block_partial(sa, a, partial)
+        a = start_row(x, s, r, d, i) if i < x.shape[0] else 0.0
+        block_partial(a, partial)
 
     @kernel
     def cg_product(d, s, b, q, partial):
         """q = A d = d + b - s (s = sweep(d)); partial[block] = sum d.q (float64)."""
-        sa = cuda.shared.array(BLOCK, float64)
         i = cuda.grid(1)
-        a = 0.0
-        if i < d.shape[0]:
-            for k in range(3):
-                v = d[i, k] + b[i, k] - s[i, k]
-                q[i, k] = v
-                a += np.float64(d[i, k]) * v
-        block_partial(sa, a, partial)
+        a = product_row(d, s, b, q, i) if i < d.shape[0] else 0.0
+        block_partial(a, partial)
 
     @kernel
     def cg_update(x, r, d, q, alpha, partial):
         """x += alpha d, r -= alpha q; partial[block] = sum r.r (float64)."""
-        sa = cuda.shared.array(BLOCK, float64)
         i = cuda.grid(1)
-        a = 0.0
-        if i < x.shape[0]:
-            al = real(alpha)
-            for k in range(3):
-                x[i, k] += al * d[i, k]
-                v = r[i, k] - al * q[i, k]
-                r[i, k] = v
-                a += np.float64(v) * v
-        block_partial(sa, a, partial)
+        a = update_row(x, r, d, q, real(alpha), i) if i < x.shape[0] else 0.0
+        block_partial(a, partial)
 
     @kernel
     def cg_direction(d, r, ratio):
@@ -485,11 +507,9 @@ def for_precision(name):
             xi, yi, zi = get3(pos, i)
             cnt = 0
             for k in range(n_nbr[i]):
-                j = nbr[k, i]
-                if j > i:
-                    dx, dy, dz = rel(xi, yi, zi, pos, j, cg)
-                    if dx * dx + dy * dy + dz * dz < c.rc2:
-                        cnt += 1
+                j, _, _, _, _, r2 = neighbour(k, i, nbr, xi, yi, zi, pos, cg, c)
+                if j > i and r2 < c.rc2:
+                    cnt += 1
             cuda.atomic.add(total, 0, cnt)
 
     return type("Kernels", (), dict(
